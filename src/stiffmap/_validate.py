@@ -1,0 +1,188 @@
+"""Validation helpers for TOML-based files: every failure is an InputError naming file and field."""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from collections.abc import Iterable, Mapping
+from pathlib import Path
+from typing import Any
+
+from stiffmap.errors import InputError
+
+__all__ = [
+    "Fields",
+    "load_toml",
+]
+
+
+def load_toml(path: str | Path, what: str) -> dict[str, Any]:
+    """Read a TOML file; a missing, binary or malformed file raises InputError."""
+    path = Path(path)
+    if not path.exists():
+        raise InputError(path, None, f"no such {what} file")
+    if path.is_dir():
+        raise InputError(path, None, f"is a directory, expected a {what} file")
+    raw = path.read_bytes()
+    if b"\x00" in raw:
+        raise InputError(path, None, f"binary data (NUL bytes), expected a TOML {what} file")
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise InputError(path, None, f"not UTF-8 text (byte {exc.start}), expected TOML") from None
+    try:
+        return tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise InputError(path, None, f"not valid TOML: {exc}") from None
+
+
+class Fields:
+    """Typed access to one table of a parsed file, with errors naming ``source`` and the key path.
+
+    Parameters
+    ----------
+    table
+        The parsed TOML table.
+    source
+        The file (or label) the table came from.
+    prefix
+        The key path of ``table`` inside the file, e.g. ``"joint[2]"``; empty for the top level.
+    """
+
+    def __init__(self, table: Any, source: str | Path, prefix: str = "") -> None:
+        self.source = str(source)
+        self.prefix = prefix
+        if not isinstance(table, Mapping):
+            raise InputError(self.source, prefix or None, f"expected a table, got {_kind(table)}")
+        self.table = table
+
+    def key(self, name: str) -> str:
+        """The dotted path of ``name`` inside the file."""
+        return f"{self.prefix}.{name}" if self.prefix else name
+
+    def error(self, name: str, problem: str) -> InputError:
+        return InputError(self.source, self.key(name), problem)
+
+    def has(self, name: str) -> bool:
+        return name in self.table
+
+    def _get(self, name: str, default: Any, required: bool) -> Any:
+        if name not in self.table:
+            if required:
+                raise self.error(name, "missing (required)")
+            return default
+        return self.table[name]
+
+    def reject_unknown(self, allowed: Iterable[str]) -> None:
+        """Fail on a key that is not in ``allowed`` (catches typos such as ``stifness``)."""
+        allowed = set(allowed)
+        for name in self.table:
+            if name not in allowed:
+                raise self.error(name, f"unknown key; expected one of {', '.join(sorted(allowed))}")
+
+    def number(
+        self,
+        name: str,
+        default: float | None = None,
+        *,
+        required: bool = False,
+        positive: bool = False,
+        nonnegative: bool = False,
+    ) -> float:
+        value = self._get(name, default, required)
+        return _check_number(value, self, name, positive=positive, nonnegative=nonnegative)
+
+    def integer(
+        self, name: str, default: int | None = None, *, required: bool = False, minimum: int = 0
+    ) -> int:
+        value = self._get(name, default, required)
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise self.error(name, f"expected an integer, got {_kind(value)}")
+        if value < minimum:
+            raise self.error(name, f"expected an integer >= {minimum}, got {value}")
+        return value
+
+    def string(
+        self,
+        name: str,
+        default: str | None = None,
+        *,
+        required: bool = False,
+        choices: Iterable[str] | None = None,
+    ) -> str:
+        value = self._get(name, default, required)
+        if not isinstance(value, str):
+            raise self.error(name, f"expected a string, got {_kind(value)}")
+        if choices is not None:
+            choices = list(choices)
+            if value not in choices:
+                raise self.error(name, f"expected one of {', '.join(choices)}, got {value!r}")
+        return value
+
+    def boolean(self, name: str, default: bool | None = None, *, required: bool = False) -> bool:
+        value = self._get(name, default, required)
+        if not isinstance(value, bool):
+            raise self.error(name, f"expected true or false, got {_kind(value)}")
+        return value
+
+    def numbers(
+        self,
+        name: str,
+        default: list[float] | None = None,
+        *,
+        required: bool = False,
+        length: int | None = None,
+        min_length: int = 1,
+        positive: bool = False,
+    ) -> list[float]:
+        value = self._get(name, default, required)
+        if not isinstance(value, list):
+            raise self.error(name, f"expected a list of numbers, got {_kind(value)}")
+        if length is not None and len(value) != length:
+            raise self.error(name, f"expected {length} numbers, got {len(value)}")
+        if len(value) < min_length:
+            raise self.error(name, f"expected at least {min_length} numbers, got {len(value)}")
+        return [
+            _check_number(v, self, f"{name}[{i}]", positive=positive) for i, v in enumerate(value)
+        ]
+
+    def subtable(self, name: str, *, required: bool = False) -> Fields | None:
+        value = self._get(name, None, required)
+        if value is None:
+            return None
+        return Fields(value, self.source, self.key(name))
+
+    def tables(self, name: str, *, required: bool = False) -> list[Fields]:
+        value = self._get(name, [], required)
+        if not isinstance(value, list) or not all(isinstance(v, Mapping) for v in value):
+            raise self.error(name, f"expected an array of tables ([[{name}]]), got {_kind(value)}")
+        return [Fields(v, self.source, f"{self.key(name)}[{i}]") for i, v in enumerate(value)]
+
+
+def _check_number(
+    value: Any, fields: Fields, name: str, *, positive: bool = False, nonnegative: bool = False
+) -> float:
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        raise fields.error(name, f"expected a number, got {_kind(value)}")
+    value = float(value)
+    if not math.isfinite(value):
+        raise fields.error(name, f"expected a finite number, got {value}")
+    if positive and value <= 0:
+        raise fields.error(name, f"expected a positive number, got {value:g}")
+    if nonnegative and value < 0:
+        raise fields.error(name, f"expected a number >= 0, got {value:g}")
+    return value
+
+
+def _kind(value: Any) -> str:
+    if isinstance(value, bool):
+        return f"a boolean ({str(value).lower()})"
+    if isinstance(value, str):
+        return f"a string ({value!r})"
+    if isinstance(value, int | float):
+        return f"a number ({value})"
+    if isinstance(value, list):
+        return "a list"
+    if isinstance(value, Mapping):
+        return "a table"
+    return type(value).__name__

@@ -1,0 +1,340 @@
+"""The robot description: standard DH rows, tool, joint limits, joint stiffness, controller mapping.
+
+A :class:`Robot` is immutable and holds no work arrays; the algorithms live in
+:mod:`stiffmap.kinematics` and :mod:`stiffmap.ik` (its methods are shortcuts to them).
+
+Conventions
+-----------
+* Standard Denavit–Hartenberg: ``A_i = Rz(θ_i) · Tz(d_i) · Tx(a_i) · Rx(α_i)`` with the joint
+  variable ``θ_i = q_i + theta_offset_i``. The Python API's joint vector ``q`` is in radians.
+* The TCP pose is ``A_1 ⋯ A_6 · tool`` where ``tool`` is ``T_flange_tcp``.
+* The robot controller shows joint ``i`` as ``controller_i = sign_i · q_i + offset_i``
+  (degrees in files). Joint limits and the home configuration are given in controller degrees
+  in robot files, as datasheets give them.
+* Lengths in mm; joint stiffness in N·mm/rad (files may give N·m/rad, the literature's unit).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from importlib import resources
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+import tomli_w
+
+from stiffmap._validate import Fields, load_toml
+from stiffmap.errors import InputError
+
+if TYPE_CHECKING:
+    from numpy.typing import ArrayLike, NDArray
+
+    from stiffmap.ik import IKResult
+
+__all__ = ["Robot", "presets", "rotation_zyx", "zyx_from_rotation"]
+
+N_JOINTS = 6
+LENGTH_UNITS = {"mm": 1.0, "m": 1000.0}
+ANGLE_UNITS = {"deg": np.pi / 180.0, "rad": 1.0}
+# Joint stiffness units, as factor to N·mm/rad.
+STIFFNESS_UNITS = {"N*m/rad": 1000.0, "N·m/rad": 1000.0, "N*mm/rad": 1.0, "N·mm/rad": 1.0}
+
+_TOP_KEYS = {"name", "description", "source", "units", "tool", "joint", "notes"}
+_JOINT_KEYS = {
+    "d",
+    "a",
+    "alpha",
+    "theta_offset",
+    "lower",
+    "upper",
+    "stiffness",
+    "sign",
+    "offset",
+    "home",
+}
+
+
+def rotation_zyx(angles: ArrayLike) -> NDArray[np.float64]:
+    """Rotation ``Rz(a) · Ry(b) · Rx(c)`` from ZYX Euler angles ``(..., 3)`` in radians.
+
+    These are the A, B, C angles of a KUKA frame. Returns ``(..., 3, 3)``.
+    """
+    a, b, c = np.moveaxis(np.asarray(angles, dtype=float), -1, 0)
+    ca, sa, cb, sb, cc, sc = np.cos(a), np.sin(a), np.cos(b), np.sin(b), np.cos(c), np.sin(c)
+    rows = [
+        [ca * cb, ca * sb * sc - sa * cc, ca * sb * cc + sa * sc],
+        [sa * cb, sa * sb * sc + ca * cc, sa * sb * cc - ca * sc],
+        [-sb, cb * sc, cb * cc],
+    ]
+    return np.stack([np.stack(r, axis=-1) for r in rows], axis=-2)
+
+
+def zyx_from_rotation(rotation: ArrayLike) -> NDArray[np.float64]:
+    """ZYX Euler angles ``(..., 3)`` (radians) of rotations ``(..., 3, 3)``; inverse of
+    :func:`rotation_zyx` with ``b`` in [−π/2, π/2]."""
+    r = np.asarray(rotation, dtype=float)
+    b = np.arcsin(np.clip(-r[..., 2, 0], -1.0, 1.0))
+    a = np.arctan2(r[..., 1, 0], r[..., 0, 0])
+    c = np.arctan2(r[..., 2, 1], r[..., 2, 2])
+    return np.stack([a, b, c], axis=-1)
+
+
+def _frozen(values: ArrayLike, shape: tuple[int, ...]) -> NDArray[np.float64]:
+    arr = np.array(values, dtype=float).reshape(shape)
+    arr.setflags(write=False)
+    return arr
+
+
+@dataclass(frozen=True, eq=False)
+class Robot:
+    """An immutable 6R serial robot.
+
+    Attributes
+    ----------
+    name
+        Identifier, e.g. ``"nachi-sc300f-02"``.
+    d, a, alpha, theta_offset
+        DH rows, each ``(6,)``: ``d`` and ``a`` in mm, ``alpha`` and ``theta_offset`` in radians.
+    tool
+        ``(4, 4)`` transform flange → TCP (``T_flange_tcp``), translation in mm.
+    joint_limits
+        ``(6, 2)`` lower and upper bound of ``q`` in radians (DH joint variables).
+    joint_stiffness
+        ``(6,)`` joint stiffness in N·mm/rad.
+    controller_sign, controller_offset
+        ``(6,)`` each: the controller displays ``sign · q + offset`` (offset in radians).
+    home
+        ``(6,)`` home configuration ``q`` in radians.
+    description, source, notes
+        Free text: what the robot is, where its numbers come from, which are placeholders.
+    """
+
+    name: str
+    d: NDArray[np.float64]
+    a: NDArray[np.float64]
+    alpha: NDArray[np.float64]
+    theta_offset: NDArray[np.float64]
+    tool: NDArray[np.float64]
+    joint_limits: NDArray[np.float64]
+    joint_stiffness: NDArray[np.float64]
+    controller_sign: NDArray[np.float64]
+    controller_offset: NDArray[np.float64]
+    home: NDArray[np.float64]
+    description: str = ""
+    source: str = ""
+    notes: str = ""
+    _opw: Any = field(init=False, repr=False)
+
+    def __post_init__(self) -> None:
+        set_ = object.__setattr__
+        for attr in ("d", "a", "alpha", "theta_offset", "joint_stiffness", "home"):
+            set_(self, attr, _frozen(getattr(self, attr), (N_JOINTS,)))
+        set_(self, "tool", _frozen(self.tool, (4, 4)))
+        set_(self, "joint_limits", _frozen(self.joint_limits, (N_JOINTS, 2)))
+        sign = _frozen(self.controller_sign, (N_JOINTS,))
+        if not np.all(np.abs(sign) == 1.0):
+            raise ValueError("controller_sign must be +1 or -1 for every joint")
+        set_(self, "controller_sign", sign)
+        set_(self, "controller_offset", _frozen(self.controller_offset, (N_JOINTS,)))
+        if np.any(self.joint_limits[:, 0] >= self.joint_limits[:, 1]):
+            raise ValueError("every joint's lower limit must be below its upper limit")
+        if np.any(self.joint_stiffness <= 0):
+            raise ValueError("joint stiffness must be positive")
+        from stiffmap.ik import opw_geometry
+
+        set_(self, "_opw", opw_geometry(self))
+
+    # ------------------------------------------------------------------ construction
+    @classmethod
+    def preset(cls, name: str) -> Robot:
+        """A robot shipped with stiffmap (see :func:`presets`)."""
+        if name not in presets():
+            raise InputError(
+                "robot",
+                "preset",
+                f"unknown preset {name!r}; expected one of {', '.join(presets())}",
+            )
+        with resources.as_file(resources.files("stiffmap") / "presets" / f"{name}.toml") as path:
+            return cls.from_file(path)
+
+    @classmethod
+    def from_file(cls, path: str | Path) -> Robot:
+        """Read a robot file (TOML). Every unit is named in its ``[units]`` table."""
+        data = load_toml(path, "robot")
+        top = Fields(data, path)
+        top.reject_unknown(_TOP_KEYS)
+        units = top.subtable("units", required=True)
+        assert units is not None
+        units.reject_unknown({"length", "angle", "joint_stiffness"})
+        length = LENGTH_UNITS[units.string("length", required=True, choices=LENGTH_UNITS)]
+        angle = ANGLE_UNITS[units.string("angle", required=True, choices=ANGLE_UNITS)]
+        stiff = STIFFNESS_UNITS[
+            units.string("joint_stiffness", required=True, choices=STIFFNESS_UNITS)
+        ]
+
+        joints = top.tables("joint", required=True)
+        if len(joints) != N_JOINTS:
+            raise top.error("joint", f"expected {N_JOINTS} [[joint]] tables, got {len(joints)}")
+        cols: dict[str, list[float]] = {k: [] for k in _JOINT_KEYS}
+        for j in joints:
+            j.reject_unknown(_JOINT_KEYS)
+            cols["d"].append(j.number("d", required=True) * length)
+            cols["a"].append(j.number("a", required=True) * length)
+            cols["alpha"].append(j.number("alpha", required=True) * angle)
+            cols["theta_offset"].append(j.number("theta_offset", 0.0) * angle)
+            cols["stiffness"].append(j.number("stiffness", required=True, positive=True) * stiff)
+            sign = j.number("sign", 1.0)
+            if sign not in (1.0, -1.0):
+                raise j.error("sign", f"expected 1 or -1, got {sign:g}")
+            cols["sign"].append(sign)
+            cols["offset"].append(j.number("offset", 0.0) * angle)
+            lower, upper = j.number("lower", required=True), j.number("upper", required=True)
+            if lower >= upper:
+                raise j.error("upper", f"expected a value above lower ({lower:g}), got {upper:g}")
+            cols["lower"].append(lower * angle)
+            cols["upper"].append(upper * angle)
+            home = j.number("home", 0.0) * angle
+            if not lower * angle <= home <= upper * angle:
+                raise j.error("home", "expected a value within [lower, upper]")
+            cols["home"].append(home)
+
+        sign = np.array(cols["sign"])
+        offset = np.array(cols["offset"])
+        # Controller values -> DH joint variables q = sign * (controller - offset).
+        lo = sign * (np.array(cols["lower"]) - offset)
+        hi = sign * (np.array(cols["upper"]) - offset)
+        limits = np.stack([np.minimum(lo, hi), np.maximum(lo, hi)], axis=1)
+        home_q = sign * (np.array(cols["home"]) - offset)
+
+        tool_tbl = top.subtable("tool", required=True)
+        assert tool_tbl is not None
+        tool_tbl.reject_unknown({"xyz", "zyx"})
+        xyz = np.array(tool_tbl.numbers("xyz", required=True, length=3)) * length
+        zyx = np.array(tool_tbl.numbers("zyx", [0.0, 0.0, 0.0], length=3)) * angle
+        tool = np.eye(4)
+        tool[:3, :3] = rotation_zyx(zyx)
+        tool[:3, 3] = xyz
+
+        return cls(
+            name=top.string("name", required=True),
+            d=cols["d"],
+            a=cols["a"],
+            alpha=cols["alpha"],
+            theta_offset=cols["theta_offset"],
+            tool=tool,
+            joint_limits=limits,
+            joint_stiffness=cols["stiffness"],
+            controller_sign=sign,
+            controller_offset=offset,
+            home=home_q,
+            description=top.string("description", ""),
+            source=top.string("source", ""),
+            notes=top.string("notes", ""),
+        )
+
+    def to_file(self, path: str | Path) -> None:
+        """Write this robot as a TOML robot file (mm, degrees, N·m/rad)."""
+        deg = np.degrees
+        ctrl_lo, ctrl_hi = (
+            deg(self.controller_sign[:, None] * self.joint_limits + self.controller_offset[:, None])
+            .T.copy()
+            .reshape(2, N_JOINTS)
+        )
+        ctrl_home = deg(self.controller_from_joints_rad(self.home))
+        joints = []
+        for i in range(N_JOINTS):
+            joints.append(
+                {
+                    "d": float(self.d[i]),
+                    "a": float(self.a[i]),
+                    "alpha": float(deg(self.alpha[i])),
+                    "theta_offset": float(deg(self.theta_offset[i])),
+                    "lower": float(min(ctrl_lo[i], ctrl_hi[i])),
+                    "upper": float(max(ctrl_lo[i], ctrl_hi[i])),
+                    "stiffness": float(self.joint_stiffness[i] / 1000.0),
+                    "sign": int(self.controller_sign[i]),
+                    "offset": float(deg(self.controller_offset[i])),
+                    "home": float(ctrl_home[i]),
+                }
+            )
+        doc = {
+            "name": self.name,
+            "description": self.description,
+            "source": self.source,
+            "notes": self.notes,
+            "units": {"length": "mm", "angle": "deg", "joint_stiffness": "N*m/rad"},
+            "tool": {
+                "xyz": [float(v) for v in self.tool[:3, 3]],
+                "zyx": [float(v) for v in deg(zyx_from_rotation(self.tool[:3, :3]))],
+            },
+            "joint": joints,
+        }
+        Path(path).write_text(tomli_w.dumps(doc), encoding="utf-8")
+
+    # ------------------------------------------------------------------ joint conventions
+    def controller_from_joints_rad(self, q: ArrayLike) -> NDArray[np.float64]:
+        """Controller joint values (radians) ``(..., 6)`` of DH joint variables ``q``."""
+        return self.controller_sign * np.asarray(q, dtype=float) + self.controller_offset
+
+    def controller_from_joints(self, q: ArrayLike) -> NDArray[np.float64]:
+        """The joint values the controller displays, in degrees ``(..., 6)``, for ``q`` (rad)."""
+        return np.degrees(self.controller_from_joints_rad(q))
+
+    def joints_from_controller(self, degrees: ArrayLike) -> NDArray[np.float64]:
+        """DH joint variables ``q`` (radians) ``(..., 6)`` for controller values in degrees."""
+        ctrl = np.radians(np.asarray(degrees, dtype=float))
+        return self.controller_sign * (ctrl - self.controller_offset)
+
+    def within_limits(self, q: ArrayLike) -> NDArray[np.bool_]:
+        """``(...)`` True where every joint of ``q`` ``(..., 6)`` is within its limits."""
+        q = np.asarray(q, dtype=float)
+        return np.all((q >= self.joint_limits[:, 0]) & (q <= self.joint_limits[:, 1]), axis=-1)
+
+    @property
+    def reach(self) -> float:
+        """An upper bound of the TCP's distance from the joint-2 axis, mm (for scaling)."""
+        return float(
+            np.hypot(self.a[1], 0.0)
+            + np.hypot(self.a[2], self.d[3])
+            + abs(self.d[5])
+            + np.linalg.norm(self.tool[:3, 3])
+        )
+
+    @property
+    def closed_form(self) -> bool:
+        """True when the arm is ortho-parallel with a spherical wrist (closed-form IK applies)."""
+        return self._opw is not None
+
+    # ------------------------------------------------------------------ algorithms
+    def fk(self, q: ArrayLike, *, frames: bool = False) -> NDArray[np.float64]:
+        """TCP pose ``(..., 4, 4)``; see :func:`stiffmap.kinematics.fk`."""
+        from stiffmap.kinematics import fk
+
+        return fk(self, q, frames=frames)
+
+    def jacobian(self, q: ArrayLike, frame: str = "base") -> NDArray[np.float64]:
+        """Geometric Jacobian ``(..., 6, 6)``; see :func:`stiffmap.kinematics.jacobian`."""
+        from stiffmap.kinematics import jacobian
+
+        return jacobian(self, q, frame=frame)
+
+    def ik(
+        self,
+        T: ArrayLike,
+        branch: str | None = None,
+        q_prev: ArrayLike | None = None,
+    ) -> IKResult:
+        """Inverse kinematics of TCP poses ``(..., 4, 4)``; see :func:`stiffmap.ik.ik`."""
+        from stiffmap.ik import ik
+
+        return ik(self, T, branch=branch, q_prev=q_prev)
+
+    def __repr__(self) -> str:
+        return f"Robot({self.name!r})"
+
+
+def presets() -> list[str]:
+    """Names of the robots shipped with stiffmap, sorted."""
+    folder = resources.files("stiffmap") / "presets"
+    return sorted(p.name[: -len(".toml")] for p in folder.iterdir() if p.name.endswith(".toml"))
