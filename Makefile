@@ -15,7 +15,7 @@ $(STAMP): pyproject.toml
 install: $(STAMP)
 
 demo: $(STAMP)
-	$(BIN)/stiffmap demo
+	$(BIN)/stiffmap study --out stiffmap-out --force
 
 lint: $(STAMP)
 	$(BIN)/ruff check src tests benchmarks

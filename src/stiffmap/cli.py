@@ -1,0 +1,241 @@
+"""The ``stiffmap`` command line: ``study``, ``evaluate``, ``robots``, ``robot show``.
+
+A user mistake exits with status 2 and one line on stderr; ``--debug`` shows the traceback.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+
+import stiffmap
+from stiffmap.errors import InputError, StiffmapError
+
+__all__ = ["main"]
+
+
+def _parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="stiffmap",
+        description="Cartesian stiffness maps of industrial robots along toolpaths: "
+        "where, and turned how, to place a part.",
+    )
+    parser.add_argument("--version", action="version", version=f"stiffmap {stiffmap.__version__}")
+    parser.add_argument("--debug", action="store_true", help="show tracebacks of errors")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
+
+    p = sub.add_parser(
+        "study",
+        help="run a study file (default: the paper's study) and write its outputs",
+        description="Evaluate every placement of a study file and write results.csv, table.md, "
+        "figures and report.html. Without FILE, runs the built-in paper study.",
+    )
+    p.add_argument("file", nargs="?", type=Path, help="study file (TOML)")
+    p.add_argument("--out", type=Path, default=Path("stiffmap-out"), help="output folder")
+    p.add_argument("--force", action="store_true", help="overwrite files in a non-empty --out")
+    p.add_argument(
+        "--print-default", action="store_true", help="print the built-in study file and exit"
+    )
+    p.set_defaults(run=_cmd_study)
+
+    p = sub.add_parser(
+        "evaluate",
+        help="one path at one placement: a table of every turning point",
+        description="Solve and score one placement of a study's path, point by point.",
+    )
+    p.add_argument("file", nargs="?", type=Path, help="study file (default: the paper's)")
+    p.add_argument("--study", help="which [[study]] of the file (default: the first)")
+    p.add_argument(
+        "--at", nargs=3, type=float, metavar=("X", "Y", "Z"), required=True, help="position, mm"
+    )
+    p.add_argument("--angle", type=float, default=0.0, help="rotation about z, degrees")
+    p.add_argument("--csv", type=Path, help="also write the table to this CSV file")
+    p.set_defaults(run=_cmd_evaluate)
+
+    p = sub.add_parser("robots", help="list the robot presets with their sources")
+    p.set_defaults(run=_cmd_robots)
+
+    p = sub.add_parser("robot", help="robot commands")
+    rsub = p.add_subparsers(dest="robot_command", metavar="ROBOT_COMMAND", required=True)
+    show = rsub.add_parser("show", help="print a robot's parameters and draw it at home")
+    show.add_argument("name", help="preset name or robot file")
+    show.add_argument("--png", type=Path, help="where to draw the robot (default NAME.png)")
+    show.set_defaults(run=_cmd_robot_show)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of the ``stiffmap`` command."""
+    parser = _parser()
+    args = parser.parse_args(argv)
+    try:
+        return int(args.run(args) or 0)
+    except StiffmapError as exc:
+        if args.debug:
+            raise
+        print(f"stiffmap: error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("stiffmap: interrupted; no output file was left half-written", file=sys.stderr)
+        return 130
+
+
+def _load(file: Path | None):
+    from stiffmap.study import load_study, paper_study
+
+    return paper_study() if file is None else load_study(file)
+
+
+def _cmd_study(args: argparse.Namespace) -> int:
+    from tqdm import tqdm
+
+    from stiffmap.report import prepare_folder
+    from stiffmap.study import default_study_text, run_study
+
+    if args.print_default:
+        sys.stdout.write(default_study_text())
+        return 0
+    study = _load(args.file)
+    prepare_folder(args.out, force=args.force)  # refuse before spending time evaluating
+    total = sum(len(c.positions) * len(c.angles_deg) * c.path.n_turning for c in study.cases)
+    with tqdm(total=total, unit="pose", unit_scale=True, desc="evaluating", disable=None) as bar:
+        result = run_study(study, progress=bar.update)
+    written = result.save(args.out, force=True)
+    _print_summary(result)
+    print(f"wrote {len(written)} files to {args.out}/ (open {args.out / 'report.html'})")
+    return 0
+
+
+def _print_summary(result) -> None:
+    info = result.study.info
+    table = result.table
+    print(
+        f"{result.study.robot.name}: {info.label} [{info.unit}], "
+        f"{result.study.aggregate} over turning points, "
+        f"{'larger' if info.larger_is_better else 'smaller'} is stiffer"
+    )
+    best = result.best()
+    for case in result.study.cases:
+        rows = table[table["study"] == case.name]
+        n_bad = int((~rows["reachable"]).sum())
+        row = best[best["study"] == case.name]
+        if row.empty:
+            print(f"  {case.name}: no reachable placement ({n_bad} of {len(rows)} failed)")
+            continue
+        r = row.iloc[0]
+        print(
+            f"  {case.name}: best position {r['position']} at ({r['x']:g}, {r['y']:g}, "
+            f"{r['z']:g}) mm, angle {r['angle_deg']:g} deg, value {r['value']:.6g}"
+            + (f"; {n_bad} of {len(rows)} placements not reachable" if n_bad else "")
+        )
+        wide = rows.pivot(index="position", columns="angle_deg", values="value")
+        across_angles = ((wide.max(axis=1) - wide.min(axis=1)) / wide.min(axis=1) * 100).max()
+        msg = f"    spread across angles: up to {across_angles:.2f}%"
+        if len(wide) > 1:
+            across_pos = ((wide.max(axis=0) - wide.min(axis=0)) / wide.min(axis=0) * 100).mean()
+            msg += f"; across positions: {across_pos:.1f}%"
+        print(msg)
+    print(f"evaluated in {result.seconds:.2f} s")
+
+
+def _cmd_evaluate(args: argparse.Namespace) -> int:
+    import pandas as pd
+
+    from stiffmap.evaluate import evaluate_placements
+    from stiffmap.ik import ik_path
+    from stiffmap.placement import TOOL_DOWN, place_points, tcp_poses
+    from stiffmap.status import status_labels
+
+    study = _load(args.file)
+    names = [c.name for c in study.cases]
+    if args.study is None:
+        case = study.cases[0]
+    elif args.study in names:
+        case = study.cases[names.index(args.study)]
+    else:
+        raise InputError("--study", None, f"expected one of {', '.join(names)}, got {args.study!r}")
+    position = np.array(args.at)
+    angle = np.radians(args.angle)
+    res = evaluate_placements(
+        study.robot, case.path.turning_points, position[None], np.array([angle]),
+        index=study.index, branch=study.branch, load=study.load, rotation=TOOL_DOWN,
+        aggregate=study.aggregate, per_point=True,
+    )  # fmt: skip
+    base = place_points(case.path.turning_points, position, angle)
+    q = ik_path(study.robot, tcp_poses(base, TOOL_DOWN), branch=study.branch).q
+    ctrl = study.robot.controller_from_joints(q)
+    table = pd.DataFrame(
+        {"point": np.arange(1, len(base) + 1), "x": base[:, 0], "y": base[:, 1], "z": base[:, 2]}
+    )
+    for j in range(6):
+        table[f"j{j + 1}_deg"] = ctrl[:, j]
+    table["status"] = status_labels(res.point_status[0, 0])
+    table["value"] = res.point_value[0, 0]
+    with pd.option_context("display.max_rows", None, "display.width", 160):
+        print(table.to_string(index=False, float_format=lambda v: f"{v:.6g}"))
+    print(
+        f"{case.name} at ({position[0]:g}, {position[1]:g}, {position[2]:g}) mm, "
+        f"{args.angle:g} deg: {study.aggregate} = {res.value[0, 0]:.6g} "
+        f"({study.info.label} [{study.info.unit}]), status {status_labels(res.status)[0, 0]}"
+    )
+    if args.csv:
+        from stiffmap.report import atomic_write
+
+        atomic_write(args.csv, table.to_csv(index=False, lineterminator="\n"))
+    return 0
+
+
+def _cmd_robots(args: argparse.Namespace) -> int:
+    from stiffmap.robot import Robot, presets
+
+    for name in presets():
+        robot = Robot.preset(name)
+        print(f"{name}: {robot.description}")
+        print(f"    reach {robot.reach:.0f} mm; source: {robot.source}")
+        if robot.notes:
+            print(f"    notes: {robot.notes}")
+    return 0
+
+
+def _cmd_robot_show(args: argparse.Namespace) -> int:
+    from stiffmap.report import atomic_write
+    from stiffmap.report.figures import robot_figure
+    from stiffmap.robot import Robot, presets
+
+    robot = Robot.preset(args.name) if args.name in presets() else Robot.from_file(args.name)
+    print(f"{robot.name}: {robot.description}")
+    print(f"source: {robot.source}")
+    if robot.notes:
+        print(f"notes: {robot.notes}")
+    print(" joint      d [mm]      a [mm]  alpha [deg]  offset [deg]   range [deg, controller]"
+          "   stiffness [N·m/rad]")  # fmt: skip
+    lo, hi = np.sort(
+        np.degrees(robot.controller_sign[:, None] * robot.joint_limits
+                   + robot.controller_offset[:, None]), axis=1).T  # fmt: skip
+    for i in range(6):
+        print(
+            f"{i + 1:6d} {robot.d[i]:11.1f} {robot.a[i]:11.1f} {np.degrees(robot.alpha[i]):12.1f}"
+            f" {np.degrees(robot.theta_offset[i]):13.1f}   {lo[i]:8.1f} … {hi[i]:7.1f}"
+            f"   {robot.joint_stiffness[i] / 1000:14.4g}"
+        )
+    tcp = robot.fk(robot.home)
+    print(f"tool (flange → TCP) translation: {robot.tool[:3, 3].tolist()} mm")
+    print(f"home (controller deg): {np.round(robot.controller_from_joints(robot.home), 3).tolist()}"
+          f"; TCP at {np.round(tcp[:3, 3], 3).tolist()} mm")  # fmt: skip
+    import io
+
+    png = args.png or Path(f"{robot.name}.png")
+    fig = robot_figure(robot, robot.home)
+    buffer = io.BytesIO()
+    fig.savefig(buffer, format="png", dpi=110, bbox_inches="tight")
+    atomic_write(png, buffer.getvalue())
+    print(f"drew {png}")
+    return 0
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

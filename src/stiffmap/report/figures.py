@@ -1,0 +1,214 @@
+"""Matplotlib figures of a study: the 3-D cube map, the orientation chart, values along the path.
+
+Figures are built with :class:`matplotlib.figure.Figure` directly (no pyplot state), so they
+work without a display and in parallel callers.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+from typing import TYPE_CHECKING
+
+import numpy as np
+from matplotlib import colormaps
+from matplotlib.colors import Normalize
+from matplotlib.figure import Figure
+
+if TYPE_CHECKING:
+    import pandas as pd
+
+    from stiffmap.robot import Robot
+    from stiffmap.study import Case, StudyResult
+
+__all__ = [
+    "all_figures",
+    "cube_map",
+    "orientation_chart",
+    "path_values",
+    "robot_figure",
+    "spread_chart",
+]
+
+CMAP = colormaps["viridis"]
+UNREACHABLE = (0.75, 0.75, 0.75, 0.35)
+MAX_CUBES_DRAWN = 3000
+
+
+def all_figures(result: StudyResult) -> Iterator[tuple[str, Figure]]:
+    """``(file name, figure)`` for every figure of the result."""
+    for case in result.study.cases:
+        rows = result.table[result.table["study"] == case.name]
+        if len(case.positions) > 1:
+            yield f"map-{case.name}.png", cube_map(result, case, rows)
+            yield f"spread-{case.name}.png", spread_chart(result, case, rows)
+        if len(case.positions) <= 8:
+            yield f"orientation-{case.name}.png", orientation_chart(result, case, rows)
+        if result.details.get(case.name) is not None:
+            yield f"path-{case.name}.png", path_values(result, case, rows)
+
+
+def _norm(rows: pd.DataFrame) -> Normalize:
+    values = rows["normalized"].to_numpy(dtype=float)
+    finite = values[np.isfinite(values)]
+    lo = float(finite.min()) if finite.size else 0.0
+    return Normalize(vmin=lo, vmax=1.0 if lo < 1.0 else lo + 1e-9)
+
+
+def cube_map(result: StudyResult, case: Case, rows: pd.DataFrame) -> Figure:
+    """The paper's Fig. 10: workspace cubes coloured by normalised value, a panel per angle."""
+    angles = list(dict.fromkeys(rows["angle_deg"]))
+    ncols = min(3, len(angles))
+    nrows = int(np.ceil(len(angles) / ncols))
+    fig = Figure(figsize=(4.6 * ncols, 4.2 * nrows + 0.6))
+    norm = _norm(rows)
+    edge = case.cube or _spacing(case.positions)
+    for k, angle in enumerate(angles):
+        ax = fig.add_subplot(nrows, ncols, k + 1, projection="3d")
+        sub = rows[rows["angle_deg"] == angle]
+        xyz = sub[["x", "y", "z"]].to_numpy()
+        colours = [
+            CMAP(norm(v)) if ok else UNREACHABLE
+            for v, ok in zip(sub["normalized"], sub["reachable"], strict=True)
+        ]
+        if len(sub) <= MAX_CUBES_DRAWN:
+            size = 0.9 * edge
+            ax.bar3d(
+                *(xyz - size / 2).T, size, size, size, color=colours, shade=True, edgecolor="k",
+                linewidth=0.2,
+            )  # fmt: skip
+        else:
+            ax.scatter(*xyz.T, c=colours, marker="s", s=6)
+        ax.set_title(f"{angle:g}°", fontsize=10)
+        ax.set_xlabel("x [mm]", fontsize=7)
+        ax.set_ylabel("y [mm]", fontsize=7)
+        ax.set_zlabel("z [mm]", fontsize=7)
+        ax.tick_params(labelsize=6)
+    sm = _scalar_mappable(norm)
+    fig.colorbar(sm, ax=fig.axes, shrink=0.6, label="normalised value (value / largest)")
+    info = result.study.info
+    fig.suptitle(
+        f"{case.name}: {info.label}, {'larger' if info.larger_is_better else 'smaller'} is "
+        "stiffer (grey: not reachable)",
+        fontsize=11,
+    )
+    return fig
+
+
+def _scalar_mappable(norm: Normalize):
+    from matplotlib.cm import ScalarMappable
+
+    sm = ScalarMappable(norm=norm, cmap=CMAP)
+    sm.set_array([])
+    return sm
+
+
+def _spacing(positions: np.ndarray) -> float:
+    """A marker size for listed positions: the smallest distance between two, or 100 mm."""
+    if len(positions) < 2:
+        return 100.0
+    d = np.linalg.norm(positions[:, None] - positions[None], axis=-1)
+    d[d == 0] = np.inf
+    return float(min(np.min(d), 200.0))
+
+
+def orientation_chart(result: StudyResult, case: Case, rows: pd.DataFrame) -> Figure:
+    """The paper's Fig. 11: the value at each rotation angle, per position."""
+    fig = Figure(figsize=(7.5, 4.2))
+    ax = fig.add_subplot()
+    angles = np.array(list(dict.fromkeys(rows["angle_deg"])), dtype=float)
+    positions = list(dict.fromkeys(rows["position"]))
+    width = 0.8 / len(positions)
+    for k, pos in enumerate(positions):
+        sub = rows[rows["position"] == pos]
+        x = np.arange(len(angles)) + (k - (len(positions) - 1) / 2) * width
+        values = sub["value"].to_numpy(dtype=float)
+        bars = ax.bar(x, np.nan_to_num(values), width=width, label=f"position {pos}")
+        for bar, v, status in zip(bars, values, sub["status"], strict=True):
+            if not np.isfinite(v):
+                ax.annotate(status, (bar.get_x() + bar.get_width() / 2, 0), ha="center",
+                            va="bottom", rotation=90, fontsize=7)  # fmt: skip
+        finite = values[np.isfinite(values)]
+        if finite.size > 1:
+            spread = (finite.max() - finite.min()) / finite.min() * 100
+            ax.text(x[-1], np.nanmax(values), f"spread {spread:.1f}%", fontsize=8, ha="right",
+                    va="bottom")  # fmt: skip
+    ax.set_xticks(np.arange(len(angles)), [f"{a:g}°" for a in angles])
+    info = result.study.info
+    ax.set_ylabel(f"{info.label} [{info.unit}]")
+    ax.set_xlabel("rotation about the vertical axis (counter-clockwise from +x)")
+    finite_all = rows["value"].to_numpy(dtype=float)
+    finite_all = finite_all[np.isfinite(finite_all)]
+    if finite_all.size:
+        lo, hi = finite_all.min(), finite_all.max()
+        pad = 0.25 * (hi - lo) if hi > lo else 0.05 * hi
+        ax.set_ylim(max(0.0, lo - 3 * pad), hi + pad)
+    ax.set_title(f"{case.name}: value by orientation")
+    if len(positions) > 1:
+        ax.legend(fontsize=8)
+    return fig
+
+
+def spread_chart(result: StudyResult, case: Case, rows: pd.DataFrame) -> Figure:
+    """Relative spread of the value across angles at each position, beside the spread across
+    positions: the paper's finding that, for a small path, position matters far more."""
+    fig = Figure(figsize=(8.0, 3.8))
+    ax = fig.add_subplot()
+    wide = rows.pivot(index="position", columns="angle_deg", values="value")
+    across_angles = (wide.max(axis=1) - wide.min(axis=1)) / wide.min(axis=1) * 100
+    across_positions = (wide.max(axis=0) - wide.min(axis=0)) / wide.min(axis=0) * 100
+    ax.bar(across_angles.index.astype(str), across_angles.to_numpy(), color="tab:blue",
+           label="spread across angles at a position")  # fmt: skip
+    if np.isfinite(across_positions).any():
+        ax.axhline(float(np.nanmean(across_positions)), color="tab:red", ls="--",
+                   label=f"spread across positions (mean over angles) "
+                   f"{float(np.nanmean(across_positions)):.1f}%")  # fmt: skip
+    ax.set_yscale("symlog", linthresh=1.0)
+    ax.set_xlabel("position index")
+    ax.set_ylabel("(max − min) / min  [%]")
+    ax.tick_params(axis="x", labelsize=6)
+    ax.legend(fontsize=8)
+    ax.set_title(f"{case.name}: does orientation or position matter?")
+    return fig
+
+
+def path_values(result: StudyResult, case: Case, rows: pd.DataFrame) -> Figure:
+    """The value at every turning point, at the best and at the worst placement."""
+    detail = result.details[case.name]
+    table = result.table
+    fig = Figure(figsize=(8.0, 3.8))
+    ax = fig.add_subplot()
+    info = result.study.info
+    for label, row_id, values in (
+        ("best", detail.best_row, detail.best_values),
+        ("worst", detail.worst_row, detail.worst_values),
+    ):
+        row = table.loc[row_id]
+        ax.plot(np.arange(1, len(values) + 1), values, marker=".", ms=3, lw=0.8,
+                label=f"{label}: position {row['position']}, {row['angle_deg']:g}°")  # fmt: skip
+    ax.set_xlabel("turning point (path order)")
+    ax.set_ylabel(f"{info.label} [{info.unit}]")
+    ax.set_title(f"{case.name}: value along the path")
+    ax.legend(fontsize=8)
+    return fig
+
+
+def robot_figure(robot: Robot, q: np.ndarray) -> Figure:
+    """The robot as a stick figure through its joint frames at ``q`` (radians), with the TCP."""
+    frames = robot.fk(q, frames=True)
+    pts = frames[:, :3, 3]
+    fig = Figure(figsize=(6.0, 6.0))
+    ax = fig.add_subplot(projection="3d")
+    ax.plot(*pts.T, "-o", color="tab:blue", lw=3, ms=5)
+    ax.plot(*pts[-2:].T, "-", color="tab:orange", lw=2)
+    for k in range(7):
+        z = frames[k, :3, 2]
+        ax.quiver(*pts[k], *(z * 150.0), color="tab:green", lw=1)
+    reach = max(float(np.max(np.abs(pts))), 1.0)
+    ax.set_xlim(-reach, reach)
+    ax.set_ylim(-reach, reach)
+    ax.set_zlim(0, 1.6 * reach)
+    ax.set_xlabel("x [mm]")
+    ax.set_ylabel("y [mm]")
+    ax.set_zlabel("z [mm]")
+    ax.set_title(f"{robot.name} at home (green: joint axes)")
+    return fig

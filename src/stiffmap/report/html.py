@@ -1,0 +1,186 @@
+"""``report.html``: one self-contained page (plotly.js inlined, no network) with the 3-D map,
+the orientation chart, the Table-2 layout and the study's settings."""
+
+from __future__ import annotations
+
+import html
+from typing import TYPE_CHECKING
+
+import numpy as np
+import plotly.graph_objects as go
+from plotly.offline import get_plotlyjs
+
+import stiffmap
+from stiffmap.report.tables import paper_table
+
+if TYPE_CHECKING:
+    import pandas as pd
+
+    from stiffmap.study import Case, StudyResult
+
+__all__ = ["cube_map_figure", "orientation_figure", "report_html"]
+
+# Corner offsets and the 12 triangles of a unit cube, for Mesh3d.
+_CORNERS = (
+    np.array(
+        [[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0], [0, 0, 1], [1, 0, 1], [1, 1, 1], [0, 1, 1]],
+        dtype=float,
+    )
+    - 0.5
+)
+_FACES = np.array(
+    [
+        [0, 1, 2], [0, 2, 3], [4, 5, 6], [4, 6, 7], [0, 1, 5], [0, 5, 4],
+        [1, 2, 6], [1, 6, 5], [2, 3, 7], [2, 7, 6], [3, 0, 4], [3, 4, 7],
+    ]
+)  # fmt: skip
+MAX_MESH_CUBES = 5000
+
+
+def _cube_mesh(centres: np.ndarray, edge: float) -> tuple[np.ndarray, np.ndarray]:
+    verts = (centres[:, None, :] + edge * _CORNERS[None]).reshape(-1, 3)
+    faces = (_FACES[None] + 8 * np.arange(len(centres))[:, None, None]).reshape(-1, 3)
+    return verts, faces
+
+
+def cube_map_figure(result: StudyResult, case: Case, rows: pd.DataFrame) -> go.Figure:
+    """An interactive 3-D map of one study: a cube per position coloured by normalised value,
+    a button per angle; hover shows position, value and rank."""
+    from stiffmap.report.figures import _spacing
+
+    edge = 0.9 * (case.cube or _spacing(case.positions))
+    angles = list(dict.fromkeys(rows["angle_deg"]))
+    info = result.study.info
+    finite = rows["normalized"].to_numpy(dtype=float)
+    finite = finite[np.isfinite(finite)]
+    cmin = float(finite.min()) if finite.size else 0.0
+    fig = go.Figure()
+    traces_per_angle = []
+    for k, angle in enumerate(angles):
+        sub = rows[rows["angle_deg"] == angle]
+        ok = sub["reachable"].to_numpy()
+        texts = [
+            f"position {p}<br>({x:g}, {y:g}, {z:g}) mm<br>angle {angle:g}°<br>"
+            + (f"value {v:.6g}<br>rank {r}<br>normalised {n:.4f}" if good else f"status: {s}")
+            for p, x, y, z, v, r, n, s, good in zip(
+                sub["position"], sub["x"], sub["y"], sub["z"], sub["value"], sub["rank"],
+                sub["normalized"], sub["status"], ok, strict=True,
+            )
+        ]  # fmt: skip
+        centres = sub[["x", "y", "z"]].to_numpy()
+        n_traces = 0
+        for mask, reachable in ((ok, True), (~ok, False)):
+            if not mask.any():
+                continue
+            sel = np.flatnonzero(mask)
+            if len(sel) <= MAX_MESH_CUBES:
+                verts, faces = _cube_mesh(centres[sel], edge)
+                colour = np.repeat(sub["normalized"].to_numpy()[sel], 8)
+                trace = go.Mesh3d(
+                    x=verts[:, 0], y=verts[:, 1], z=verts[:, 2],
+                    i=faces[:, 0], j=faces[:, 1], k=faces[:, 2],
+                    hovertext=np.repeat(np.array(texts, dtype=object)[sel], 8),
+                    hoverinfo="text", flatshading=True, visible=k == 0,
+                    name=f"{angle:g}°" + ("" if reachable else " not reachable"),
+                )  # fmt: skip
+                if reachable:
+                    trace.update(intensity=colour, colorscale="Viridis", cmin=cmin, cmax=1.0,
+                                 colorbar={"title": "normalised"})  # fmt: skip
+                else:
+                    trace.update(color="lightgrey", opacity=0.35)
+            else:
+                trace = go.Scatter3d(
+                    x=centres[sel, 0], y=centres[sel, 1], z=centres[sel, 2], mode="markers",
+                    marker={"size": 3, "color": sub["normalized"].to_numpy()[sel] if reachable
+                            else "lightgrey", "colorscale": "Viridis", "symbol": "square"},
+                    hovertext=np.array(texts, dtype=object)[sel], hoverinfo="text",
+                    visible=k == 0,
+                )  # fmt: skip
+            fig.add_trace(trace)
+            n_traces += 1
+        traces_per_angle.append(n_traces)
+    buttons = []
+    offsets = np.cumsum([0, *traces_per_angle])
+    for k, angle in enumerate(angles):
+        visible = [False] * int(offsets[-1])
+        for t in range(int(offsets[k]), int(offsets[k + 1])):
+            visible[t] = True
+        buttons.append({"label": f"{angle:g}°", "method": "update", "args": [{"visible": visible}]})
+    fig.update_layout(
+        title=f"{case.name}: {info.label} (normalised; grey = not reachable)",
+        scene={"xaxis_title": "x [mm]", "yaxis_title": "y [mm]", "zaxis_title": "z [mm]",
+               "aspectmode": "data"},
+        updatemenus=[{"buttons": buttons, "direction": "right", "x": 0.0, "y": 1.0,
+                      "xanchor": "left", "yanchor": "bottom", "type": "buttons"}],
+        margin={"l": 0, "r": 0, "t": 100, "b": 0}, height=600,
+    )  # fmt: skip
+    return fig
+
+
+def orientation_figure(result: StudyResult, case: Case, rows: pd.DataFrame) -> go.Figure:
+    """Value against rotation angle, one line per position (the paper's Fig. 11)."""
+    info = result.study.info
+    fig = go.Figure()
+    for pos, sub in rows.groupby("position", sort=False):
+        fig.add_trace(
+            go.Scatter(
+                x=sub["angle_deg"], y=sub["value"], mode="lines+markers", name=f"position {pos}",
+                hovertemplate="%{x}°: %{y:.6g}<extra>position " + str(pos) + "</extra>",
+            )
+        )  # fmt: skip
+    fig.update_layout(
+        title=f"{case.name}: value by orientation",
+        xaxis_title="rotation about the vertical axis [deg]",
+        yaxis_title=f"{info.label} [{info.unit}]",
+        height=420, showlegend=len(case.positions) <= 12,
+    )  # fmt: skip
+    return fig
+
+
+def report_html(result: StudyResult) -> str:
+    """The whole report page as a string."""
+    study = result.study
+    info = study.info
+    parts = [
+        "<!DOCTYPE html><html lang='en'><head><meta charset='utf-8'>",
+        f"<title>stiffmap report: {html.escape(', '.join(c.name for c in study.cases))}</title>",
+        "<style>body{font-family:sans-serif;margin:1.5em;max-width:1200px}"
+        "table{border-collapse:collapse;font-size:12px}td,th{border:1px solid #ccc;"
+        "padding:2px 6px;text-align:right}pre{background:#f6f6f6;padding:1em;overflow:auto}"
+        ".warn{background:#fff4d6;padding:.6em;border-left:4px solid #e0a800}</style>",
+        f"<script>{get_plotlyjs()}</script></head><body>",
+        "<h1>Trajectory stiffness map</h1>",
+        f"<p>Robot <b>{html.escape(study.robot.name)}</b>: {html.escape(study.robot.description)}."
+        f" Index: <b>{html.escape(info.label)}</b> [{html.escape(info.unit)}], "
+        f"{study.aggregate} over the turning points; "
+        f"{'larger' if info.larger_is_better else 'smaller'} is stiffer. "
+        f"IK branch: {html.escape(str(study.branch))}. Evaluated in {result.seconds:.2f} s.</p>",
+    ]
+    if study.robot.notes:
+        parts.append(f"<p class='warn'><b>Placeholders:</b> {html.escape(study.robot.notes)}</p>")
+    parts.append("<h2>Best placement of each study</h2>")
+    parts.append(result.best().to_html(index=False, na_rep="", float_format=lambda v: f"{v:.6g}"))
+    for case in study.cases:
+        rows = result.table[result.table["study"] == case.name]
+        parts.append(f"<h2>{html.escape(case.name)}</h2>")
+        parts.append(
+            f"<p>{case.path.n_turning} turning points, {len(case.positions)} positions × "
+            f"{len(case.angles_deg)} angles; path from {html.escape(case.path.source)}.</p>"
+        )
+        if len(case.positions) > 1:
+            parts.append(_div(cube_map_figure(result, case, rows)))
+        parts.append(_div(orientation_figure(result, case, rows)))
+        parts.append(paper_table(result.table, case.name).to_html(na_rep=""))
+    parts += [
+        "<h2>Settings</h2>",
+        f"<p>Study source: {html.escape(study.source)}. Robot source: "
+        f"{html.escape(study.robot.source)}</p>",
+        f"<pre>{html.escape(study.text)}</pre>",
+        f"<p>stiffmap {html.escape(stiffmap.__version__)}</p>",
+        "</body></html>",
+    ]
+    return "\n".join(parts)
+
+
+def _div(fig: go.Figure) -> str:
+    return fig.to_html(full_html=False, include_plotlyjs=False, config={"responsive": True})

@@ -1,0 +1,64 @@
+"""Text tables: ``results.csv`` and the paper's Table 2 layout in Markdown."""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+import pandas as pd
+
+if TYPE_CHECKING:
+    from stiffmap.study import StudyResult
+
+__all__ = ["paper_table", "paper_table_markdown", "results_csv"]
+
+
+def results_csv(table: pd.DataFrame) -> str:
+    """The results table as CSV text; floats in full precision, so reruns are byte-identical."""
+    return table.to_csv(index=False, lineterminator="\n", na_rep="")
+
+
+def paper_table(table: pd.DataFrame, study: str) -> pd.DataFrame:
+    """One study in the paper's Table 2 layout: positions as rows, a Value/Rank pair per angle.
+
+    Unreachable placements show their status instead of a value.
+    """
+    rows = table[table["study"] == study]
+    shown = rows.assign(
+        Value=[
+            f"{v:.1f}" if ok else status
+            for v, ok, status in zip(rows["value"], rows["reachable"], rows["status"], strict=True)
+        ],
+        Rank=[str(r) if r is not pd.NA else "" for r in rows["rank"]],
+    )
+    wide = shown.pivot(index="position", columns="angle_deg", values=["Value", "Rank"])
+    wide = wide.swaplevel(0, 1, axis=1).sort_index(axis=1, level=0, sort_remaining=False)
+    angles = list(dict.fromkeys(rows["angle_deg"]))
+    return wide.reindex(columns=pd.MultiIndex.from_product([angles, ["Value", "Rank"]]))
+
+
+def paper_table_markdown(result: StudyResult) -> str:
+    """``table.md``: every study of the result in the paper's Table 2 layout."""
+    info = result.study.info
+    lines = [
+        "# Trajectory stiffness evaluation values",
+        "",
+        f"Index: {info.label} [{info.unit}], {result.study.aggregate} over the turning points; "
+        f"{'larger' if info.larger_is_better else 'smaller'} is stiffer. "
+        "Rank 0 is the lowest value within each angle group.",
+        "",
+    ]
+    for case in result.study.cases:
+        wide = paper_table(result.table, case.name)
+        angles = list(dict.fromkeys(c[0] for c in wide.columns))
+        header = ["Position"] + [f"{_fmt(a)}° {k}" for a in angles for k in ("Value", "Rank")]
+        lines += [f"## {case.name} ({case.path.n_turning} turning points)", ""]
+        lines.append("| " + " | ".join(header) + " |")
+        lines.append("|" + "|".join(["---:"] * len(header)) + "|")
+        for position, row in wide.iterrows():
+            lines.append("| " + " | ".join([str(position), *map(str, row.tolist())]) + " |")
+        lines.append("")
+    return "\n".join(lines)
+
+
+def _fmt(angle: float) -> str:
+    return f"{angle:g}"

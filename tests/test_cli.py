@@ -1,0 +1,93 @@
+"""The command line: every command, its help, and one-line errors for user mistakes."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+import stiffmap
+from stiffmap.cli import main
+
+
+def test_version(capsys: pytest.CaptureFixture[str]) -> None:
+    with pytest.raises(SystemExit) as info:
+        main(["--version"])
+    assert info.value.code == 0
+    assert stiffmap.__version__ in capsys.readouterr().out
+
+
+@pytest.mark.parametrize(
+    "args", [[], ["study"], ["evaluate"], ["robots"], ["robot"], ["robot", "show"]]
+)
+def test_help_of_every_command(args: list[str]) -> None:
+    proc = subprocess.run(
+        [sys.executable, "-m", "stiffmap.cli", *args, "--help"], capture_output=True, text=True
+    )
+    assert proc.returncode == 0, proc.stderr
+    assert "usage: stiffmap" in proc.stdout
+
+
+def test_print_default_round_trips(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["study", "--print-default"]) == 0
+    text = capsys.readouterr().out
+    path = tmp_path / "copy.toml"
+    path.write_text(text)
+    from stiffmap.study import load_study
+
+    assert [c.name for c in load_study(path).cases] == ["paper-small", "paper-large"]
+
+
+def test_study_writes_outputs_and_refuses_to_overwrite(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    out = tmp_path / "out"
+    assert main(["study", "--out", str(out)]) == 0
+    text = capsys.readouterr().out
+    assert "paper-small: best position" in text and "paper-large: best position" in text
+    assert "spread across angles" in text and "evaluated in" in text
+    assert (out / "report.html").exists() and (out / "results.csv").exists()
+    assert main(["study", "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "pass --force" in err
+    assert main(["study", "--out", str(out), "--force"]) == 0
+
+
+def test_user_mistakes_give_one_line(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    bad = tmp_path / "bad.toml"
+    bad.write_text("[robot]\npreset = 3\n")
+    assert main(["study", str(bad), "--out", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("stiffmap: error: ") and err.count("\n") == 1
+    assert "robot.preset: expected a string" in err
+    assert "Traceback" not in err
+    assert main(["evaluate", "--at", "0", "1500", "1000", "--study", "nope"]) == 2
+    assert "expected one of paper-small, paper-large" in capsys.readouterr().err
+    with pytest.raises(InputErrorType):
+        main(["--debug", "study", str(bad)])
+
+
+InputErrorType = stiffmap.InputError
+
+
+def test_evaluate_prints_a_point_table(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    csv = tmp_path / "points.csv"
+    assert main(["evaluate", "--at", "0", "1500", "1000", "--angle", "60", "--csv", str(csv)]) == 0
+    out = capsys.readouterr().out
+    assert "j1_deg" in out and "status" in out
+    assert "paper-small at (0, 1500, 1000) mm, 60 deg: sum =" in out
+    assert len(csv.read_text().splitlines()) == 48 + 1
+
+
+def test_robots_and_robot_show(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["robots"]) == 0
+    out = capsys.readouterr().out
+    for name in stiffmap.presets():
+        assert name in out
+    png = tmp_path / "nachi.png"
+    assert main(["robot", "show", "nachi-sc300f-02", "--png", str(png)]) == 0
+    out = capsys.readouterr().out
+    assert "1070.0" in out and png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert main(["robot", "show", "no-such-robot"]) == 2
