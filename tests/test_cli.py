@@ -91,3 +91,16 @@ def test_robots_and_robot_show(tmp_path: Path, capsys: pytest.CaptureFixture[str
     out = capsys.readouterr().out
     assert "1070.0" in out and png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert main(["robot", "show", "no-such-robot"]) == 2
+
+
+def test_study_on_a_local_dask_cluster_matches_the_local_run(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    local, cluster = tmp_path / "local", tmp_path / "cluster"
+    assert main(["study", "--out", str(local)]) == 0
+    assert main(["study", "--out", str(cluster), "--workers", "2"]) == 0
+    assert (cluster / "results.csv").read_bytes() == (local / "results.csv").read_bytes()
+    capsys.readouterr()
+    assert main(["study", "--out", str(tmp_path / "x"), "--scheduler", "tcp://127.0.0.1:1"]) == 2
+    err = capsys.readouterr().err
+    assert "cannot reach the Dask scheduler at tcp://127.0.0.1:1" in err and err.count("\n") == 1

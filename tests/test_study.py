@@ -215,7 +215,7 @@ def test_grid_and_missing_files(tmp_path: Path) -> None:
         'kind = "grid"\nx = [-500.0, 450.0]\ny = [1200.0, 1800.0]\nz = [800.0, 1000.0]\n'
         "cube = 200.0",
     )
-    with pytest.raises(InputError, match="x_range"):
+    with pytest.raises(InputError, match=r"study\[0\]\.placements\.x: expected a length"):
         load_study(_write_study(tmp_path, grid))
     gcode = SMALL.replace(
         'kind = "zigzag"\nlength = 100.0', 'kind = "gcode"\nfile = "missing.gcode"\nlength = 100.0'

@@ -3,18 +3,27 @@
 Everything here is private; :mod:`stiffmap.evaluate` is the public face and validates inputs.
 The scalar functions follow the NumPy reference (:mod:`stiffmap.kinematics`, :mod:`stiffmap.ik`,
 :mod:`stiffmap.stiffness`) step by step, with the same tolerances and tie-breaking, so the two
-pipelines agree to rounding and take the same decisions. Two things are computed differently,
+pipelines agree to rounding and take the same decisions. Some things are computed differently,
 for speed, without changing any result beyond rounding:
 
 * sines and cosines of angles the IK obtains from ``atan2(y, x)`` are taken as
   ``(x, y) / |(x, y)|`` instead of calling ``sin``/``cos``; they also give the frames for the
   Jacobian at the selected solution;
+* ``J⁻¹`` of a spherical-wrist arm comes from 3×3 blocks (:func:`inverse_spherical`);
 * the Jacobian's condition number is first bracketed by its Frobenius condition number
   (``κ₂ ≤ κ_F ≤ 6 κ₂`` for 6×6 matrices); only when the bracket straddles the threshold are the
-  singular values computed (one-sided Jacobi), so every pose gets the reference's decision.
+  singular values computed (one-sided Jacobi), so every pose gets the reference's decision;
+* when a branch mask allows one shoulder and one elbow, the stiffness pipeline skips the choice
+  between the two wrists (same status, same ``K``) and the angles of joints whose range spans
+  a full turn (:func:`choose_any`).
 
 A robot enters as one packed ``float64`` vector (:func:`pack_robot`, offsets ``P_*``); a load as
-:func:`pack_load`. Work arrays are allocated once per stripe of poses, never per pose.
+:func:`pack_load`. Work arrays are allocated once per stripe of poses, never per pose. Per-pose
+helpers only ever receive arrays local to their stripe (the robot, the mask and each pose are
+copied in): Numba keeps an atomic reference count on arrays passed to a function and on views,
+and on an array shared by the threads those counts make the cores fight over one cache line.
+Kernels use NumPy's error model: a division by zero gives ``inf``/NaN, as in the reference,
+instead of raising.
 """
 
 from __future__ import annotations
@@ -116,7 +125,7 @@ def pack_load(load: ToolLoad | None) -> NDArray[np.float64]:
 
 
 # ---------------------------------------------------------------------- small helpers
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def _wrap(x):
     """Angle wrapped to (−π, π], bit for bit as ``ik._wrap`` (``fmod`` only when needed)."""
     y = np.pi - x
@@ -125,7 +134,7 @@ def _wrap(x):
     return np.pi - np.mod(y, TWO_PI)
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def _cos_sin(y, x):
     """``(cos, sin)`` of ``atan2(y, x)`` from its arguments (trig only if degenerate)."""
     h = np.sqrt(x * x + y * y)
@@ -136,13 +145,13 @@ def _cos_sin(y, x):
     return np.cos(angle), np.sin(angle)
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def _dh_rot(c, s, ca, sa):
     """Rotation part of a DH link ``Rz(θ) Rx(α)`` as a row-major 9-tuple."""
     return (c, -s * ca, s * sa, s, c * ca, -c * sa, 0.0, sa, ca)
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def _mul3(A, B):
     """Product of two 3×3 matrices given as row-major 9-tuples."""
     return (
@@ -159,13 +168,12 @@ def _mul3(A, B):
 
 
 # ---------------------------------------------------------------------- forward kinematics
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def chain_frames(P, cs, n, F):
     """Frames of the DH chain into ``F (8, 4, 4)``: base, frames 1–6, TCP.
 
     ``cs[n] (12,)`` holds ``cos θ1..θ6`` then ``sin θ1..θ6`` of the DH angles
-    ``θ = q + offset``. (Arrays are indexed, not sliced, in the kernels: a view of a shared
-    array costs an atomic reference count that the threads contend for.)
+    ``θ = q + offset``.
     Each step is ``F_i = F_{i−1} · A_i`` with ``A = Rz(θ) Tz(d) Tx(a) Rx(α)``.
     """
     for r in range(4):
@@ -206,7 +214,7 @@ def chain_frames(P, cs, n, F):
     F[7, 3, 3] = 1.0
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def joint_trig(P, q, n, cs):
     """``cs[0] (12,)``: cosines then sines of the DH angles ``q[n] + offset``, ``q (m, 6)``."""
     for i in range(6):
@@ -215,7 +223,7 @@ def joint_trig(P, q, n, cs):
         cs[0, 6 + i] = np.sin(th)
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def jacobian_from_frames(F, J):
     """Base-frame geometric Jacobian ``J (6, 6)`` at the TCP from the frames ``F (8, 4, 4)``.
 
@@ -240,51 +248,83 @@ def jacobian_from_frames(F, J):
         J[5, i] = zz
 
 
-@njit(cache=True, parallel=True)
-def fk_batch(P, q, out):
-    """Frames of ``q (n, 6)``: ``out (n, 8, 4, 4)`` gets all eight, ``out (n, 1, 4, 4)`` the TCP."""
+@njit(cache=True, nogil=True, error_model="numpy")
+def fk_stripe(P, q, out, first, step):
+    """Frames of ``q (n, 6)``: ``out (n, 8, 4, 4)`` gets all eight, ``out (n, 1, 4, 4)`` the TCP.
+
+    Only blocks ``first, first + step, …`` of :data:`BLOCK` poses (one stripe); ``(0, 1)``
+    runs the whole batch serially, :func:`fk_batch` the stripes in parallel.
+    """
     n = q.shape[0]
     every = out.shape[1] == 8
     nblocks = (n + BLOCK - 1) // BLOCK
-    for t in prange(min(nblocks, STRIPES)):
-        F = np.empty((8, 4, 4))
-        cs = np.empty((1, 12))
-        for blk in range(t, nblocks, STRIPES):
-            for i in range(blk * BLOCK, min(n, (blk + 1) * BLOCK)):
-                joint_trig(P, q, i, cs)
-                chain_frames(P, cs, 0, F)
-                if every:
-                    for f in range(8):
-                        for r in range(4):
-                            for c in range(4):
-                                out[i, f, r, c] = F[f, r, c]
-                else:
+    P = P.copy()  # thread-local copies: see the module docstring
+    F = np.empty((8, 4, 4))
+    cs = np.empty((1, 12))
+    ql = np.empty((1, 6))
+    for blk in range(first, nblocks, step):
+        for i in range(blk * BLOCK, min(n, (blk + 1) * BLOCK)):
+            for j in range(6):
+                ql[0, j] = q[i, j]
+            joint_trig(P, ql, 0, cs)
+            chain_frames(P, cs, 0, F)
+            if every:
+                for f in range(8):
                     for r in range(4):
                         for c in range(4):
-                            out[i, 0, r, c] = F[7, r, c]
+                            out[i, f, r, c] = F[f, r, c]
+            else:
+                for r in range(4):
+                    for c in range(4):
+                        out[i, 0, r, c] = F[7, r, c]
 
 
-@njit(cache=True, parallel=True)
-def jacobian_batch(P, q, out):
-    """Base-frame Jacobians ``out (n, 6, 6)`` of ``q (n, 6)``."""
+@njit(cache=True, parallel=True, error_model="numpy")
+def fk_batch(P, q, out):
+    """:func:`fk_stripe` over the whole batch, its stripes in parallel."""
+    nblocks = (q.shape[0] + BLOCK - 1) // BLOCK
+    nstripes = min(nblocks, STRIPES)
+    for t in prange(nstripes):
+        fk_stripe(P, q, out, t, nstripes)
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def jacobian_stripe(P, q, out, first, step):
+    """Base-frame Jacobians ``out (n, 6, 6)`` of ``q (n, 6)``.
+
+    Only blocks ``first, first + step, …`` of :data:`BLOCK` poses (one stripe); ``(0, 1)``
+    runs the whole batch serially, :func:`jacobian_batch` the stripes in parallel.
+    """
     n = q.shape[0]
     nblocks = (n + BLOCK - 1) // BLOCK
-    for t in prange(min(nblocks, STRIPES)):
-        F = np.empty((8, 4, 4))
-        cs = np.empty((1, 12))
-        J = np.empty((6, 6))
-        for blk in range(t, nblocks, STRIPES):
-            for i in range(blk * BLOCK, min(n, (blk + 1) * BLOCK)):
-                joint_trig(P, q, i, cs)
-                chain_frames(P, cs, 0, F)
-                jacobian_from_frames(F, J)
-                for r in range(6):
-                    for c in range(6):
-                        out[i, r, c] = J[r, c]
+    P = P.copy()  # thread-local copies: see the module docstring
+    F = np.empty((8, 4, 4))
+    cs = np.empty((1, 12))
+    ql = np.empty((1, 6))
+    J = np.empty((6, 6))
+    for blk in range(first, nblocks, step):
+        for i in range(blk * BLOCK, min(n, (blk + 1) * BLOCK)):
+            for j in range(6):
+                ql[0, j] = q[i, j]
+            joint_trig(P, ql, 0, cs)
+            chain_frames(P, cs, 0, F)
+            jacobian_from_frames(F, J)
+            for r in range(6):
+                for c in range(6):
+                    out[i, r, c] = J[r, c]
+
+
+@njit(cache=True, parallel=True, error_model="numpy")
+def jacobian_batch(P, q, out):
+    """:func:`jacobian_stripe` over the whole batch, its stripes in parallel."""
+    nblocks = (q.shape[0] + BLOCK - 1) // BLOCK
+    nstripes = min(nblocks, STRIPES)
+    for t in prange(nstripes):
+        jacobian_stripe(P, q, out, t, nstripes)
 
 
 # ---------------------------------------------------------------------- inverse kinematics
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def valid_pose(T, n):
     """True when ``T[n] (4, 4)`` is a finite rigid transform, by ``ik._valid_poses``'s rule:
     ``|RᵀR − I| < 1e-6`` entrywise, bottom row ``[0, 0, 0, 1]`` within 1e-12, ``det R > 0``."""
@@ -312,9 +352,12 @@ def valid_pose(T, n):
     return det > 0.0
 
 
-@njit(cache=True, nogil=True)
-def ik_solutions(P, T, n, mask, need, qs, st, trig):
+@njit(cache=True, nogil=True, error_model="numpy")
+def ik_solutions(P, T, n, valid, mask, need, qs, st, trig):
     """The closed-form solutions of pose ``T[n] (4, 4)`` on the branches ``mask (8,)`` allows.
+
+    ``valid`` is :func:`valid_pose` of the pose (its caller's job, so that this function
+    passes no array on: a function that does pays atomic reference counts on every call).
 
     Writes joint vectors (radians, wrapped to (−π, π], before joint limits) into ``qs (8, 6)``,
     the cosines and sines of their DH angles into ``trig (8, 12)`` and their geometric status
@@ -325,7 +368,7 @@ def ik_solutions(P, T, n, mask, need, qs, st, trig):
     """
     for k in range(8):
         st[k] = EXCLUDED
-    if not valid_pose(T, n):
+    if not valid:
         for k in range(8):
             if mask[k]:
                 st[k] = INVALID
@@ -513,7 +556,6 @@ def ik_solutions(P, T, n, mask, need, qs, st, trig):
             m10 = R03[1] * RR[0] + R03[4] * RR[3] + R03[7] * RR[6]
             m12 = R03[1] * RR[2] + R03[4] * RR[5] + R03[7] * RR[8]
             m20 = R03[2] * RR[0] + R03[5] * RR[3] + R03[8] * RR[6]
-            m21 = R03[2] * RR[1] + R03[5] * RR[4] + R03[8] * RR[7]
             m22 = R03[2] * RR[2] + R03[5] * RR[5] + R03[8] * RR[8]
             sb = np.sqrt(m02 * m02 + m12 * m12)
             bet = np.arctan2(sb, m22) if need[4] else 0.0
@@ -523,14 +565,15 @@ def ik_solutions(P, T, n, mask, need, qs, st, trig):
                 th4 = 0.0
                 c4 = 1.0
                 s4 = 0.0
-                x6 = m00 if m22 > 0 else -m00
-                th6 = np.arctan2(m10, x6) if need[5] else 0.0
-                c6, s6 = _cos_sin(m10, x6)
             else:
                 th4 = np.arctan2(m12, m02) if need[3] else 0.0
                 c4, s4 = _cos_sin(m12, m02)
-                th6 = np.arctan2(m21, -m20) if need[5] else 0.0
-                c6, s6 = _cos_sin(m21, -m20)
+            # θ6 from N = Ry(−β) Rz(−θ4) M = Rz(θ6), as the reference: θ4, β, θ6 then
+            # reproduce M to rounding even near the singularity.
+            n00 = cbet * (c4 * m00 + s4 * m10) - sb * m20
+            n10 = -s4 * m00 + c4 * m10
+            th6 = np.arctan2(n10, n00) if need[5] else 0.0
+            c6, s6 = _cos_sin(n10, n00)
             code = SINGULAR if (shoulder_sing or elbow_sing or wrist_sing) else OK
             q2 = _wrap(th2 - P[P_OFF + 1]) if need[1] else 0.0
             q3 = _wrap(th3 - P[P_OFF + 2]) if need[2] else 0.0
@@ -570,13 +613,11 @@ def ik_solutions(P, T, n, mask, need, qs, st, trig):
                 st[k] = code
 
 
-@njit(cache=True, nogil=True)
-def nearest_inside(P, j, qj, rj):
-    """The representative ``q + 2π(k + m)`` of joint ``j``'s angle ``qj`` inside its limits
-    widened by ``LIMIT_SLACK`` and nearest ``rj``, NaN if none (as ``ik._apply_limits``:
+@njit(cache=True, nogil=True, error_model="numpy")
+def nearest_inside(qj, rj, lo, hi):
+    """The representative ``q + 2π(k + m)`` of a joint angle ``qj`` inside ``[lo, hi]`` (its
+    limits widened by ``LIMIT_SLACK``) nearest ``rj``, NaN if none (as ``ik._apply_limits``:
     ``k = round((rj − qj) / 2π)``, ``m ∈ {−1, 0, 1}``, the first on a tie); not clipped."""
-    lo = P[P_LOS + j]
-    hi = P[P_HIS + j]
     # The middle candidate is nearest rj; when clearly nearer than π the others (≥ 2π − its
     # distance away) cannot tie, so it wins whenever it is inside. Its k from a product
     # equals the quotient's unless (rj − qj)/2π is within rounding of a half-integer, and then
@@ -597,7 +638,7 @@ def nearest_inside(P, j, qj, rj):
     return chosen
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def choose(P, qs, st, mask, ref, r, q_out, o):
     """Joint limits and selection of the solutions in ``qs (8, 6)``, ``st (8,)``.
 
@@ -620,7 +661,7 @@ def choose(P, qs, st, mask, ref, r, q_out, o):
             dist = 0.0
             for j in range(6):
                 rj = ref[r, j]
-                chosen = nearest_inside(P, j, qs[k, j], rj)
+                chosen = nearest_inside(qs[k, j], rj, P[P_LOS + j], P[P_HIS + j])
                 if np.isnan(chosen):
                     code = JOINT_LIMIT
                     break
@@ -647,7 +688,7 @@ def choose(P, qs, st, mask, ref, r, q_out, o):
     return mild, -1
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def choose_any(P, qs, st, mask, need):
     """Status of a pose whose allowed solutions differ only in the wrist (one shoulder, one
     elbow), and one usable solution, for the stiffness alone.
@@ -665,9 +706,11 @@ def choose_any(P, qs, st, mask, need):
         code = st[k]
         if code <= SINGULAR:
             for j in range(6):
-                if need[j] and np.isnan(nearest_inside(P, j, qs[k, j], P[P_HOME + j])):
-                    code = JOINT_LIMIT
-                    break
+                if need[j]:
+                    rep = nearest_inside(qs[k, j], P[P_HOME + j], P[P_LOS + j], P[P_HIS + j])
+                    if np.isnan(rep):
+                        code = JOINT_LIMIT
+                        break
             if code <= SINGULAR:
                 return code, k
         if code < mild:
@@ -675,41 +718,53 @@ def choose_any(P, qs, st, mask, need):
     return mild, -1
 
 
-@njit(cache=True, nogil=True)
-def ik_pose(P, T, n, mask, need, ref, r, qs, st, trig, q_out, o):
-    """Closed-form IK of pose ``T[n] (4, 4)``: solutions, limits, selection (as ``ik.ik``).
-
-    ``ref[r] (6,)`` is the finite reference; ``qs (8, 6)``, ``st (8,)``, ``trig (8, 12)`` are
-    work arrays (``trig[branch]`` afterwards holds the chosen solution's cosines and sines).
-    Writes ``q_out[o] (6,)``; returns ``(status, branch)``.
-    """
-    ik_solutions(P, T, n, mask, need, qs, st, trig)
-    return choose(P, qs, st, mask, ref, r, q_out, o)
-
-
-@njit(cache=True, parallel=True)
-def ik_batch(P, T, mask, ref, q_out, st_out, br_out):
+@njit(cache=True, nogil=True, error_model="numpy")
+def ik_stripe(P, T, mask, ref, q_out, st_out, br_out, first, step):
     """IK of ``T (n, 4, 4)``; ``ref`` is ``(n, 6)`` or ``(1, 6)`` (shared). Outputs ``q_out
-    (n, 6)`` rad, ``st_out (n,)`` status, ``br_out (n,)`` branch index."""
+    (n, 6)`` rad, ``st_out (n,)`` status, ``br_out (n,)`` branch index.
+
+    Only blocks ``first, first + step, …`` of :data:`BLOCK` poses (one stripe); ``(0, 1)``
+    runs the whole batch serially, :func:`ik_batch` the stripes in parallel.
+    """
     n = T.shape[0]
     shared = ref.shape[0] == 1
     nblocks = (n + BLOCK - 1) // BLOCK
-    for t in prange(min(nblocks, STRIPES)):
-        qs = np.empty((8, 6))
-        st = np.empty(8, dtype=np.int64)
-        trig = np.empty((8, 12))
-        need = np.ones(6, dtype=np.bool_)
-        for blk in range(t, nblocks, STRIPES):
-            for i in range(blk * BLOCK, min(n, (blk + 1) * BLOCK)):
-                status, branch = ik_pose(
-                    P, T, i, mask, need, ref, 0 if shared else i, qs, st, trig, q_out, i
-                )
-                st_out[i] = status
-                br_out[i] = branch
+    P = P.copy()  # thread-local copies: see the module docstring
+    mask = mask.copy()
+    refl = np.empty((1, 6))
+    Tl = np.empty((1, 4, 4))
+    ql = np.empty((1, 6))
+    qs = np.empty((8, 6))
+    st = np.empty(8, dtype=np.int64)
+    trig = np.empty((8, 12))
+    need = np.ones(6, dtype=np.bool_)
+    for blk in range(first, nblocks, step):
+        for i in range(blk * BLOCK, min(n, (blk + 1) * BLOCK)):
+            r = 0 if shared else i
+            for j in range(6):
+                refl[0, j] = ref[r, j]
+            for j in range(4):
+                for k in range(4):
+                    Tl[0, j, k] = T[i, j, k]
+            ik_solutions(P, Tl, 0, valid_pose(Tl, 0), mask, need, qs, st, trig)
+            status, branch = choose(P, qs, st, mask, refl, 0, ql, 0)
+            for j in range(6):
+                q_out[i, j] = ql[0, j]
+            st_out[i] = status
+            br_out[i] = branch
+
+
+@njit(cache=True, parallel=True, error_model="numpy")
+def ik_batch(P, T, mask, ref, q_out, st_out, br_out):
+    """:func:`ik_stripe` over the whole batch, its stripes in parallel."""
+    nblocks = (T.shape[0] + BLOCK - 1) // BLOCK
+    nstripes = min(nblocks, STRIPES)
+    for t in prange(nstripes):
+        ik_stripe(P, T, mask, ref, q_out, st_out, br_out, t, nstripes)
 
 
 # ---------------------------------------------------------------------- 6×6 linear algebra
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def lu6(A, piv):
     """LU factorisation with partial pivoting of ``A (6, 6)`` in place; ``piv (6,)`` the row
     swaps. Returns False (and stops) at a zero or non-finite pivot."""
@@ -737,7 +792,7 @@ def lu6(A, piv):
     return True
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def lu6_solve(A, piv, b):
     """Solve ``A x = b`` in place on ``b (6,)`` from :func:`lu6`'s factors."""
     for k in range(6):
@@ -758,7 +813,7 @@ def lu6_solve(A, piv, b):
         b[i] = acc / A[i, i]
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def inverse6(J, A, piv, b, out):
     """``out = J⁻¹`` for ``J (6, 6)``; ``A``, ``piv``, ``b`` are work arrays. Returns False
     when the factorisation meets a zero pivot (``out`` is then undefined)."""
@@ -776,7 +831,7 @@ def inverse6(J, A, piv, b, out):
     return True
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def _inv3(m):
     """Inverse of a 3×3 row-major 9-tuple by its adjugate, and the determinant."""
     c00 = m[4] * m[8] - m[5] * m[7]
@@ -798,7 +853,7 @@ def _inv3(m):
     return inv, det
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def inverse_spherical(F, out):
     """``out = J⁻¹`` of the TCP Jacobian of an arm whose joints 4–6 meet at the wrist centre.
 
@@ -855,7 +910,7 @@ def inverse_spherical(F, out):
     return True
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def cond_svd(J, inv_length, A):
     """2-norm condition number of ``diag(1/L, 1/L, 1/L, 1, 1, 1) · J`` by one-sided Jacobi.
 
@@ -909,7 +964,7 @@ def cond_svd(J, inv_length, A):
     return smax / smin
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def cond_bracket(J, Jinv, inverted, inv_length, max_cond):
     """Whether ``cond(diag(1/L ×3, 1 ×3) · J) > max_cond``: 0 no, 1 yes, 2 undecided.
 
@@ -939,7 +994,7 @@ def cond_bracket(J, Jinv, inverted, inv_length, max_cond):
     return 2
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy", inline="always")
 def is_singular(J, Jinv, inverted, inv_length, max_cond, A):
     """True when ``cond(diag(1/L ×3, 1 ×3) · J) > max_cond``, the rule of
     ``stiffness.cartesian_stiffness`` (``inf`` and NaN count as singular); ``A (6, 6)`` work."""
@@ -949,9 +1004,14 @@ def is_singular(J, Jinv, inverted, inv_length, max_cond, A):
     return verdict == 1
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def eigmax_sym3(a00, a01, a02, a11, a12, a22):
-    """Largest eigenvalue of a symmetric 3×3 matrix (trigonometric closed form)."""
+    """Largest eigenvalue of a symmetric 3×3 matrix, to rounding of its norm.
+
+    The trigonometric closed form ``q + 2p cos(acos(r)/3)``; when the two largest eigenvalues
+    nearly coincide (``r`` near −1, where ``acos`` would amplify the rounding of ``r`` to
+    ~1e-8) cyclic Jacobi rotations instead.
+    """
     off = a01 * a01 + a02 * a02 + a12 * a12
     if off == 0.0:
         return max(a00, a11, a22)
@@ -966,15 +1026,53 @@ def eigmax_sym3(a00, a01, a02, a11, a12, a22):
         + a02 * (a01 * a12 - b11 * a02)
     )
     r = det / (2.0 * p * p * p)
+    if r < -1.0 + 1e-8:
+        return _eigmax_jacobi3(a00, a01, a02, a11, a12, a22)
     if r > 1.0:
         r = 1.0
-    elif r < -1.0:
-        r = -1.0
     return q + 2.0 * p * np.cos(np.arccos(r) / 3.0)
 
 
+@njit(cache=True, nogil=True, error_model="numpy")
+def _jacobi_tan(app, aqq, apq):
+    """Tangent of the Jacobi rotation that zeroes ``apq`` (the smaller angle)."""
+    theta = (aqq - app) / (2.0 * apq)
+    t = 1.0 / (abs(theta) + np.sqrt(theta * theta + 1.0))
+    return -t if theta < 0.0 else t
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def _eigmax_jacobi3(a, d, e, b, f, c):
+    """Largest eigenvalue of ``[[a, d, e], [d, b, f], [e, f, c]]`` by cyclic Jacobi sweeps."""
+    for _ in range(50):
+        if d * d + e * e + f * f <= 1e-36 * (a * a + b * b + c * c):
+            break
+        if d != 0.0:  # plane (0, 1)
+            t = _jacobi_tan(a, b, d)
+            cs = 1.0 / np.sqrt(1.0 + t * t)
+            sn = t * cs
+            a, b = a - t * d, b + t * d
+            e, f = cs * e - sn * f, sn * e + cs * f
+            d = 0.0
+        if e != 0.0:  # plane (0, 2)
+            t = _jacobi_tan(a, c, e)
+            cs = 1.0 / np.sqrt(1.0 + t * t)
+            sn = t * cs
+            a, c = a - t * e, c + t * e
+            d, f = cs * d - sn * f, sn * d + cs * f
+            e = 0.0
+        if f != 0.0:  # plane (1, 2)
+            t = _jacobi_tan(b, c, f)
+            cs = 1.0 / np.sqrt(1.0 + t * t)
+            sn = t * cs
+            b, c = b - t * f, c + t * f
+            d, e = cs * d - sn * e, sn * d + cs * e
+            f = 0.0
+    return max(a, b, c)
+
+
 # ---------------------------------------------------------------------- stiffness and indices
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def geometric_stiffness(J, F, load, out):
     """Chen & Kao's ``K_g = ∂(J(q)ᵀ F)/∂q`` of a tool load, ``out (6, 6)``, N·mm/rad.
 
@@ -1018,16 +1116,7 @@ def geometric_stiffness(J, F, load, out):
             out[i, k] = v
 
 
-@njit(cache=True, nogil=True)
-def tcp_wrench(F, load):
-    """The load's wrench at the TCP (frame ``F[7]``), base frame, as a 6-tuple."""
-    wz = load[0]
-    rx = F[7, 0, 0] * load[1] + F[7, 0, 1] * load[2] + F[7, 0, 2] * load[3]
-    ry = F[7, 1, 0] * load[1] + F[7, 1, 1] * load[2] + F[7, 1, 2] * load[3]
-    return (load[4], load[5], wz + load[6], ry * wz + load[7], -rx * wz + load[8], load[9])
-
-
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def paper_value(P, Jinv):
     """``E = Σ kᵢᵢ + 2 Σ_{i<j} |kᵢⱼ|`` of ``K = J⁻ᵀ Kq J⁻¹`` from ``Jinv (6, 6)``."""
     e = 0.0
@@ -1040,7 +1129,7 @@ def paper_value(P, Jinv):
     return e
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def compliance_value(kind, F, load, X):
     """DISPLACEMENT, MIN_STIFFNESS or DEFLECTION from the first three rows ``X[:3] (3, 6)`` of
     the compliance ``C`` (mm/N, 1/N); see :func:`pose_value`."""
@@ -1062,7 +1151,12 @@ def compliance_value(kind, F, load, X):
             X[2, 2],
         )
         return 1.0 / lam
-    w = tcp_wrench(F, load)  # DEFLECTION: |C[:3] · F|
+    # DEFLECTION: |C[:3] · F| for the load's wrench at the TCP (frame F[7]), base frame: the
+    # weight (0, 0, w_z) at r = R · cog plus the process force and moment (ToolLoad.wrench).
+    wz = load[0]
+    rx = F[7, 0, 0] * load[1] + F[7, 0, 1] * load[2] + F[7, 0, 2] * load[3]
+    ry = F[7, 1, 0] * load[1] + F[7, 1, 1] * load[2] + F[7, 1, 2] * load[3]
+    w = (load[4], load[5], wz + load[6], ry * wz + load[7], -rx * wz + load[8], load[9])
     d2 = 0.0
     for i in range(3):
         acc = 0.0
@@ -1072,7 +1166,7 @@ def compliance_value(kind, F, load, X):
     return np.sqrt(d2)
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def loaded_value(P, F, kind, load, J, Jinv, A, M, X, piv, b):
     """The index with the load's geometric stiffness: ``K = J⁻ᵀ (Kq − K_g) J⁻¹``,
     ``C = J (Kq − K_g)⁻¹ Jᵀ`` (``Jinv`` is used only by the paper index)."""
@@ -1114,7 +1208,7 @@ def loaded_value(P, F, kind, load, J, Jinv, A, M, X, piv, b):
     return compliance_value(kind, F, load, X)
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy", inline="always")
 def pose_value(
     P, F, spherical, kind, geometric, load, inv_length, max_cond, J, Jinv, A, M, X, piv, b
 ):
@@ -1155,7 +1249,7 @@ def pose_value(
     return compliance_value(kind, F, load, X), singular
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def finish_status(status, singular, kind):
     """The pose status raised to SINGULAR by the stiffness flag, and whether the value stands
     (NaN beyond SINGULAR, and for the paper index at SINGULAR)."""
@@ -1165,9 +1259,9 @@ def finish_status(status, singular, kind):
     return status, keep
 
 
-@njit(cache=True, parallel=True)
-def evaluate_batch(
-    P, T, mask, need, fast, kind, geometric, load, inv_length, max_cond, values, status
+@njit(cache=True, nogil=True, error_model="numpy")
+def evaluate_stripe(
+    P, T, mask, need, fast, kind, geometric, load, inv_length, max_cond, values, status, first, step
 ):
     """The fused pipeline on ``T (n, 4, 4)``: IK nearest home on ``mask``'s branches, frames,
     Jacobian, stiffness, index. Writes ``values (n,)`` and ``status (n,)``.
@@ -1175,36 +1269,282 @@ def evaluate_batch(
     With ``fast`` (a mask of one shoulder and one elbow, home within the limits)
     :func:`choose_any` replaces the selection: same status and value, and only the angles of
     joints with ``need (6,)`` (those whose range is under a full turn) are computed.
+
+    Only blocks ``first, first + step, …`` of :data:`BLOCK` poses (one stripe); ``(0, 1)``
+    runs the whole batch serially, :func:`evaluate_batch` the stripes in parallel.
     """
     n = T.shape[0]
     nblocks = (n + BLOCK - 1) // BLOCK
-    for t in prange(min(nblocks, STRIPES)):
-        qs = np.empty((8, 6))
-        st = np.empty(8, dtype=np.int64)
-        trig = np.empty((8, 12))
-        q = np.empty((1, 6))
-        home = np.empty((1, 6))
-        F = np.empty((8, 4, 4))
-        J = np.empty((6, 6))
-        Jinv = np.empty((6, 6))
-        A = np.empty((6, 6))
-        M = np.empty((6, 6))
-        X = np.empty((6, 6))
-        piv = np.empty(6, dtype=np.int64)
-        b = np.empty(6)
-        for j in range(6):
-            home[0, j] = P[P_HOME + j]
-        for blk in range(t, nblocks, STRIPES):
-            for i in range(blk * BLOCK, min(n, (blk + 1) * BLOCK)):
-                if fast:
-                    ik_solutions(P, T, i, mask, need, qs, st, trig)
+    P = P.copy()  # thread-local copies: see the module docstring
+    mask = mask.copy()
+    need = need.copy()
+    load = load.copy()
+    Tl = np.empty((1, 4, 4))
+    qs = np.empty((8, 6))
+    st = np.empty(8, dtype=np.int64)
+    trig = np.empty((8, 12))
+    q = np.empty((1, 6))
+    home = np.empty((1, 6))
+    F = np.empty((8, 4, 4))
+    J = np.empty((6, 6))
+    Jinv = np.empty((6, 6))
+    A = np.empty((6, 6))
+    M = np.empty((6, 6))
+    X = np.empty((6, 6))
+    piv = np.empty(6, dtype=np.int64)
+    b = np.empty(6)
+    for j in range(6):
+        home[0, j] = P[P_HOME + j]
+    for blk in range(first, nblocks, step):
+        for i in range(blk * BLOCK, min(n, (blk + 1) * BLOCK)):
+            for j in range(4):
+                for k in range(4):
+                    Tl[0, j, k] = T[i, j, k]
+            ik_solutions(P, Tl, 0, valid_pose(Tl, 0), mask, need, qs, st, trig)
+            if fast:
+                code, branch = choose_any(P, qs, st, mask, need)
+            else:
+                code, branch = choose(P, qs, st, mask, home, 0, q, 0)
+            value = np.nan
+            if code <= SINGULAR:
+                chain_frames(P, trig, branch, F)
+                v, singular = pose_value(
+                    P,
+                    F,
+                    True,
+                    kind,
+                    geometric,
+                    load,
+                    inv_length,
+                    max_cond,
+                    J,
+                    Jinv,
+                    A,
+                    M,
+                    X,
+                    piv,
+                    b,
+                )
+                code, keep = finish_status(code, singular, kind)
+                if keep:
+                    value = v
+            values[i] = value
+            status[i] = code
+
+
+@njit(cache=True, parallel=True, error_model="numpy")
+def evaluate_batch(
+    P, T, mask, need, fast, kind, geometric, load, inv_length, max_cond, values, status
+):
+    """:func:`evaluate_stripe` over the whole batch, its stripes in parallel."""
+    nblocks = (T.shape[0] + BLOCK - 1) // BLOCK
+    nstripes = min(nblocks, STRIPES)
+    for t in prange(nstripes):
+        evaluate_stripe(
+            P,
+            T,
+            mask,
+            need,
+            fast,
+            kind,
+            geometric,
+            load,
+            inv_length,
+            max_cond,
+            values,
+            status,
+            t,
+            nstripes,
+        )
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def evaluate_q_stripe(
+    P, q, ik_status, kind, geometric, load, inv_length, max_cond, values, status, first, step
+):
+    """The stiffness half of :func:`evaluate_batch` for solved joints ``q (n, 6)`` with their
+    IK status ``ik_status (n,)`` (robots without the closed form).
+
+    Only blocks ``first, first + step, …`` of :data:`BLOCK` poses (one stripe); ``(0, 1)``
+    runs the whole batch serially, :func:`evaluate_q_batch` the stripes in parallel.
+    """
+    n = q.shape[0]
+    nblocks = (n + BLOCK - 1) // BLOCK
+    P = P.copy()  # thread-local copies: see the module docstring
+    load = load.copy()
+    cs = np.empty((1, 12))
+    ql = np.empty((1, 6))
+    F = np.empty((8, 4, 4))
+    J = np.empty((6, 6))
+    Jinv = np.empty((6, 6))
+    A = np.empty((6, 6))
+    M = np.empty((6, 6))
+    X = np.empty((6, 6))
+    piv = np.empty(6, dtype=np.int64)
+    b = np.empty(6)
+    for blk in range(first, nblocks, step):
+        for i in range(blk * BLOCK, min(n, (blk + 1) * BLOCK)):
+            code = ik_status[i]
+            value = np.nan
+            if code <= SINGULAR:
+                for j in range(6):
+                    ql[0, j] = q[i, j]
+                joint_trig(P, ql, 0, cs)
+                chain_frames(P, cs, 0, F)
+                v, singular = pose_value(
+                    P,
+                    F,
+                    False,
+                    kind,
+                    geometric,
+                    load,
+                    inv_length,
+                    max_cond,
+                    J,
+                    Jinv,
+                    A,
+                    M,
+                    X,
+                    piv,
+                    b,
+                )
+                code, keep = finish_status(code, singular, kind)
+                if keep:
+                    value = v
+            values[i] = value
+            status[i] = code
+
+
+@njit(cache=True, parallel=True, error_model="numpy")
+def evaluate_q_batch(P, q, ik_status, kind, geometric, load, inv_length, max_cond, values, status):
+    """:func:`evaluate_q_stripe` over the whole batch, its stripes in parallel."""
+    nblocks = (q.shape[0] + BLOCK - 1) // BLOCK
+    nstripes = min(nblocks, STRIPES)
+    for t in prange(nstripes):
+        evaluate_q_stripe(
+            P,
+            q,
+            ik_status,
+            kind,
+            geometric,
+            load,
+            inv_length,
+            max_cond,
+            values,
+            status,
+            t,
+            nstripes,
+        )
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def placements_stripe(
+    P,
+    points,
+    positions,
+    cos_a,
+    sin_a,
+    rotation,
+    mask,
+    need,
+    fast,
+    kind,
+    geometric,
+    load,
+    inv_length,
+    max_cond,
+    aggregate,
+    larger_is_better,
+    start,
+    stop,
+    value,
+    worst,
+    status,
+    n_failed,
+    first_failed,
+    point_value,
+    point_status,
+    first,
+    step,
+):
+    """Placements ``g = p · A + a`` for ``g`` in ``[start, stop)``, every pose built here.
+
+    Placement ``(p, a)`` puts ``points (N, 3)`` (mm, path frame) at ``positions[p]`` turned by
+    the angle with cosine/sine ``cos_a[a]``/``sin_a[a]`` about the vertical, with the tool
+    rotation ``rotation (3, 3)``; IK runs along the path as ``ik.ik_path`` (first point
+    nearest home, then nearest the previous usable solution). Writes the flat outputs at
+    ``g``: ``value``/``worst`` (aggregate and worst point, NaN unless every point is OK),
+    ``status`` (worst), ``n_failed``, ``first_failed``, and, when ``point_value`` has ``N``
+    columns, the per-point values and statuses. ``need`` and ``fast`` as in
+    :func:`evaluate_batch`; with ``fast`` no point depends on the previous one (statuses do not
+    depend on the reference, values not on the wrist), so the path is not followed.
+
+    Only blocks ``first, first + step, …`` of :data:`BLOCK` poses (one stripe); ``(0, 1)``
+    runs the whole batch serially, :func:`placements_batch` the stripes in parallel.
+    """
+    n_pts = points.shape[0]
+    n_ang = cos_a.shape[0]
+    per_point = point_value.shape[1] == n_pts
+    count = stop - start
+    nblocks = (count + BLOCK - 1) // BLOCK
+    P = P.copy()  # thread-local copies: see the module docstring
+    mask = mask.copy()
+    need = need.copy()
+    load = load.copy()
+    qs = np.empty((8, 6))
+    st = np.empty(8, dtype=np.int64)
+    trig = np.empty((8, 12))
+    prev = np.empty((1, 6))
+    q = np.empty((1, 6))
+    T = np.zeros((1, 4, 4))
+    F = np.empty((8, 4, 4))
+    J = np.empty((6, 6))
+    Jinv = np.empty((6, 6))
+    A = np.empty((6, 6))
+    M = np.empty((6, 6))
+    X = np.empty((6, 6))
+    piv = np.empty(6, dtype=np.int64)
+    b = np.empty(6)
+    for r in range(3):
+        for c in range(3):
+            T[0, r, c] = rotation[r, c]
+    T[0, 3, 3] = 1.0
+    for blk in range(first, nblocks, step):
+        for g in range(start + blk * BLOCK, min(stop, start + (blk + 1) * BLOCK)):
+            p = g // n_ang
+            a = g - p * n_ang
+            ca = cos_a[a]
+            sa = sin_a[a]
+            for j in range(6):
+                prev[0, j] = P[P_HOME + j]
+            acc = 0.0
+            extreme = np.nan
+            worst_code = OK
+            failed = 0
+            first = -1
+            for n in range(n_pts):
+                x = points[n, 0]
+                y = points[n, 1]
+                z = points[n, 2]
+                T[0, 0, 3] = ca * x + -sa * y + 0.0 * z + positions[p, 0]
+                T[0, 1, 3] = sa * x + ca * y + 0.0 * z + positions[p, 1]
+                T[0, 2, 3] = 0.0 * x + 0.0 * y + z + positions[p, 2]
+                # The rotation is a checked rotation: the pose is valid when finite.
+                valid = (
+                    np.isfinite(T[0, 0, 3]) and np.isfinite(T[0, 1, 3]) and np.isfinite(T[0, 2, 3])
+                )
+                ik_solutions(P, T, 0, valid, mask, need, qs, st, trig)
+                if fast:  # statuses do not depend on the reference: no continuity
                     code, branch = choose_any(P, qs, st, mask, need)
                 else:
-                    code, branch = ik_pose(P, T, i, mask, need, home, 0, qs, st, trig, q, 0)
-                value = np.nan
+                    code, branch = choose(P, qs, st, mask, prev, 0, q, 0)
+                v = np.nan
                 if code <= SINGULAR:
+                    if not fast:
+                        for j in range(6):
+                            prev[0, j] = q[0, j]
                     chain_frames(P, trig, branch, F)
-                    v, singular = pose_value(
+                    pv, singular = pose_value(
                         P,
                         F,
                         True,
@@ -1223,59 +1563,41 @@ def evaluate_batch(
                     )
                     code, keep = finish_status(code, singular, kind)
                     if keep:
-                        value = v
-                values[i] = value
-                status[i] = code
+                        v = pv
+                if per_point:
+                    point_value[g, n] = v
+                    point_status[g, n] = code
+                if code != OK:
+                    failed += 1
+                    if first < 0:
+                        first = n
+                    if code > worst_code:
+                        worst_code = code
+                elif failed == 0:
+                    if aggregate == AGG_MIN:
+                        acc = v if n == 0 else min(acc, v)
+                    elif aggregate == AGG_MAX:
+                        acc = v if n == 0 else max(acc, v)
+                    else:
+                        acc += v
+                    if n == 0:
+                        extreme = v
+                    elif larger_is_better:
+                        extreme = min(extreme, v)
+                    else:
+                        extreme = max(extreme, v)
+            if failed == 0:
+                value[g] = acc / n_pts if aggregate == AGG_MEAN else acc
+                worst[g] = extreme
+            else:
+                value[g] = np.nan
+                worst[g] = np.nan
+            status[g] = worst_code
+            n_failed[g] = failed
+            first_failed[g] = first
 
 
-@njit(cache=True, parallel=True)
-def evaluate_q_batch(P, q, ik_status, kind, geometric, load, inv_length, max_cond, values, status):
-    """The stiffness half of :func:`evaluate_batch` for solved joints ``q (n, 6)`` with their
-    IK status ``ik_status (n,)`` (robots without the closed form)."""
-    n = q.shape[0]
-    nblocks = (n + BLOCK - 1) // BLOCK
-    for t in prange(min(nblocks, STRIPES)):
-        cs = np.empty((1, 12))
-        F = np.empty((8, 4, 4))
-        J = np.empty((6, 6))
-        Jinv = np.empty((6, 6))
-        A = np.empty((6, 6))
-        M = np.empty((6, 6))
-        X = np.empty((6, 6))
-        piv = np.empty(6, dtype=np.int64)
-        b = np.empty(6)
-        for blk in range(t, nblocks, STRIPES):
-            for i in range(blk * BLOCK, min(n, (blk + 1) * BLOCK)):
-                code = ik_status[i]
-                value = np.nan
-                if code <= SINGULAR:
-                    joint_trig(P, q, i, cs)
-                    chain_frames(P, cs, 0, F)
-                    v, singular = pose_value(
-                        P,
-                        F,
-                        False,
-                        kind,
-                        geometric,
-                        load,
-                        inv_length,
-                        max_cond,
-                        J,
-                        Jinv,
-                        A,
-                        M,
-                        X,
-                        piv,
-                        b,
-                    )
-                    code, keep = finish_status(code, singular, kind)
-                    if keep:
-                        value = v
-                values[i] = value
-                status[i] = code
-
-
-@njit(cache=True, parallel=True)
+@njit(cache=True, parallel=True, error_model="numpy")
 def placements_batch(
     P,
     points,
@@ -1303,121 +1625,36 @@ def placements_batch(
     point_value,
     point_status,
 ):
-    """Placements ``g = p · A + a`` for ``g`` in ``[start, stop)``, every pose built here.
-
-    Placement ``(p, a)`` puts ``points (N, 3)`` (mm, path frame) at ``positions[p]`` turned by
-    the angle with cosine/sine ``cos_a[a]``/``sin_a[a]`` about the vertical, with the tool
-    rotation ``rotation (3, 3)``; IK runs along the path as ``ik.ik_path`` (first point
-    nearest home, then nearest the previous usable solution). Writes the flat outputs at
-    ``g``: ``value``/``worst`` (aggregate and worst point, NaN unless every point is OK),
-    ``status`` (worst), ``n_failed``, ``first_failed``, and, when ``point_value`` has ``N``
-    columns, the per-point values and statuses. ``need`` and ``fast`` as in
-    :func:`evaluate_batch`; with ``fast`` no point depends on the previous one (statuses do not
-    depend on the reference, values not on the wrist), so the path is not followed.
-    """
-    n_pts = points.shape[0]
-    n_ang = cos_a.shape[0]
-    per_point = point_value.shape[1] == n_pts
-    count = stop - start
-    nblocks = (count + BLOCK - 1) // BLOCK
-    for t in prange(min(nblocks, STRIPES)):
-        qs = np.empty((8, 6))
-        st = np.empty(8, dtype=np.int64)
-        trig = np.empty((8, 12))
-        prev = np.empty((1, 6))
-        q = np.empty((1, 6))
-        T = np.zeros((1, 4, 4))
-        F = np.empty((8, 4, 4))
-        J = np.empty((6, 6))
-        Jinv = np.empty((6, 6))
-        A = np.empty((6, 6))
-        M = np.empty((6, 6))
-        X = np.empty((6, 6))
-        piv = np.empty(6, dtype=np.int64)
-        b = np.empty(6)
-        for r in range(3):
-            for c in range(3):
-                T[0, r, c] = rotation[r, c]
-        T[0, 3, 3] = 1.0
-        for blk in range(t, nblocks, STRIPES):
-            for g in range(start + blk * BLOCK, min(stop, start + (blk + 1) * BLOCK)):
-                p = g // n_ang
-                a = g - p * n_ang
-                ca = cos_a[a]
-                sa = sin_a[a]
-                for j in range(6):
-                    prev[0, j] = P[P_HOME + j]
-                acc = 0.0
-                extreme = np.nan
-                worst_code = OK
-                failed = 0
-                first = -1
-                for n in range(n_pts):
-                    x = points[n, 0]
-                    y = points[n, 1]
-                    z = points[n, 2]
-                    T[0, 0, 3] = ca * x + -sa * y + 0.0 * z + positions[p, 0]
-                    T[0, 1, 3] = sa * x + ca * y + 0.0 * z + positions[p, 1]
-                    T[0, 2, 3] = 0.0 * x + 0.0 * y + z + positions[p, 2]
-                    if fast:  # statuses do not depend on the reference: no continuity
-                        ik_solutions(P, T, 0, mask, need, qs, st, trig)
-                        code, branch = choose_any(P, qs, st, mask, need)
-                    else:
-                        code, branch = ik_pose(P, T, 0, mask, need, prev, 0, qs, st, trig, q, 0)
-                    v = np.nan
-                    if code <= SINGULAR:
-                        if not fast:
-                            for j in range(6):
-                                prev[0, j] = q[0, j]
-                        chain_frames(P, trig, branch, F)
-                        pv, singular = pose_value(
-                            P,
-                            F,
-                            True,
-                            kind,
-                            geometric,
-                            load,
-                            inv_length,
-                            max_cond,
-                            J,
-                            Jinv,
-                            A,
-                            M,
-                            X,
-                            piv,
-                            b,
-                        )
-                        code, keep = finish_status(code, singular, kind)
-                        if keep:
-                            v = pv
-                    if per_point:
-                        point_value[g, n] = v
-                        point_status[g, n] = code
-                    if code != OK:
-                        failed += 1
-                        if first < 0:
-                            first = n
-                        if code > worst_code:
-                            worst_code = code
-                    elif failed == 0:
-                        if aggregate == AGG_MIN:
-                            acc = v if n == 0 else min(acc, v)
-                        elif aggregate == AGG_MAX:
-                            acc = v if n == 0 else max(acc, v)
-                        else:
-                            acc += v
-                        if n == 0:
-                            extreme = v
-                        elif larger_is_better:
-                            extreme = min(extreme, v)
-                        else:
-                            extreme = max(extreme, v)
-                if failed == 0:
-                    value[g] = acc / n_pts if aggregate == AGG_MEAN else acc
-                    worst[g] = extreme
-                else:
-                    value[g] = np.nan
-                    worst[g] = np.nan
-                status[g] = worst_code
-                n_failed[g] = failed
-                first_failed[g] = first
+    """:func:`placements_stripe` over the whole batch, its stripes in parallel."""
+    nblocks = (stop - start + BLOCK - 1) // BLOCK
+    nstripes = min(nblocks, STRIPES)
+    for t in prange(nstripes):
+        placements_stripe(
+            P,
+            points,
+            positions,
+            cos_a,
+            sin_a,
+            rotation,
+            mask,
+            need,
+            fast,
+            kind,
+            geometric,
+            load,
+            inv_length,
+            max_cond,
+            aggregate,
+            larger_is_better,
+            start,
+            stop,
+            value,
+            worst,
+            status,
+            n_failed,
+            first_failed,
+            point_value,
+            point_status,
+            t,
+            nstripes,
+        )

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 import tomllib
+import unicodedata
 from collections.abc import Iterable, Mapping
 from pathlib import Path
 from typing import Any
@@ -12,28 +13,69 @@ from stiffmap.errors import InputError
 
 __all__ = [
     "Fields",
+    "display_name",
     "load_toml",
 ]
+
+
+def display_name(path: str | Path) -> str:
+    """A file name for messages: as it is, or escaped if it holds control characters or line
+    breaks (a message stays one line whatever the name)."""
+    text = str(path)
+    if any(unicodedata.category(c) in ("Cc", "Zl", "Zp") for c in text):
+        return repr(text)[1:-1]
+    return text
 
 
 def load_toml(path: str | Path, what: str) -> dict[str, Any]:
     """Read a TOML file; a missing, binary or malformed file raises InputError."""
     path = Path(path)
+    name = display_name(path)
     if not path.exists():
-        raise InputError(path, None, f"no such {what} file")
+        raise InputError(name, None, f"no such {what} file")
     if path.is_dir():
-        raise InputError(path, None, f"is a directory, expected a {what} file")
-    raw = path.read_bytes()
-    if b"\x00" in raw:
-        raise InputError(path, None, f"binary data (NUL bytes), expected a TOML {what} file")
+        raise InputError(name, None, f"is a directory, expected a {what} file")
     try:
-        text = raw.decode("utf-8")
+        raw = path.read_bytes()
+    except OSError as exc:
+        raise InputError(
+            name, None, f"cannot read the {what} file: {exc.strerror or exc}"
+        ) from None
+    for bom, encoding in _UTF16_32_BOMS:
+        if raw.startswith(bom):
+            raise InputError(name, None, f"{encoding} text (byte-order mark), expected UTF-8 TOML")
+    if b"\x00" in raw:
+        raise InputError(name, None, f"binary data (NUL bytes), expected a TOML {what} file")
+    try:
+        text = raw.decode("utf-8-sig")  # a UTF-8 byte-order mark is read past
     except UnicodeDecodeError as exc:
-        raise InputError(path, None, f"not UTF-8 text (byte {exc.start}), expected TOML") from None
+        raise InputError(name, None, f"not UTF-8 text (byte {exc.start}), expected TOML") from None
     try:
         return tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
-        raise InputError(path, None, f"not valid TOML: {exc}") from None
+        raise InputError(name, None, f"not valid TOML: {exc}") from None
+    except RecursionError:
+        raise InputError(name, None, "not valid TOML: arrays or tables nested too deeply") from None
+    except ValueError as exc:  # Python refuses integers of more than 4300 digits
+        why = "an integer of more than 4300 digits" if "digits" in str(exc) else str(exc)
+        raise InputError(name, None, f"not valid TOML: {_one_line(why)}") from None
+
+
+_UTF16_32_BOMS = (
+    (b"\xff\xfe\x00\x00", "UTF-32"),
+    (b"\x00\x00\xfe\xff", "UTF-32"),
+    (b"\xff\xfe", "UTF-16"),
+    (b"\xfe\xff", "UTF-16"),
+)
+_MAX_SHOWN = 60
+"""Longest text of a value shown in a message."""
+
+
+def _one_line(text: str) -> str:
+    """``text`` with control characters (line breaks among them) made visible, and shortened."""
+    if not text.isprintable():
+        text = repr(text)[1:-1]
+    return text if len(text) <= _MAX_SHOWN else text[: _MAX_SHOWN - 3] + "..."
 
 
 class Fields:
@@ -58,6 +100,8 @@ class Fields:
 
     def key(self, name: str) -> str:
         """The dotted path of ``name`` inside the file."""
+        if not name.isprintable() or not name:  # a quoted key: show it quoted, on one line
+            name = '"' + _one_line(name).replace('"', '\\"') + '"'
         return f"{self.prefix}.{name}" if self.prefix else name
 
     def error(self, name: str, problem: str) -> InputError:
@@ -116,7 +160,9 @@ class Fields:
         if choices is not None:
             choices = list(choices)
             if value not in choices:
-                raise self.error(name, f"expected one of {', '.join(choices)}, got {value!r}")
+                raise self.error(
+                    name, f"expected one of {', '.join(choices)}, got {_quoted(value)}"
+                )
         return value
 
     def boolean(self, name: str, default: bool | None = None, *, required: bool = False) -> bool:
@@ -164,7 +210,10 @@ def _check_number(
 ) -> float:
     if isinstance(value, bool) or not isinstance(value, int | float):
         raise fields.error(name, f"expected a number, got {_kind(value)}")
-    value = float(value)
+    try:
+        value = float(value)
+    except OverflowError:  # an integer beyond the float range
+        raise fields.error(name, "expected a finite number, got an integer beyond 1e308") from None
     if not math.isfinite(value):
         raise fields.error(name, f"expected a finite number, got {value}")
     if positive and value <= 0:
@@ -174,13 +223,18 @@ def _check_number(
     return value
 
 
+def _quoted(text: str) -> str:
+    """``repr(text)``, shortened."""
+    return repr(text) if len(text) <= _MAX_SHOWN else repr(text[:_MAX_SHOWN]) + "..."
+
+
 def _kind(value: Any) -> str:
     if isinstance(value, bool):
         return f"a boolean ({str(value).lower()})"
     if isinstance(value, str):
-        return f"a string ({value!r})"
+        return f"a string ({_quoted(value)})"
     if isinstance(value, int | float):
-        return f"a number ({value})"
+        return f"a number ({_one_line(str(value))})"
     if isinstance(value, list):
         return "a list"
     if isinstance(value, Mapping):

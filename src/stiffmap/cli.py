@@ -40,6 +40,16 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--print-default", action="store_true", help="print the built-in study file and exit"
     )
+    where = p.add_mutually_exclusive_group()
+    where.add_argument(
+        "--scheduler",
+        metavar="ADDRESS",
+        help="run on a Dask cluster, e.g. tcp://host:8786 (overrides the study file's "
+        "evaluation.scheduler); needs stiffmap[dask]",
+    )
+    where.add_argument(
+        "--workers", type=int, metavar="N", help="run on a local Dask cluster of N workers"
+    )
     p.set_defaults(run=_cmd_study)
 
     p = sub.add_parser(
@@ -80,7 +90,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"stiffmap: error: {exc}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
-        print("stiffmap: interrupted; no output file was left half-written", file=sys.stderr)
+        print("stiffmap: interrupted (no output file is half-written)", file=sys.stderr)
         return 130
 
 
@@ -93,20 +103,39 @@ def _load(file: Path | None):
 def _cmd_study(args: argparse.Namespace) -> int:
     from tqdm import tqdm
 
-    from stiffmap.report import prepare_folder
+    from stiffmap.report import output_folder, write_outputs
     from stiffmap.study import default_study_text, run_study
 
     if args.print_default:
         sys.stdout.write(default_study_text())
         return 0
     study = _load(args.file)
-    prepare_folder(args.out, force=args.force)  # refuse before spending time evaluating
     total = sum(len(c.positions) * len(c.angles_deg) * c.path.n_turning for c in study.cases)
-    with tqdm(total=total, unit="pose", unit_scale=True, desc="evaluating", disable=None) as bar:
-        result = run_study(study, progress=bar.update)
-    written = result.save(args.out, force=True)
+    written: list[Path] = []
+    # The folder is checked and locked before any time is spent evaluating.
+    with output_folder(args.out, force=args.force) as out:
+        bar = tqdm(total=total, unit="pose", unit_scale=True, desc="evaluating", disable=None)
+        scheduler = args.scheduler or (None if args.workers else study.scheduler)
+        try:
+            with bar:
+                if scheduler or args.workers:
+                    from stiffmap.distributed import connect
+
+                    with connect(scheduler, args.workers) as client:
+                        result = run_study(study, progress=bar.update, client=client)
+                else:
+                    result = run_study(study, progress=bar.update)
+            write_outputs(result, out, on_written=written.append)
+        except KeyboardInterrupt:
+            done = (
+                f"after {bar.n:,} of {total:,} pose evaluations; nothing was written"
+                if not written
+                else f"while writing: {', '.join(p.name for p in written)} written, the rest not"
+            )
+            print(f"stiffmap: interrupted {done} (no file is half-written)", file=sys.stderr)
+            return 130
     _print_summary(result)
-    print(f"wrote {len(written)} files to {args.out}/ (open {args.out / 'report.html'})")
+    print(f"wrote {len(written)} files to {out}/ (open {out / 'report.html'})")
     return 0
 
 

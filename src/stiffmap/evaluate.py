@@ -36,6 +36,7 @@ Values are NaN where the status is worse than SINGULAR; at SINGULAR the paper in
 from __future__ import annotations
 
 import weakref
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
@@ -88,6 +89,10 @@ CHUNK_POSES = 1 << 16
 CHUNK_PLACEMENTS = 1 << 14
 """Placements per kernel call of :func:`evaluate_placements` (each runs the whole path)."""
 
+PARALLEL_MIN = 2048
+"""Below this many pose evaluations per call a kernel runs on the calling thread: starting the
+worker threads costs more than it saves (and much more on a busy machine)."""
+
 _PACKED: weakref.WeakKeyDictionary[Robot, NDArray[np.float64]] = weakref.WeakKeyDictionary()
 
 
@@ -114,8 +119,26 @@ def _as_poses(T: ArrayLike) -> NDArray[np.float64]:
     return T
 
 
+def _kernel_array(a: NDArray[np.float64]) -> NDArray[np.float64]:
+    """``a`` as a C-contiguous, writable float64 array (a copy only when needed), so that every
+    call meets the kernels' one compiled signature."""
+    if a.flags.c_contiguous and a.flags.writeable and a.dtype == np.float64:
+        return a
+    return np.array(a, dtype=np.float64, order="C")
+
+
 def _chunks(n: int, size: int) -> range:
     return range(0, n, size)
+
+
+def _launch(
+    stripe: Callable[..., None], batch: Callable[..., None], work: int, *args: object
+) -> None:
+    """Run a kernel serially (its one stripe ``(0, 1)``) or its parallel driver."""
+    if work < PARALLEL_MIN:
+        stripe(*args, 0, 1)
+    else:
+        batch(*args)
 
 
 # ---------------------------------------------------------------------- kinematics
@@ -143,7 +166,8 @@ def fk_compiled(robot: Robot, q: ArrayLike, frames: bool = False) -> NDArray[np.
     out = np.empty((flat.shape[0], n_frames, 4, 4))
     P = _packed(robot)
     for lo in _chunks(flat.shape[0], CHUNK_POSES):
-        kern.fk_batch(P, np.ascontiguousarray(flat[lo : lo + CHUNK_POSES]), out[lo:])
+        q_c = _kernel_array(flat[lo : lo + CHUNK_POSES])
+        _launch(kern.fk_stripe, kern.fk_batch, len(q_c), P, q_c, out[lo:])
     return out.reshape(*batch, 8, 4, 4) if frames else out.reshape(*batch, 4, 4)
 
 
@@ -169,7 +193,8 @@ def jacobian_compiled(robot: Robot, q: ArrayLike) -> NDArray[np.float64]:
     out = np.empty((flat.shape[0], 6, 6))
     P = _packed(robot)
     for lo in _chunks(flat.shape[0], CHUNK_POSES):
-        kern.jacobian_batch(P, np.ascontiguousarray(flat[lo : lo + CHUNK_POSES]), out[lo:])
+        q_c = _kernel_array(flat[lo : lo + CHUNK_POSES])
+        _launch(kern.jacobian_stripe, kern.jacobian_batch, len(q_c), P, q_c, out[lo:])
     return out.reshape(*q.shape[:-1], 6, 6)
 
 
@@ -213,7 +238,7 @@ def ik_compiled(
     flat = T.reshape(-1, 4, 4)
     n = flat.shape[0]
     if q_prev is None:
-        ref = robot.home[None, :]
+        ref = robot.home.reshape(1, 6).copy()
         shared = True
     else:
         r = np.asarray(q_prev, dtype=float)
@@ -226,10 +251,10 @@ def ik_compiled(
     P = _packed(robot)
     for lo in _chunks(n, CHUNK_POSES):
         hi = min(n, lo + CHUNK_POSES)
-        ref_c = ref if shared else np.ascontiguousarray(ref[lo:hi])
-        kern.ik_batch(
-            P, np.ascontiguousarray(flat[lo:hi]), mask, ref_c, q[lo:hi], status[lo:hi], br[lo:hi]
-        )
+        ref_c = ref if shared else _kernel_array(ref[lo:hi])
+        T_c = _kernel_array(flat[lo:hi])
+        _launch(kern.ik_stripe, kern.ik_batch, hi - lo,
+                P, T_c, mask, ref_c, q[lo:hi], status[lo:hi], br[lo:hi])  # fmt: skip
     return IKResult(q=q.reshape(*batch, 6), status=status.reshape(batch), branch=br.reshape(batch))
 
 
@@ -318,9 +343,12 @@ def evaluate_poses(
         mask, need, fast = _selection(robot, branch)
         for lo in _chunks(n, CHUNK_POSES):
             hi = min(n, lo + CHUNK_POSES)
-            kern.evaluate_batch(
+            _launch(
+                kern.evaluate_stripe,
+                kern.evaluate_batch,
+                hi - lo,
                 P,
-                np.ascontiguousarray(flat[lo:hi]),
+                _kernel_array(flat[lo:hi]),
                 mask,
                 need,
                 fast,
@@ -336,9 +364,12 @@ def evaluate_poses(
         for lo in _chunks(n, CHUNK_POSES):
             hi = min(n, lo + CHUNK_POSES)
             res = ik(robot, flat[lo:hi], branch=branch)
-            kern.evaluate_q_batch(
+            _launch(
+                kern.evaluate_q_stripe,
+                kern.evaluate_q_batch,
+                hi - lo,
                 P,
-                np.ascontiguousarray(res.q),
+                _kernel_array(res.q),
                 res.status,
                 kind,
                 geometric,
@@ -588,13 +619,17 @@ def evaluate_placements(
     mask, need, fast = _selection(robot, branch)
     cos_a, sin_a = np.cos(ang), np.sin(ang)
     for lo in _chunks(pairs, CHUNK_PLACEMENTS):
-        kern.placements_batch(
+        hi = min(pairs, lo + CHUNK_PLACEMENTS)
+        _launch(
+            kern.placements_stripe,
+            kern.placements_batch,
+            (hi - lo) * n_pts,
             P,
-            np.ascontiguousarray(pts),
-            np.ascontiguousarray(pos),
+            _kernel_array(pts),
+            _kernel_array(pos),
             cos_a,
             sin_a,
-            np.ascontiguousarray(rot),
+            _kernel_array(rot),
             mask,
             need,
             fast,
@@ -606,7 +641,7 @@ def evaluate_placements(
             _AGGREGATES[aggregate],
             larger,
             lo,
-            min(pairs, lo + CHUNK_PLACEMENTS),
+            hi,
             value,
             worst,
             status,

@@ -236,12 +236,12 @@ def _principal_solutions(robot: Robot, T: NDArray) -> tuple[NDArray, NDArray]:
     bet = np.arctan2(sb, M[..., 2, 2])
     wrist_sing = sb < WRIST_TOL
     th4 = np.where(wrist_sing, 0.0, np.arctan2(M[..., 1, 2], M[..., 0, 2]))
-    th6_sing = np.where(
-        M[..., 2, 2] > 0,
-        np.arctan2(M[..., 1, 0], M[..., 0, 0]),
-        np.arctan2(M[..., 1, 0], -M[..., 0, 0]),
-    )
-    th6 = np.where(wrist_sing, th6_sing, np.arctan2(M[..., 2, 1], -M[..., 2, 0]))
+    # θ6 from N = Ry(−β) Rz(−θ4) M = Rz(θ6), so that θ4, β, θ6 reproduce M to rounding even
+    # near the singularity, where θ4 alone is ill-conditioned.
+    c4, s4, cb = np.cos(th4), np.sin(th4), np.cos(bet)
+    n00 = cb * (c4 * M[..., 0, 0] + s4 * M[..., 1, 0]) - sb * M[..., 2, 0]
+    n10 = -s4 * M[..., 0, 0] + c4 * M[..., 1, 0]
+    th6 = np.arctan2(n10, n00)
     sol_a = (th4, g.sigma5 * bet, th6)
     sol_b = (th4 + np.pi, -g.sigma5 * bet, th6 + np.pi)
     noflip, flip = (sol_a, sol_b) if g.sigma5 > 0 else (sol_b, sol_a)

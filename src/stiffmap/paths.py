@@ -17,10 +17,17 @@ import numpy as np
 
 from stiffmap.errors import InputError
 
-__all__ = ["DEFAULT_THRESHOLD_DEG", "Toolpath", "turning_points", "zigzag"]
+__all__ = ["DEFAULT_THRESHOLD_DEG", "MAX_COORDINATE_MM", "Toolpath", "turning_points", "zigzag"]
 
 DEFAULT_THRESHOLD_DEG = 30.0
 """Default turning threshold (degrees): a larger change of feed direction makes a turning point."""
+
+MAX_COORDINATE_MM = 1e9
+"""Largest magnitude of a path coordinate (1000 km): beyond it differences and squares of
+coordinates lose their meaning or overflow, and no robot reaches there."""
+
+_MAX_ZIGZAG_POINTS = 10_000_000
+"""Most points :func:`zigzag` makes (the paper's large path has 5,800)."""
 
 _DUPLICATE_TOL = 1e-9
 """Two consecutive points closer than this (mm) count as one vertex when taking directions."""
@@ -145,6 +152,8 @@ class Toolpath:
             raise InputError(source, "points", f"expected shape (N, 3), got {pts.shape}")
         if not np.all(np.isfinite(pts)):
             raise InputError(source, "points", "expected finite coordinates, got NaN or inf")
+        if np.any(np.abs(pts) > MAX_COORDINATE_MM):
+            raise InputError(source, "points", "expected coordinates within ±1e9 mm")
         starts = np.zeros(1, np.int64) if run_starts is None else np.array(run_starts, np.int64)
         if (
             starts.ndim != 1
@@ -341,9 +350,22 @@ def zigzag(
     overlap = _check_number("overlap", overlap, source, unit="fraction", positive=False)
     if not 0.0 <= overlap < 1.0:
         raise InputError(source, "overlap", f"expected a fraction in [0, 1), got {overlap!r}")
+    for name, value in (("length", length), ("width", width), ("height", height)):
+        if value > MAX_COORDINATE_MM:
+            raise InputError(source, name, f"expected at most 1e9 mm, got {value:g} mm")
     spacing = track_width * (1.0 - overlap)
-    n_pass = math.floor(width / spacing + _PASS_TOL) + 1
-    n_layer = math.floor(height / layer + 0.5)
+    passes = width / spacing + _PASS_TOL if spacing > 0.0 else math.inf
+    layers = height / layer + 0.5
+    size = 2.0 * (passes + 1.0) * layers  # at least the number of points
+    if not size <= _MAX_ZIGZAG_POINTS:
+        raise InputError(
+            source,
+            "track_width",
+            f"expected a zigzag of at most {_MAX_ZIGZAG_POINTS} points, got about {size:.3g} "
+            "(2 x passes x layers, from width, track_width, overlap, height and layer)",
+        )
+    n_pass = math.floor(passes) + 1
+    n_layer = math.floor(layers)
     if n_layer < 1:
         raise InputError(
             source, "height", f"expected at least half a layer ({layer / 2} mm), got {height} mm"

@@ -22,6 +22,8 @@ TOOL_DOWN = np.diag([1.0, -1.0, -1.0])
 TOOL_DOWN.setflags(write=False)
 
 _WHOLE_TOL = 1e-9
+_MAX_CUBES = 10_000_000
+"""Most cubes a workspace grid may have (the paper's has 45)."""
 """Relative slack when checking that a range is a whole number of cubes."""
 
 
@@ -180,6 +182,10 @@ def _cube_centres(span: tuple[float, float], cube: float, name: str, source: str
     if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
         raise InputError(source, name, f"expected finite low < high (mm), got {span!r}")
     count = (hi - lo) / cube
+    if not count <= _MAX_CUBES:  # also an overflow to infinity
+        raise InputError(
+            source, name, f"expected at most {_MAX_CUBES} cubes of {cube:g} mm, got {count:.3g}"
+        )
     whole = round(count)
     if whole < 1 or abs(count - whole) > _WHOLE_TOL * max(1.0, count):
         raise InputError(
@@ -229,5 +235,11 @@ def workspace_grid(
         _cube_centres(span, float(cube), name, source)
         for span, name in ((x_range, "x_range"), (y_range, "y_range"), (z_range, "z_range"))
     )
+    if len(xs) * len(ys) * len(zs) > _MAX_CUBES:
+        raise InputError(
+            source,
+            "cube",
+            f"expected at most {_MAX_CUBES} cubes, got {len(xs)} x {len(ys)} x {len(zs)}",
+        )
     z, y, x = np.meshgrid(zs, ys, xs, indexing="ij")
     return np.stack([x.ravel(), y.ravel(), z.ravel()], axis=1)

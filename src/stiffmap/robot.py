@@ -16,6 +16,7 @@ Conventions
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
@@ -24,7 +25,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 import tomli_w
 
-from stiffmap._validate import Fields, load_toml
+from stiffmap._validate import Fields, display_name, load_toml
 from stiffmap.errors import InputError
 
 if TYPE_CHECKING:
@@ -162,7 +163,7 @@ class Robot:
     def from_file(cls, path: str | Path) -> Robot:
         """Read a robot file (TOML). Every unit is named in its ``[units]`` table."""
         data = load_toml(path, "robot")
-        top = Fields(data, path)
+        top = Fields(data, display_name(path))
         top.reject_unknown(_TOP_KEYS)
         units = top.subtable("units", required=True)
         assert units is not None
@@ -179,19 +180,30 @@ class Robot:
         cols: dict[str, list[float]] = {k: [] for k in _JOINT_KEYS}
         for j in joints:
             j.reject_unknown(_JOINT_KEYS)
-            cols["d"].append(j.number("d", required=True) * length)
-            cols["a"].append(j.number("a", required=True) * length)
+            cols["d"].append(_scaled(j, "d", j.number("d", required=True), length))
+            cols["a"].append(_scaled(j, "a", j.number("a", required=True), length))
             cols["alpha"].append(j.number("alpha", required=True) * angle)
             cols["theta_offset"].append(j.number("theta_offset", 0.0) * angle)
-            cols["stiffness"].append(j.number("stiffness", required=True, positive=True) * stiff)
+            k = j.number("stiffness", required=True, positive=True)
+            cols["stiffness"].append(_scaled(j, "stiffness", k, stiff))
             sign = j.number("sign", 1.0)
             if sign not in (1.0, -1.0):
                 raise j.error("sign", f"expected 1 or -1, got {sign:g}")
             cols["sign"].append(sign)
-            cols["offset"].append(j.number("offset", 0.0) * angle)
+            offset = j.number("offset", 0.0) * angle
+            cols["offset"].append(offset)
             lower, upper = j.number("lower", required=True), j.number("upper", required=True)
             if lower >= upper:
                 raise j.error("upper", f"expected a value above lower ({lower:g}), got {upper:g}")
+            # Controller values -> DH joint variables q = sign * (controller - offset): the
+            # range must stay finite and non-empty once the offset is taken off.
+            q_lower, q_upper = lower * angle - offset, upper * angle - offset
+            if not (math.isfinite(q_lower) and math.isfinite(q_upper) and q_lower < q_upper):
+                raise j.error(
+                    "offset",
+                    f"expected an offset that leaves a finite, non-empty range [lower, upper], "
+                    f"got {offset / angle:g}",
+                )
             cols["lower"].append(lower * angle)
             cols["upper"].append(upper * angle)
             home = j.number("home", 0.0) * angle
@@ -210,7 +222,12 @@ class Robot:
         tool_tbl = top.subtable("tool", required=True)
         assert tool_tbl is not None
         tool_tbl.reject_unknown({"xyz", "zyx"})
-        xyz = np.array(tool_tbl.numbers("xyz", required=True, length=3)) * length
+        xyz = np.array(
+            [
+                _scaled(tool_tbl, f"xyz[{i}]", v, length)
+                for i, v in enumerate(tool_tbl.numbers("xyz", required=True, length=3))
+            ]
+        )
         zyx = np.array(tool_tbl.numbers("zyx", [0.0, 0.0, 0.0], length=3)) * angle
         tool = np.eye(4)
         tool[:3, :3] = rotation_zyx(zyx)
@@ -308,13 +325,19 @@ class Robot:
 
     # ------------------------------------------------------------------ algorithms
     def fk(self, q: ArrayLike, *, frames: bool = False) -> NDArray[np.float64]:
-        """TCP pose ``(..., 4, 4)``; see :func:`stiffmap.kinematics.fk`."""
-        from stiffmap.kinematics import fk
+        """TCP pose ``(..., 4, 4)`` of ``q (..., 6)`` (compiled; the NumPy reference is
+        :func:`stiffmap.kinematics.fk`, which documents the shapes)."""
+        from stiffmap.evaluate import fk_compiled
 
-        return fk(self, q, frames=frames)
+        return fk_compiled(self, q, frames=frames)
 
     def jacobian(self, q: ArrayLike, frame: str = "base") -> NDArray[np.float64]:
-        """Geometric Jacobian ``(..., 6, 6)``; see :func:`stiffmap.kinematics.jacobian`."""
+        """Geometric Jacobian ``(..., 6, 6)``; see :func:`stiffmap.kinematics.jacobian`. The
+        base-frame one is compiled, the tool-frame one (Paul's method) is NumPy."""
+        if frame == "base":
+            from stiffmap.evaluate import jacobian_compiled
+
+            return jacobian_compiled(self, q)
         from stiffmap.kinematics import jacobian
 
         return jacobian(self, q, frame=frame)
@@ -325,13 +348,22 @@ class Robot:
         branch: str | None = None,
         q_prev: ArrayLike | None = None,
     ) -> IKResult:
-        """Inverse kinematics of TCP poses ``(..., 4, 4)``; see :func:`stiffmap.ik.ik`."""
-        from stiffmap.ik import ik
+        """Inverse kinematics of TCP poses ``(..., 4, 4)`` (compiled closed form; the NumPy
+        reference is :func:`stiffmap.ik.ik`, which documents branches and statuses)."""
+        from stiffmap.evaluate import ik_compiled
 
-        return ik(self, T, branch=branch, q_prev=q_prev)
+        return ik_compiled(self, T, branch=branch, q_prev=q_prev)
 
     def __repr__(self) -> str:
         return f"Robot({self.name!r})"
+
+
+def _scaled(fields: Fields, name: str, value: float, factor: float) -> float:
+    """``value * factor`` (a unit conversion), failing where it overflows to infinity."""
+    out = value * factor
+    if not math.isfinite(out):
+        raise fields.error(name, f"expected a finite number once converted, got {value:g}")
+    return out
 
 
 def presets() -> list[str]:

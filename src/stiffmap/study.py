@@ -104,6 +104,7 @@ class Study:
     cases: tuple[Case, ...]
     source: str = "<built-in>"
     text: str = ""
+    scheduler: str | None = None
 
     @property
     def info(self) -> IndexInfo:
@@ -124,7 +125,8 @@ def load_study(path: str | Path) -> Study:
     """Read and validate a study file; every error names the file, the key and the expectation."""
     path = Path(path)
     load_toml(path, "study")  # existence, encoding and syntax errors, with the file's name
-    return parse_study(path.read_text(encoding="utf-8"), source=str(path), base=path.parent)
+    text = path.read_text(encoding="utf-8-sig")  # a byte-order mark is not part of the TOML
+    return parse_study(text, source=str(path), base=path.parent)
 
 
 def parse_study(text: str, *, source: str, base: Path | None) -> Study:
@@ -151,18 +153,26 @@ def parse_study(text: str, *, source: str, base: Path | None) -> Study:
             raise robot_tbl.error("preset", f"unknown preset {name!r}") from None
     else:
         robot = Robot.from_file(_resolve(robot_tbl.string("file"), base))
-    branch = robot_tbl.string("branch", "front-up" if robot.closed_form else None)
+    branch: str | None = "front-up" if robot.closed_form else None
     if robot_tbl.has("branch"):
+        branch = robot_tbl.string("branch")
+        if not robot.closed_form:
+            raise robot_tbl.error(
+                "branch",
+                f"robot {robot.name!r} has no closed-form IK, so branches cannot be chosen; "
+                "leave 'branch' out (each point starts from the previous solution)",
+            )
         try:
             branch_mask(branch)
         except InputError as exc:
             raise robot_tbl.error("branch", exc.problem) from None
 
     ev = top.subtable("evaluation") or Fields({}, source, "evaluation")
-    ev.reject_unknown({"index", "aggregate", "secondary_index"})
+    ev.reject_unknown({"index", "aggregate", "secondary_index", "scheduler"})
     index = ev.string("index", "paper", choices=INDEX_INFO)
     aggregate = ev.string("aggregate", "sum", choices=AGGREGATES)
     secondary = ev.string("secondary_index", "displacement", choices=[*INDEX_INFO, "none"])
+    scheduler = ev.string("scheduler") if ev.has("scheduler") else None
 
     load = None
     geometric = False
@@ -197,6 +207,7 @@ def parse_study(text: str, *, source: str, base: Path | None) -> Study:
         cases=cases,
         source=source,
         text=text,
+        scheduler=scheduler,
     )
 
 
@@ -232,7 +243,11 @@ def _parse_case(tbl: Fields, base: Path | None) -> Case:
         pl.reject_unknown({"kind", "x", "y", "z", "cube"})
         ranges = [tuple(pl.numbers(axis, required=True, length=2)) for axis in "xyz"]
         cube = pl.number("cube", required=True, positive=True)
-        positions = workspace_grid(*ranges, cube, source=tbl.source)
+        try:
+            positions = workspace_grid(*ranges, cube, source=tbl.source)
+        except InputError as exc:  # name the study file's key, not the function's argument
+            key = {"x_range": "x", "y_range": "y", "z_range": "z"}.get(exc.location or "", "cube")
+            raise pl.error(key, exc.problem) from None
     else:
         pl.reject_unknown({"kind", "positions"})
         raw = pl._get("positions", None, True)
@@ -287,16 +302,24 @@ class StudyResult:
         return best.sort_values("study", key=lambda s: s.map(names.index)).reset_index(drop=True)
 
     def save(self, out: str | Path, *, force: bool = False) -> list[Path]:
-        """Write every output into ``out``; see :func:`stiffmap.report.write_outputs`."""
-        from stiffmap.report import write_outputs
+        """Write every output into ``out``; see :func:`stiffmap.report.write_outputs`.
 
-        return write_outputs(self, Path(out), force=force)
+        A non-empty ``out`` is refused unless ``force``; so is a folder another run is writing.
+        """
+        from stiffmap.report import output_folder, write_outputs
+
+        with output_folder(Path(out), force=force) as folder:
+            return write_outputs(self, folder)
 
 
-def run_study(study: Study, progress: Callable[[int], None] | None = None) -> StudyResult:
+def run_study(
+    study: Study, progress: Callable[[int], None] | None = None, *, client: object = None
+) -> StudyResult:
     """Evaluate every placement of every case of ``study``.
 
-    ``progress`` is called with the number of pose evaluations done since its last call.
+    ``progress`` is called with the number of pose evaluations done since its last call. With
+    a Dask ``client`` (see :func:`stiffmap.distributed.connect`) the placements are evaluated
+    on its cluster, with results identical to the local run.
     """
     start = time.perf_counter()
     frames = []
@@ -304,11 +327,13 @@ def run_study(study: Study, progress: Callable[[int], None] | None = None) -> St
     for case in study.cases:
         points = case.path.turning_points
         angles = np.radians(case.angles_deg)
-        main = _evaluate_chunked(study, case, study.index, study.aggregate, progress)
+        main = _evaluate_chunked(study, case, study.index, study.aggregate, progress, client)
         second = None
         if study.secondary_index is not None:
             secondary_agg = "min" if INDEX_INFO[study.secondary_index].larger_is_better else "max"
-            second = _evaluate_chunked(study, case, study.secondary_index, secondary_agg, None)
+            second = _evaluate_chunked(
+                study, case, study.secondary_index, secondary_agg, None, client
+            )
         frame = _case_table(study, case, main, second)
         frames.append(frame)
         details[case.name] = _case_detail(study, case, frame, points, angles)
@@ -324,7 +349,12 @@ def _evaluate_chunked(
     index: str,
     aggregate: str,
     progress: Callable[[int], None] | None,
+    client: object = None,
 ) -> dict[str, np.ndarray]:
+    if client is not None:
+        from stiffmap.distributed import evaluate_case
+
+        return evaluate_case(client, study, case, index, aggregate, progress)
     points = case.path.turning_points
     angles = np.radians(case.angles_deg)
     parts: dict[str, list[np.ndarray]] = {}

@@ -16,10 +16,12 @@ from typing import BinaryIO
 
 import numpy as np
 
+from stiffmap._validate import display_name
 from stiffmap.errors import InputError
 from stiffmap.paths import (
     _DUPLICATE_TOL,
     DEFAULT_THRESHOLD_DEG,
+    MAX_COORDINATE_MM,
     Toolpath,
     _check_number,
     _find_turning,
@@ -29,7 +31,6 @@ from stiffmap.paths import (
 __all__ = ["read_gcode"]
 
 _NUMBER = rb"[+-]?+(?:[0-9]++(?:\.[0-9]*+)?+|\.[0-9]++)"
-_COMMENT = re.compile(rb"\([^)]*\)|;.*")
 _WORD = re.compile(rb"([A-Z])[ \t]*(" + _NUMBER + rb")|(\S)")
 
 
@@ -59,6 +60,10 @@ _ARC_RADIUS_TOL = 0.01
 """Largest difference (mm) between an arc's start and end radius, or 1e-3 of the radius."""
 _MAX_CHORD_ANGLE = math.pi / 2
 """Largest angle (rad) one chord of a linearised arc spans, however loose the tolerance."""
+_MAX_ARC_CHORDS = 1_000_000
+"""Most chords one arc may be cut into (a full circle of 1e9 mm radius at 0.01 mm needs 0.7e6)."""
+_MAX_POINTS = 10_000_000
+"""Most points a file with arcs may make: arcs must not turn a small file into a huge path."""
 
 _MOTION = {0.0: 0, 1.0: 1, 2.0: 2, 3.0: 3}
 _PASSIVE = frozenset({4.0, 40.0, 49.0, 54.0, 61.0, 61.1, 64.0, 80.0, 91.1, 93.0, 94.0, 95.0})
@@ -111,17 +116,25 @@ def read_gcode(
     ------
     InputError
         The file cannot be opened or is not text; a line cannot be parsed (the error names
-        the line number and text); the file has no feed move that moves the tool.
+        the line number and text); a coordinate beyond ±1e9 mm; an arc that needs more than a
+        million chords at ``chord_tol``; the file has no feed move that moves the tool.
     """
     chord_tol = _check_number("chord_tol", chord_tol, "argument")
     threshold = _threshold_rad(threshold_deg)
-    source = str(path)
+    source = display_name(path)
     try:
         handle = open(path, "rb")
     except OSError as exc:
         raise InputError(source, None, f"cannot open the file: {exc.strerror or exc}") from None
+    except ValueError:  # a NUL character in the name
+        raise InputError(source, None, "cannot open the file: its name holds a NUL") from None
     with handle:
-        if handle.read(len(_BOM)) != _BOM:
+        head = handle.read(len(_BOM))
+        if head.startswith((b"\xff\xfe", b"\xfe\xff", b"\x00\x00\xfe")):
+            raise InputError(
+                source, "line 1", "UTF-16 or UTF-32 text (byte-order mark), expected UTF-8 or ASCII"
+            )
+        if head != _BOM:
             handle.seek(0)
         try:
             points, run_starts, travel = _parse(_blocks(handle), chord_tol)
@@ -196,7 +209,11 @@ def _words(code: bytes) -> tuple[list[float], list[float | None], bool, bool] | 
         if bad:
             if bad.isalpha():
                 raise ValueError(f"'{bad.decode()}' is not followed by a number")
-            raise ValueError(f"unexpected character '{bad.decode('utf-8', 'replace')}'")
+            if bad[0] >= 0x80:
+                raise ValueError("unexpected non-ASCII character")
+            if not bad.decode("ascii").isprintable():
+                raise ValueError(f"unexpected control character 0x{bad[0]:02x}")
+            raise ValueError(f"unexpected character '{bad.decode('ascii')}'")
         slot = _AXES.get(letter)
         if slot is not None:
             if axes[slot] is not None:
@@ -256,8 +273,8 @@ def _parse(
                         ) from None
                     code = raw.upper()
                     if b"(" in code or b";" in code:
-                        code = _COMMENT.sub(b"", code)
-                        if b"(" in code:
+                        code = _strip_comments(code)
+                        if code is None:
                             raise _LineError(raw, "a '(' comment is not closed")
                     if code.strip() == b"%":
                         continue
@@ -331,6 +348,12 @@ def _parse(
                     tx = x if xw is None else x + xw * scale
                     ty = y if yw is None else y + yw * scale
                     tz = z if zw is None else z + zw * scale
+                if not (
+                    -MAX_COORDINATE_MM <= tx <= MAX_COORDINATE_MM
+                    and -MAX_COORDINATE_MM <= ty <= MAX_COORDINATE_MM
+                    and -MAX_COORDINATE_MM <= tz <= MAX_COORDINATE_MM
+                ):
+                    raise _LineError(line[0], _BEYOND)
                 if motion == 0:
                     if in_run:
                         if not run_moved:
@@ -360,6 +383,12 @@ def _parse(
                             )
                         except ValueError as exc:
                             raise _LineError(line[0], str(exc)) from None
+                        if len(feed) // 3 + len(chords) > _MAX_POINTS:
+                            raise _LineError(
+                                line[0],
+                                f"the arcs make more than {_MAX_POINTS} points at chord_tol "
+                                f"{chord_tol:g} mm: expected a larger chord_tol",
+                            )
                         feed.frombytes(chords.tobytes())
                         run_moved = True
                     else:
@@ -383,6 +412,34 @@ def _parse(
     )
 
 
+_BEYOND = "expected coordinates within ±1e9 mm"
+
+
+def _strip_comments(code: bytes) -> bytes | None:
+    """``code`` without its ``( ... )`` and ``; ...`` comments; None if a ``(`` is not closed.
+
+    Linear in the length of the line (a regular expression would retry every ``(``)."""
+    out = []
+    start = 0
+    semicolon = code.find(b";")
+    while True:
+        if semicolon != -1 and semicolon < start:
+            semicolon = code.find(b";", start)
+        paren = code.find(b"(", start)
+        if semicolon != -1 and (paren == -1 or semicolon < paren):
+            out.append(code[start:semicolon])
+            break
+        if paren == -1:
+            out.append(code[start:])
+            break
+        close = code.find(b")", paren + 1)
+        if close == -1:
+            return None
+        out.append(code[start:paren])
+        start = close + 1
+    return b"".join(out)
+
+
 def _arc_points(
     start: tuple[float, float, float],
     end: tuple[float, float, float],
@@ -400,6 +457,9 @@ def _arc_points(
     """
     xs, ys, zs = start
     xe, ye, ze = end
+    for word in (i, j, r):
+        if word is not None and not abs(word * scale) <= MAX_COORDINATE_MM:
+            raise ValueError(f"{_BEYOND} (I, J and R too)")
     chord = math.hypot(xe - xs, ye - ys)
     if r is not None:
         if i is not None or j is not None:
@@ -438,7 +498,13 @@ def _arc_points(
         sweep = -sweep
     radius = max(r0, r1)
     step = 2.0 * math.acos(max(1.0 - chord_tol / radius, -1.0))
-    n = max(1, math.ceil(abs(sweep) / min(step, _MAX_CHORD_ANGLE)))
+    chords = abs(sweep) / min(step, _MAX_CHORD_ANGLE) if step > 0.0 else math.inf
+    if chords > _MAX_ARC_CHORDS:
+        raise ValueError(
+            f"the arc (radius {radius:g} mm) needs more than {_MAX_ARC_CHORDS} chords at "
+            f"chord_tol {chord_tol:g} mm: expected a larger chord_tol"
+        )
+    n = max(1, math.ceil(chords))
     t = np.arange(1, n + 1) / n
     angle = a0 + sweep * t
     rad = r0 + (r1 - r0) * t

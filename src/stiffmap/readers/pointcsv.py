@@ -16,8 +16,9 @@ from typing import BinaryIO
 
 import numpy as np
 
+from stiffmap._validate import display_name
 from stiffmap.errors import InputError
-from stiffmap.paths import DEFAULT_THRESHOLD_DEG, Toolpath
+from stiffmap.paths import DEFAULT_THRESHOLD_DEG, MAX_COORDINATE_MM, Toolpath
 
 __all__ = ["read_points_csv", "write_points_csv"]
 
@@ -26,6 +27,9 @@ _AXIS = ("i", "j", "k")
 _UNIT_TOL = 1e-6
 """Largest allowed | |(i, j, k)| - 1 |."""
 _WRITE_CHUNK = 1 << 14
+_MAX_LINE = 1 << 20
+"""Longest line, bytes: a longer one means the file is not a points CSV file."""
+_UTF16_32_BOMS = (b"\xff\xfe", b"\xfe\xff", b"\x00\x00\xfe\xff")
 
 
 def read_points_csv(
@@ -52,11 +56,13 @@ def read_points_csv(
         names an unknown one; a value is not a finite number; a tool axis is not a unit vector;
         fewer than two distinct points. Errors name the line and the column.
     """
-    source = str(path)
+    source = display_name(path)
     try:
         handle = open(path, "rb")
     except OSError as exc:
         raise InputError(source, None, f"cannot open the file: {exc.strerror or exc}") from None
+    except ValueError:  # a NUL character in the name
+        raise InputError(source, None, "cannot open the file: its name holds a NUL") from None
     with handle:
         reader = csv.reader(_text_lines(handle, source), strict=True)
         try:
@@ -78,9 +84,25 @@ def read_points_csv(
 
 def _text_lines(handle: BinaryIO, source: str) -> Iterator[str]:
     """Lines of a binary file as text, failing on the first line that is not UTF-8 text."""
-    for number, raw in enumerate(handle, 1):
+    number = 0
+    while raw := handle.readline(_MAX_LINE + 1):
+        number += 1
+        if len(raw) > _MAX_LINE:
+            raise InputError(
+                source, f"line {number}", f"longer than {_MAX_LINE} bytes: not a points CSV file"
+            )
+        if number == 1 and raw.startswith(_UTF16_32_BOMS):
+            raise InputError(
+                source, "line 1", "UTF-16 or UTF-32 text (byte-order mark), expected UTF-8"
+            )
         if b"\0" in raw:
             raise InputError(source, f"line {number}", "not a text file: it holds NUL bytes")
+        if b"\r" in raw.rstrip(b"\r\n"):
+            raise InputError(
+                source,
+                f"line {number}",
+                "a carriage return inside a line: expected LF or CRLF line ends",
+            )
         try:
             yield raw.decode("utf-8-sig" if number == 1 else "utf-8")
         except UnicodeDecodeError:
@@ -100,13 +122,13 @@ def _read_header(reader: Iterator[list[str]], source: str) -> list[str]:
     where = f"line {reader.line_num}"
     names = [cell.strip().lower() for cell in header]
     if all(_is_number(name) for name in names):
-        raise InputError(source, where, f"no header: {expected}, got {','.join(header)!r}")
+        raise InputError(source, where, f"no header: {expected}, got {_shown(','.join(header))}")
     for position, name in enumerate(names, 1):
         if name not in _POINT + _AXIS:
             raise InputError(
                 source,
                 where,
-                f"unknown column {header[position - 1]!r} (column {position}): {expected}",
+                f"unknown column {_shown(header[position - 1])} (column {position}): {expected}",
             )
         if names.index(name) != position - 1:
             raise InputError(source, where, f"column {name!r} is named twice")
@@ -117,6 +139,11 @@ def _read_header(reader: Iterator[list[str]], source: str) -> list[str]:
     if axis and len(axis) != 3:
         raise InputError(source, where, "the tool-axis columns i, j, k must be given together")
     return names
+
+
+def _shown(text: str) -> str:
+    """``repr(text)`` for a message, shortened."""
+    return repr(text) if len(text) <= 40 else repr(text[:40]) + "..."
 
 
 def _is_number(text: str) -> bool:
@@ -133,6 +160,7 @@ def _read_rows(reader: Iterator[list[str]], columns: list[str], source: str) -> 
     values = array("d")
     width = len(columns)
     axis = [columns.index(name) for name in _AXIS] if width == 6 else None
+    limits = [MAX_COORDINATE_MM if name in _POINT else math.inf for name in columns]
     for row in reader:
         if len(row) != width:
             if not any(cell.strip() for cell in row):
@@ -143,20 +171,21 @@ def _read_rows(reader: Iterator[list[str]], columns: list[str], source: str) -> 
                 f"expected {width} values ({','.join(columns)}), got {len(row)}",
             )
         numbers = []
-        for name, cell in zip(columns, row, strict=True):
+        for name, limit, cell in zip(columns, limits, row, strict=True):
             try:
                 value = float(cell)
             except ValueError:
                 value = math.nan
-            if not math.isfinite(value):
+            if not (math.isfinite(value) and abs(value) <= limit):
+                what = "a finite number" if not math.isfinite(value) else "a number within ±1e9 mm"
                 raise InputError(
                     source,
                     f"line {reader.line_num}, column {name}",
-                    f"expected a finite number, got {cell.strip()!r}",
+                    f"expected {what}, got {_shown(cell.strip())}",
                 )
             numbers.append(value)
         if axis is not None:
-            norm = math.sqrt(sum(numbers[c] ** 2 for c in axis))
+            norm = math.hypot(*(numbers[c] for c in axis))  # no overflow, unlike squares
             if abs(norm - 1.0) > _UNIT_TOL:
                 raise InputError(
                     source,

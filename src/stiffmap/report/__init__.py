@@ -6,8 +6,11 @@ interrupted run never leaves a half-written file.
 
 from __future__ import annotations
 
+import fcntl
 import io
 import os
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -16,7 +19,10 @@ from stiffmap.errors import InputError
 if TYPE_CHECKING:
     from stiffmap.study import StudyResult
 
-__all__ = ["atomic_write", "write_outputs"]
+__all__ = ["LOCK_NAME", "atomic_write", "output_folder", "write_outputs"]
+
+LOCK_NAME = ".stiffmap.lock"
+"""A hidden file in the output folder, locked while a run writes there."""
 
 
 def atomic_write(path: Path, data: bytes | str) -> Path:
@@ -34,30 +40,53 @@ def atomic_write(path: Path, data: bytes | str) -> Path:
     return path
 
 
-def prepare_folder(out: Path, *, force: bool) -> None:
-    """Create ``out``; refuse a non-empty folder unless ``force``."""
+@contextmanager
+def output_folder(out: Path, *, force: bool) -> Iterator[Path]:
+    """Create ``out`` and hold it for one run.
+
+    Another run writing into the same folder at the same time is refused (an advisory
+    ``flock`` on :data:`LOCK_NAME`, released when the run ends, however it ends); a folder
+    that already holds files is refused unless ``force``.
+    """
     if out.exists() and not out.is_dir():
         raise InputError(out, None, "exists and is not a folder")
-    if out.is_dir() and any(out.iterdir()) and not force:
-        raise InputError(out, None, "folder is not empty; pass --force to overwrite its files")
     out.mkdir(parents=True, exist_ok=True)
+    with open(out / LOCK_NAME, "a") as lock:
+        try:
+            fcntl.flock(lock, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            raise InputError(
+                out,
+                None,
+                "another stiffmap run is writing into this folder; wait or choose another",
+            ) from None
+        if not force and any(p.name != LOCK_NAME for p in out.iterdir()):
+            raise InputError(out, None, "folder is not empty; pass --force to overwrite its files")
+        yield out
 
 
-def write_outputs(result: StudyResult, out: Path, *, force: bool = False) -> list[Path]:
-    """Write ``results.csv``, ``table.md``, the PNG figures and ``report.html`` into ``out``.
+def write_outputs(
+    result: StudyResult, out: Path, on_written: Callable[[Path], None] | None = None
+) -> list[Path]:
+    """Write ``results.csv``, ``table.md``, the PNG figures and ``report.html`` into ``out``,
+    a folder held by :func:`output_folder`. ``on_written`` is called after each file.
 
     Returns the paths written, in order.
     """
     from stiffmap.report import figures, html, tables
 
-    prepare_folder(out, force=force)
-    written = [
-        atomic_write(out / "results.csv", tables.results_csv(result.table)),
-        atomic_write(out / "table.md", tables.paper_table_markdown(result)),
-    ]
+    written: list[Path] = []
+
+    def put(name: str, data: bytes | str) -> None:
+        written.append(atomic_write(out / name, data))
+        if on_written is not None:
+            on_written(written[-1])
+
+    put("results.csv", tables.results_csv(result.table))
+    put("table.md", tables.paper_table_markdown(result))
     for name, fig in figures.all_figures(result):
         buffer = io.BytesIO()
         fig.savefig(buffer, format="png", dpi=110, bbox_inches="tight", metadata={"Software": None})
-        written.append(atomic_write(out / name, buffer.getvalue()))
-    written.append(atomic_write(out / "report.html", html.report_html(result)))
+        put(name, buffer.getvalue())
+    put("report.html", html.report_html(result))
     return written

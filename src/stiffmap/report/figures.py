@@ -32,6 +32,17 @@ __all__ = [
 CMAP = colormaps["viridis"]
 UNREACHABLE = (0.75, 0.75, 0.75, 0.35)
 MAX_CUBES_DRAWN = 3000
+"""Above this many positions per panel the map draws markers instead of cubes."""
+MAX_POINTS_DRAWN = 20_000
+"""Above this many positions per panel the map shows every k-th position only."""
+MAX_BARS = 200
+"""Above this many positions the spread chart is a histogram."""
+
+
+def every_kth(rows: pd.DataFrame, limit: int) -> tuple[pd.DataFrame, int]:
+    """Every k-th row, so that at most ``limit`` remain; returns the rows and ``k``."""
+    k = max(1, -(-len(rows) // limit))
+    return rows.iloc[::k], k
 
 
 def all_figures(result: StudyResult) -> Iterator[tuple[str, Figure]]:
@@ -64,12 +75,10 @@ def cube_map(result: StudyResult, case: Case, rows: pd.DataFrame) -> Figure:
     edge = case.cube or _spacing(case.positions)
     for k, angle in enumerate(angles):
         ax = fig.add_subplot(nrows, ncols, k + 1, projection="3d")
-        sub = rows[rows["angle_deg"] == angle]
+        sub, step = every_kth(rows[rows["angle_deg"] == angle], MAX_POINTS_DRAWN)
         xyz = sub[["x", "y", "z"]].to_numpy()
-        colours = [
-            CMAP(norm(v)) if ok else UNREACHABLE
-            for v, ok in zip(sub["normalized"], sub["reachable"], strict=True)
-        ]
+        colours = CMAP(norm(sub["normalized"].to_numpy(dtype=float)))
+        colours[~sub["reachable"].to_numpy()] = UNREACHABLE
         if len(sub) <= MAX_CUBES_DRAWN:
             size = 0.9 * edge
             ax.bar3d(
@@ -78,7 +87,8 @@ def cube_map(result: StudyResult, case: Case, rows: pd.DataFrame) -> Figure:
             )  # fmt: skip
         else:
             ax.scatter(*xyz.T, c=colours, marker="s", s=6)
-        ax.set_title(f"{angle:g}°", fontsize=10)
+        ax.set_title(f"{angle:g}°" + (f" (every {step}th position)" if step > 1 else ""),
+                     fontsize=10)  # fmt: skip
         ax.set_xlabel("x [mm]", fontsize=7)
         ax.set_ylabel("y [mm]", fontsize=7)
         ax.set_zlabel("z [mm]", fontsize=7)
@@ -156,16 +166,27 @@ def spread_chart(result: StudyResult, case: Case, rows: pd.DataFrame) -> Figure:
     wide = rows.pivot(index="position", columns="angle_deg", values="value")
     across_angles = (wide.max(axis=1) - wide.min(axis=1)) / wide.min(axis=1) * 100
     across_positions = (wide.max(axis=0) - wide.min(axis=0)) / wide.min(axis=0) * 100
-    ax.bar(across_angles.index.astype(str), across_angles.to_numpy(), color="tab:blue",
-           label="spread across angles at a position")  # fmt: skip
-    if np.isfinite(across_positions).any():
-        ax.axhline(float(np.nanmean(across_positions)), color="tab:red", ls="--",
-                   label=f"spread across positions (mean over angles) "
-                   f"{float(np.nanmean(across_positions)):.1f}%")  # fmt: skip
-    ax.set_yscale("symlog", linthresh=1.0)
-    ax.set_xlabel("position index")
-    ax.set_ylabel("(max − min) / min  [%]")
-    ax.tick_params(axis="x", labelsize=6)
+    mean_positions = float(np.nanmean(across_positions)) if across_positions.notna().any() else None
+    label = "spread across positions (mean over angles)"
+    if len(wide) <= MAX_BARS:
+        ax.bar(across_angles.index.astype(str), across_angles.to_numpy(), color="tab:blue",
+               label="spread across angles at a position")  # fmt: skip
+        if mean_positions is not None:
+            ax.axhline(mean_positions, color="tab:red", ls="--",
+                       label=f"{label} {mean_positions:.1f}%")  # fmt: skip
+        ax.set_yscale("symlog", linthresh=1.0)
+        ax.set_xlabel("position index")
+        ax.set_ylabel("(max − min) / min  [%]")
+        ax.tick_params(axis="x", labelsize=6)
+    else:
+        finite = across_angles.to_numpy(dtype=float)
+        ax.hist(finite[np.isfinite(finite)], bins=60, color="tab:blue",
+                label="spread across angles at a position")  # fmt: skip
+        if mean_positions is not None:
+            ax.axvline(mean_positions, color="tab:red", ls="--",
+                       label=f"{label} {mean_positions:.1f}%")  # fmt: skip
+        ax.set_xlabel("(max − min) / min  [%]")
+        ax.set_ylabel("positions")
     ax.legend(fontsize=8)
     ax.set_title(f"{case.name}: does orientation or position matter?")
     return fig

@@ -35,6 +35,9 @@ _FACES = np.array(
     ]
 )  # fmt: skip
 MAX_MESH_CUBES = 5000
+"""Above this many positions per angle the map draws markers instead of cubes."""
+MAX_TABLE_POSITIONS = 100
+"""Above this many positions the page shows the best placements instead of the full table."""
 
 
 def _cube_mesh(centres: np.ndarray, edge: float) -> tuple[np.ndarray, np.ndarray]:
@@ -46,7 +49,7 @@ def _cube_mesh(centres: np.ndarray, edge: float) -> tuple[np.ndarray, np.ndarray
 def cube_map_figure(result: StudyResult, case: Case, rows: pd.DataFrame) -> go.Figure:
     """An interactive 3-D map of one study: a cube per position coloured by normalised value,
     a button per angle; hover shows position, value and rank."""
-    from stiffmap.report.figures import _spacing
+    from stiffmap.report.figures import MAX_POINTS_DRAWN, _spacing, every_kth
 
     edge = 0.9 * (case.cube or _spacing(case.positions))
     angles = list(dict.fromkeys(rows["angle_deg"]))
@@ -57,7 +60,7 @@ def cube_map_figure(result: StudyResult, case: Case, rows: pd.DataFrame) -> go.F
     fig = go.Figure()
     traces_per_angle = []
     for k, angle in enumerate(angles):
-        sub = rows[rows["angle_deg"] == angle]
+        sub, _ = every_kth(rows[rows["angle_deg"] == angle], MAX_POINTS_DRAWN)
         ok = sub["reachable"].to_numpy()
         texts = [
             f"position {p}<br>({x:g}, {y:g}, {z:g}) mm<br>angle {angle:g}°<br>"
@@ -107,7 +110,9 @@ def cube_map_figure(result: StudyResult, case: Case, rows: pd.DataFrame) -> go.F
             visible[t] = True
         buttons.append({"label": f"{angle:g}°", "method": "update", "args": [{"visible": visible}]})
     fig.update_layout(
-        title=f"{case.name}: {info.label} (normalised; grey = not reachable)",
+        title=f"{case.name}: {info.label} (normalised; grey = not reachable)"
+        + (f", {MAX_POINTS_DRAWN} of {len(case.positions)} positions shown"
+           if len(case.positions) > MAX_POINTS_DRAWN else ""),
         scene={"xaxis_title": "x [mm]", "yaxis_title": "y [mm]", "zaxis_title": "z [mm]",
                "aspectmode": "data"},
         updatemenus=[{"buttons": buttons, "direction": "right", "x": 0.0, "y": 1.0,
@@ -117,22 +122,36 @@ def cube_map_figure(result: StudyResult, case: Case, rows: pd.DataFrame) -> go.F
     return fig
 
 
+MAX_LINES = 12
+"""Above this many positions the orientation chart shows the spread over positions instead."""
+
+
 def orientation_figure(result: StudyResult, case: Case, rows: pd.DataFrame) -> go.Figure:
-    """Value against rotation angle, one line per position (the paper's Fig. 11)."""
+    """Value against rotation angle, one line per position (the paper's Fig. 11); for many
+    positions, the largest, median and smallest value over the positions at each angle."""
     info = result.study.info
     fig = go.Figure()
-    for pos, sub in rows.groupby("position", sort=False):
+    if len(case.positions) <= MAX_LINES:
+        groups = [(f"position {pos}", sub) for pos, sub in rows.groupby("position", sort=False)]
+    else:
+        by_angle = rows.groupby("angle_deg", sort=False)["value"]
+        groups = [
+            (f"{name} over {len(case.positions)} positions",
+             getattr(by_angle, name)().rename("value").reset_index())
+            for name in ("max", "median", "min")
+        ]  # fmt: skip
+    for label, sub in groups:
         fig.add_trace(
             go.Scatter(
-                x=sub["angle_deg"], y=sub["value"], mode="lines+markers", name=f"position {pos}",
-                hovertemplate="%{x}°: %{y:.6g}<extra>position " + str(pos) + "</extra>",
+                x=sub["angle_deg"], y=sub["value"], mode="lines+markers", name=label,
+                hovertemplate="%{x}°: %{y:.6g}<extra>" + label + "</extra>",
             )
         )  # fmt: skip
     fig.update_layout(
         title=f"{case.name}: value by orientation",
         xaxis_title="rotation about the vertical axis [deg]",
         yaxis_title=f"{info.label} [{info.unit}]",
-        height=420, showlegend=len(case.positions) <= 12,
+        height=420,
     )  # fmt: skip
     return fig
 
@@ -170,7 +189,14 @@ def report_html(result: StudyResult) -> str:
         if len(case.positions) > 1:
             parts.append(_div(cube_map_figure(result, case, rows)))
         parts.append(_div(orientation_figure(result, case, rows)))
-        parts.append(paper_table(result.table, case.name).to_html(na_rep=""))
+        if len(case.positions) <= MAX_TABLE_POSITIONS:
+            parts.append(paper_table(result.table, case.name).to_html(na_rep=""))
+        else:
+            order = not info.larger_is_better
+            top = rows.sort_values("value", ascending=order).head(MAX_TABLE_POSITIONS)
+            parts.append(f"<p>The {MAX_TABLE_POSITIONS} best of {len(rows)} placements "
+                         "(results.csv has them all):</p>")  # fmt: skip
+            parts.append(top.to_html(index=False, na_rep="", float_format=lambda v: f"{v:.6g}"))
     parts += [
         "<h2>Settings</h2>",
         f"<p>Study source: {html.escape(study.source)}. Robot source: "

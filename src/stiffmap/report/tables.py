@@ -11,6 +11,9 @@ if TYPE_CHECKING:
 
 __all__ = ["paper_table", "paper_table_markdown", "results_csv"]
 
+MAX_MARKDOWN_POSITIONS = 1000
+"""``table.md`` lists at most this many positions per study (``results.csv`` has them all)."""
+
 
 def results_csv(table: pd.DataFrame) -> str:
     """The results table as CSV text; floats in full precision, so reruns are byte-identical."""
@@ -52,6 +55,10 @@ def paper_table_markdown(result: StudyResult) -> str:
         angles = list(dict.fromkeys(c[0] for c in wide.columns))
         header = ["Position"] + [f"{_fmt(a)}° {k}" for a in angles for k in ("Value", "Rank")]
         lines += [f"## {case.name} ({case.path.n_turning} turning points)", ""]
+        if len(wide) > MAX_MARKDOWN_POSITIONS:
+            lines += [f"The first {MAX_MARKDOWN_POSITIONS} of {len(wide)} positions; "
+                      "results.csv has them all.", ""]  # fmt: skip
+            wide = wide.iloc[:MAX_MARKDOWN_POSITIONS]
         lines.append("| " + " | ".join(header) + " |")
         lines.append("|" + "|".join(["---:"] * len(header)) + "|")
         for position, row in wide.iterrows():
