@@ -19,9 +19,11 @@ from conftest import random_configurations
 
 PRESETS = presets()
 LOAD = ToolLoad(
-    mass_kg=120.0, cog=(20.0, -10.0, -180.0), process_force=(80.0, -40.0, 250.0),
+    mass_kg=120.0,
+    cog=(20.0, -10.0, -180.0),
+    process_force=(80.0, -40.0, 250.0),
     process_moment=(2e3, -1e3, 5e2),
-)  # fmt: skip
+)
 ANGLES = np.radians([0.0, 60.0, 120.0, 180.0, 240.0, 300.0])
 #: A 3×3 grid for the Nachi: the near row reachable, the middle row partly beyond reach for
 #: some angles, the far row out of reach.
@@ -207,8 +209,14 @@ def test_placements_equal_the_reference(nachi: Robot, index: str) -> None:
         ("front", TOOL_DOWN, "min"),
         ("front-up-flip", tilted, "max"),
     ):
-        kwargs = dict(index=index, branch=branch, load=LOAD, rotation=rotation,
-                      aggregate=aggregate, per_point=True)  # fmt: skip
+        kwargs = dict(
+            index=index,
+            branch=branch,
+            load=LOAD,
+            rotation=rotation,
+            aggregate=aggregate,
+            per_point=True,
+        )
         got = ev.evaluate_placements(nachi, pts, NACHI_GRID, ANGLES, **kwargs)
         want = ev.evaluate_placements_reference(nachi, pts, NACHI_GRID, ANGLES, **kwargs)
         assert_same_placements(got, want)
@@ -227,8 +235,9 @@ def test_placements_on_other_robots_and_with_the_load(name: str) -> None:
     )
     pts = zigzag_points()
     for index, geometric in (("paper", True), ("deflection", True), ("min_stiffness", False)):
-        kwargs = dict(index=index, branch="front-up", load=LOAD, geometric=geometric,
-                      per_point=True)  # fmt: skip
+        kwargs = dict(
+            index=index, branch="front-up", load=LOAD, geometric=geometric, per_point=True
+        )
         got = ev.evaluate_placements(robot, pts, grid, ANGLES, **kwargs)
         want = ev.evaluate_placements_reference(robot, pts, grid, ANGLES, **kwargs)
         assert_same_placements(got, want)

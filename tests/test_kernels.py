@@ -323,8 +323,12 @@ def test_largest_eigenvalue_of_symmetric_3x3() -> None:
 @pytest.mark.parametrize("name", PRESETS)
 def test_geometric_stiffness_kernel_equals_reference(name: str) -> None:
     robot = Robot.preset(name)
-    load = ToolLoad(mass_kg=80.0, cog=(30.0, -20.0, -150.0), process_force=(50.0, -20.0, 300.0),
-                    process_moment=(1e3, -2e3, 5e2))  # fmt: skip
+    load = ToolLoad(
+        mass_kg=80.0,
+        cog=(30.0, -20.0, -150.0),
+        process_force=(50.0, -20.0, 300.0),
+        process_moment=(1e3, -2e3, 5e2),
+    )
     q = random_configurations(robot, 20, seed=14)
     frames = fk(robot, q, frames=True)
     J = jacobian(robot, q)

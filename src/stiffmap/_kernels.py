@@ -18,12 +18,11 @@ for speed, without changing any result beyond rounding:
   a full turn (:func:`choose_any`).
 
 A robot enters as one packed ``float64`` vector (:func:`pack_robot`, offsets ``P_*``); a load as
-:func:`pack_load`. Work arrays are allocated once per stripe of poses, never per pose. Per-pose
-helpers only ever receive arrays local to their stripe (the robot, the mask and each pose are
-copied in): Numba keeps an atomic reference count on arrays passed to a function and on views,
-and on an array shared by the threads those counts make the cores fight over one cache line.
-Kernels use NumPy's error model: a division by zero gives ``inf``/NaN, as in the reference,
-instead of raising.
+:func:`pack_load`. Work arrays are allocated once per stripe of poses, never per pose. The
+per-pose helpers run without reference counting (``_HELPER``) and only ever see arrays the
+stripe allocated (the robot, the mask and each pose are copied in, the results copied out):
+the compiler then knows no two of them overlap, which it cannot assume of a function's
+arguments, and keeps values in registers across the stores.
 """
 
 from __future__ import annotations
@@ -80,6 +79,15 @@ PAPER, DISPLACEMENT, MIN_STIFFNESS, DEFLECTION = 0, 1, 2, 3
 #: Aggregate codes of :func:`placements_batch`.
 AGG_SUM, AGG_MEAN, AGG_MIN, AGG_MAX = 0, 1, 2, 3
 
+#: Compilation options. Per-pose helpers allocate nothing and are compiled without Numba's
+#: reference counting (``_nrt=False``, an option of Numba's CPU target): with it every array a
+#: function receives is counted up and down atomically on each call, which cost a third of the
+#: pipeline's time. Stripes allocate their work arrays, so they keep it. NumPy's error model:
+#: a division by zero gives ``inf``/NaN, as in the reference, instead of raising.
+_HELPER = dict(cache=True, nogil=True, error_model="numpy", _nrt=False)
+_STRIPE = dict(cache=True, nogil=True, error_model="numpy")
+_PARALLEL = dict(cache=True, parallel=True, error_model="numpy")
+
 #: Poses per block; a stripe (one parallel task) takes every ``STRIPES``-th block, which
 #: balances the threads when the cost varies along the batch (e.g. unreachable regions).
 BLOCK = 256
@@ -125,7 +133,7 @@ def pack_load(load: ToolLoad | None) -> NDArray[np.float64]:
 
 
 # ---------------------------------------------------------------------- small helpers
-@njit(cache=True, nogil=True, error_model="numpy")
+@njit(**_HELPER)
 def _wrap(x):
     """Angle wrapped to (−π, π], bit for bit as ``ik._wrap`` (``fmod`` only when needed)."""
     y = np.pi - x
@@ -134,7 +142,7 @@ def _wrap(x):
     return np.pi - np.mod(y, TWO_PI)
 
 
-@njit(cache=True, nogil=True, error_model="numpy")
+@njit(**_HELPER)
 def _cos_sin(y, x):
     """``(cos, sin)`` of ``atan2(y, x)`` from its arguments (trig only if degenerate)."""
     h = np.sqrt(x * x + y * y)
@@ -145,13 +153,13 @@ def _cos_sin(y, x):
     return np.cos(angle), np.sin(angle)
 
 
-@njit(cache=True, nogil=True, error_model="numpy")
+@njit(**_HELPER)
 def _dh_rot(c, s, ca, sa):
     """Rotation part of a DH link ``Rz(θ) Rx(α)`` as a row-major 9-tuple."""
     return (c, -s * ca, s * sa, s, c * ca, -c * sa, 0.0, sa, ca)
 
 
-@njit(cache=True, nogil=True, error_model="numpy")
+@njit(**_HELPER)
 def _mul3(A, B):
     """Product of two 3×3 matrices given as row-major 9-tuples."""
     return (
@@ -168,7 +176,7 @@ def _mul3(A, B):
 
 
 # ---------------------------------------------------------------------- forward kinematics
-@njit(cache=True, nogil=True, error_model="numpy")
+@njit(**_HELPER)
 def chain_frames(P, cs, n, F):
     """Frames of the DH chain into ``F (8, 4, 4)``: base, frames 1–6, TCP.
 
@@ -214,7 +222,7 @@ def chain_frames(P, cs, n, F):
     F[7, 3, 3] = 1.0
 
 
-@njit(cache=True, nogil=True, error_model="numpy")
+@njit(**_HELPER)
 def joint_trig(P, q, n, cs):
     """``cs[0] (12,)``: cosines then sines of the DH angles ``q[n] + offset``, ``q (m, 6)``."""
     for i in range(6):
@@ -223,7 +231,7 @@ def joint_trig(P, q, n, cs):
         cs[0, 6 + i] = np.sin(th)
 
 
-@njit(cache=True, nogil=True, error_model="numpy")
+@njit(**_HELPER)
 def jacobian_from_frames(F, J):
     """Base-frame geometric Jacobian ``J (6, 6)`` at the TCP from the frames ``F (8, 4, 4)``.
 
@@ -248,7 +256,7 @@ def jacobian_from_frames(F, J):
         J[5, i] = zz
 
 
-@njit(cache=True, nogil=True, error_model="numpy")
+@njit(**_STRIPE)
 def fk_stripe(P, q, out, first, step):
     """Frames of ``q (n, 6)``: ``out (n, 8, 4, 4)`` gets all eight, ``out (n, 1, 4, 4)`` the TCP.
 
@@ -258,7 +266,7 @@ def fk_stripe(P, q, out, first, step):
     n = q.shape[0]
     every = out.shape[1] == 8
     nblocks = (n + BLOCK - 1) // BLOCK
-    P = P.copy()  # thread-local copies: see the module docstring
+    P = P.copy()  # stripe-local copies: see the module docstring
     F = np.empty((8, 4, 4))
     cs = np.empty((1, 12))
     ql = np.empty((1, 6))
@@ -279,7 +287,7 @@ def fk_stripe(P, q, out, first, step):
                         out[i, 0, r, c] = F[7, r, c]
 
 
-@njit(cache=True, parallel=True, error_model="numpy")
+@njit(**_PARALLEL)
 def fk_batch(P, q, out):
     """:func:`fk_stripe` over the whole batch, its stripes in parallel."""
     nblocks = (q.shape[0] + BLOCK - 1) // BLOCK
@@ -288,7 +296,7 @@ def fk_batch(P, q, out):
         fk_stripe(P, q, out, t, nstripes)
 
 
-@njit(cache=True, nogil=True, error_model="numpy")
+@njit(**_STRIPE)
 def jacobian_stripe(P, q, out, first, step):
     """Base-frame Jacobians ``out (n, 6, 6)`` of ``q (n, 6)``.
 
@@ -297,7 +305,7 @@ def jacobian_stripe(P, q, out, first, step):
     """
     n = q.shape[0]
     nblocks = (n + BLOCK - 1) // BLOCK
-    P = P.copy()  # thread-local copies: see the module docstring
+    P = P.copy()  # stripe-local copies: see the module docstring
     F = np.empty((8, 4, 4))
     cs = np.empty((1, 12))
     ql = np.empty((1, 6))
@@ -314,7 +322,7 @@ def jacobian_stripe(P, q, out, first, step):
                     out[i, r, c] = J[r, c]
 
 
-@njit(cache=True, parallel=True, error_model="numpy")
+@njit(**_PARALLEL)
 def jacobian_batch(P, q, out):
     """:func:`jacobian_stripe` over the whole batch, its stripes in parallel."""
     nblocks = (q.shape[0] + BLOCK - 1) // BLOCK
@@ -324,7 +332,7 @@ def jacobian_batch(P, q, out):
 
 
 # ---------------------------------------------------------------------- inverse kinematics
-@njit(cache=True, nogil=True, error_model="numpy")
+@njit(**_HELPER)
 def valid_pose(T, n):
     """True when ``T[n] (4, 4)`` is a finite rigid transform, by ``ik._valid_poses``'s rule:
     ``|RᵀR − I| < 1e-6`` entrywise, bottom row ``[0, 0, 0, 1]`` within 1e-12, ``det R > 0``."""
@@ -352,12 +360,11 @@ def valid_pose(T, n):
     return det > 0.0
 
 
-@njit(cache=True, nogil=True, error_model="numpy")
+@njit(**_HELPER)
 def ik_solutions(P, T, n, valid, mask, need, qs, st, trig):
     """The closed-form solutions of pose ``T[n] (4, 4)`` on the branches ``mask (8,)`` allows.
 
-    ``valid`` is :func:`valid_pose` of the pose (its caller's job, so that this function
-    passes no array on: a function that does pays atomic reference counts on every call).
+    ``valid`` is :func:`valid_pose` of the pose (its caller's job).
 
     Writes joint vectors (radians, wrapped to (−π, π], before joint limits) into ``qs (8, 6)``,
     the cosines and sines of their DH angles into ``trig (8, 12)`` and their geometric status
@@ -613,7 +620,7 @@ def ik_solutions(P, T, n, valid, mask, need, qs, st, trig):
                 st[k] = code
 
 
-@njit(cache=True, nogil=True, error_model="numpy")
+@njit(**_HELPER)
 def nearest_inside(qj, rj, lo, hi):
     """The representative ``q + 2π(k + m)`` of a joint angle ``qj`` inside ``[lo, hi]`` (its
     limits widened by ``LIMIT_SLACK``) nearest ``rj``, NaN if none (as ``ik._apply_limits``:
@@ -638,7 +645,7 @@ def nearest_inside(qj, rj, lo, hi):
     return chosen
 
 
-@njit(cache=True, nogil=True, error_model="numpy")
+@njit(**_HELPER)
 def choose(P, qs, st, mask, ref, r, q_out, o):
     """Joint limits and selection of the solutions in ``qs (8, 6)``, ``st (8,)``.
 
@@ -688,7 +695,7 @@ def choose(P, qs, st, mask, ref, r, q_out, o):
     return mild, -1
 
 
-@njit(cache=True, nogil=True, error_model="numpy")
+@njit(**_HELPER)
 def choose_any(P, qs, st, mask, need):
     """Status of a pose whose allowed solutions differ only in the wrist (one shoulder, one
     elbow), and one usable solution, for the stiffness alone.
@@ -718,7 +725,7 @@ def choose_any(P, qs, st, mask, need):
     return mild, -1
 
 
-@njit(cache=True, nogil=True, error_model="numpy")
+@njit(**_STRIPE)
 def ik_stripe(P, T, mask, ref, q_out, st_out, br_out, first, step):
     """IK of ``T (n, 4, 4)``; ``ref`` is ``(n, 6)`` or ``(1, 6)`` (shared). Outputs ``q_out
     (n, 6)`` rad, ``st_out (n,)`` status, ``br_out (n,)`` branch index.
@@ -729,7 +736,7 @@ def ik_stripe(P, T, mask, ref, q_out, st_out, br_out, first, step):
     n = T.shape[0]
     shared = ref.shape[0] == 1
     nblocks = (n + BLOCK - 1) // BLOCK
-    P = P.copy()  # thread-local copies: see the module docstring
+    P = P.copy()  # stripe-local copies: see the module docstring
     mask = mask.copy()
     refl = np.empty((1, 6))
     Tl = np.empty((1, 4, 4))
@@ -754,7 +761,7 @@ def ik_stripe(P, T, mask, ref, q_out, st_out, br_out, first, step):
             br_out[i] = branch
 
 
-@njit(cache=True, parallel=True, error_model="numpy")
+@njit(**_PARALLEL)
 def ik_batch(P, T, mask, ref, q_out, st_out, br_out):
     """:func:`ik_stripe` over the whole batch, its stripes in parallel."""
     nblocks = (T.shape[0] + BLOCK - 1) // BLOCK
@@ -764,7 +771,7 @@ def ik_batch(P, T, mask, ref, q_out, st_out, br_out):
 
 
 # ---------------------------------------------------------------------- 6×6 linear algebra
-@njit(cache=True, nogil=True, error_model="numpy")
+@njit(**_HELPER)
 def lu6(A, piv):
     """LU factorisation with partial pivoting of ``A (6, 6)`` in place; ``piv (6,)`` the row
     swaps. Returns False (and stops) at a zero or non-finite pivot."""
@@ -792,7 +799,7 @@ def lu6(A, piv):
     return True
 
 
-@njit(cache=True, nogil=True, error_model="numpy")
+@njit(**_HELPER)
 def lu6_solve(A, piv, b):
     """Solve ``A x = b`` in place on ``b (6,)`` from :func:`lu6`'s factors."""
     for k in range(6):
@@ -813,7 +820,7 @@ def lu6_solve(A, piv, b):
         b[i] = acc / A[i, i]
 
 
-@njit(cache=True, nogil=True, error_model="numpy")
+@njit(**_HELPER)
 def inverse6(J, A, piv, b, out):
     """``out = J⁻¹`` for ``J (6, 6)``; ``A``, ``piv``, ``b`` are work arrays. Returns False
     when the factorisation meets a zero pivot (``out`` is then undefined)."""
@@ -831,7 +838,7 @@ def inverse6(J, A, piv, b, out):
     return True
 
 
-@njit(cache=True, nogil=True, error_model="numpy")
+@njit(**_HELPER)
 def _inv3(m):
     """Inverse of a 3×3 row-major 9-tuple by its adjugate, and the determinant."""
     c00 = m[4] * m[8] - m[5] * m[7]
@@ -853,7 +860,7 @@ def _inv3(m):
     return inv, det
 
 
-@njit(cache=True, nogil=True, error_model="numpy")
+@njit(**_HELPER)
 def inverse_spherical(F, out):
     """``out = J⁻¹`` of the TCP Jacobian of an arm whose joints 4–6 meet at the wrist centre.
 
@@ -910,7 +917,7 @@ def inverse_spherical(F, out):
     return True
 
 
-@njit(cache=True, nogil=True, error_model="numpy")
+@njit(**_HELPER)
 def cond_svd(J, inv_length, A):
     """2-norm condition number of ``diag(1/L, 1/L, 1/L, 1, 1, 1) · J`` by one-sided Jacobi.
 
@@ -964,7 +971,7 @@ def cond_svd(J, inv_length, A):
     return smax / smin
 
 
-@njit(cache=True, nogil=True, error_model="numpy")
+@njit(**_HELPER)
 def cond_bracket(J, Jinv, inverted, inv_length, max_cond):
     """Whether ``cond(diag(1/L ×3, 1 ×3) · J) > max_cond``: 0 no, 1 yes, 2 undecided.
 
@@ -994,7 +1001,7 @@ def cond_bracket(J, Jinv, inverted, inv_length, max_cond):
     return 2
 
 
-@njit(cache=True, nogil=True, error_model="numpy", inline="always")
+@njit(**_HELPER)
 def is_singular(J, Jinv, inverted, inv_length, max_cond, A):
     """True when ``cond(diag(1/L ×3, 1 ×3) · J) > max_cond``, the rule of
     ``stiffness.cartesian_stiffness`` (``inf`` and NaN count as singular); ``A (6, 6)`` work."""
@@ -1004,7 +1011,7 @@ def is_singular(J, Jinv, inverted, inv_length, max_cond, A):
     return verdict == 1
 
 
-@njit(cache=True, nogil=True, error_model="numpy")
+@njit(**_HELPER)
 def eigmax_sym3(a00, a01, a02, a11, a12, a22):
     """Largest eigenvalue of a symmetric 3×3 matrix, to rounding of its norm.
 
@@ -1033,7 +1040,7 @@ def eigmax_sym3(a00, a01, a02, a11, a12, a22):
     return q + 2.0 * p * np.cos(np.arccos(r) / 3.0)
 
 
-@njit(cache=True, nogil=True, error_model="numpy")
+@njit(**_HELPER)
 def _jacobi_tan(app, aqq, apq):
     """Tangent of the Jacobi rotation that zeroes ``apq`` (the smaller angle)."""
     theta = (aqq - app) / (2.0 * apq)
@@ -1041,7 +1048,7 @@ def _jacobi_tan(app, aqq, apq):
     return -t if theta < 0.0 else t
 
 
-@njit(cache=True, nogil=True, error_model="numpy")
+@njit(**_HELPER)
 def _eigmax_jacobi3(a, d, e, b, f, c):
     """Largest eigenvalue of ``[[a, d, e], [d, b, f], [e, f, c]]`` by cyclic Jacobi sweeps."""
     for _ in range(50):
@@ -1072,7 +1079,7 @@ def _eigmax_jacobi3(a, d, e, b, f, c):
 
 
 # ---------------------------------------------------------------------- stiffness and indices
-@njit(cache=True, nogil=True, error_model="numpy")
+@njit(**_HELPER)
 def geometric_stiffness(J, F, load, out):
     """Chen & Kao's ``K_g = ∂(J(q)ᵀ F)/∂q`` of a tool load, ``out (6, 6)``, N·mm/rad.
 
@@ -1116,7 +1123,7 @@ def geometric_stiffness(J, F, load, out):
             out[i, k] = v
 
 
-@njit(cache=True, nogil=True, error_model="numpy")
+@njit(**_HELPER)
 def paper_value(P, Jinv):
     """``E = Σ kᵢᵢ + 2 Σ_{i<j} |kᵢⱼ|`` of ``K = J⁻ᵀ Kq J⁻¹`` from ``Jinv (6, 6)``."""
     e = 0.0
@@ -1129,7 +1136,7 @@ def paper_value(P, Jinv):
     return e
 
 
-@njit(cache=True, nogil=True, error_model="numpy")
+@njit(**_HELPER)
 def compliance_value(kind, F, load, X):
     """DISPLACEMENT, MIN_STIFFNESS or DEFLECTION from the first three rows ``X[:3] (3, 6)`` of
     the compliance ``C`` (mm/N, 1/N); see :func:`pose_value`."""
@@ -1166,7 +1173,7 @@ def compliance_value(kind, F, load, X):
     return np.sqrt(d2)
 
 
-@njit(cache=True, nogil=True, error_model="numpy")
+@njit(**_HELPER)
 def loaded_value(P, F, kind, load, J, Jinv, A, M, X, piv, b):
     """The index with the load's geometric stiffness: ``K = J⁻ᵀ (Kq − K_g) J⁻¹``,
     ``C = J (Kq − K_g)⁻¹ Jᵀ`` (``Jinv`` is used only by the paper index)."""
@@ -1208,7 +1215,7 @@ def loaded_value(P, F, kind, load, J, Jinv, A, M, X, piv, b):
     return compliance_value(kind, F, load, X)
 
 
-@njit(cache=True, nogil=True, error_model="numpy", inline="always")
+@njit(**_HELPER)
 def pose_value(
     P, F, spherical, kind, geometric, load, inv_length, max_cond, J, Jinv, A, M, X, piv, b
 ):
@@ -1249,7 +1256,7 @@ def pose_value(
     return compliance_value(kind, F, load, X), singular
 
 
-@njit(cache=True, nogil=True, error_model="numpy")
+@njit(**_HELPER)
 def finish_status(status, singular, kind):
     """The pose status raised to SINGULAR by the stiffness flag, and whether the value stands
     (NaN beyond SINGULAR, and for the paper index at SINGULAR)."""
@@ -1259,7 +1266,7 @@ def finish_status(status, singular, kind):
     return status, keep
 
 
-@njit(cache=True, nogil=True, error_model="numpy")
+@njit(**_STRIPE)
 def evaluate_stripe(
     P, T, mask, need, fast, kind, geometric, load, inv_length, max_cond, values, status, first, step
 ):
@@ -1275,7 +1282,7 @@ def evaluate_stripe(
     """
     n = T.shape[0]
     nblocks = (n + BLOCK - 1) // BLOCK
-    P = P.copy()  # thread-local copies: see the module docstring
+    P = P.copy()  # stripe-local copies: see the module docstring
     mask = mask.copy()
     need = need.copy()
     load = load.copy()
@@ -1332,7 +1339,7 @@ def evaluate_stripe(
             status[i] = code
 
 
-@njit(cache=True, parallel=True, error_model="numpy")
+@njit(**_PARALLEL)
 def evaluate_batch(
     P, T, mask, need, fast, kind, geometric, load, inv_length, max_cond, values, status
 ):
@@ -1358,7 +1365,7 @@ def evaluate_batch(
         )
 
 
-@njit(cache=True, nogil=True, error_model="numpy")
+@njit(**_STRIPE)
 def evaluate_q_stripe(
     P, q, ik_status, kind, geometric, load, inv_length, max_cond, values, status, first, step
 ):
@@ -1370,7 +1377,7 @@ def evaluate_q_stripe(
     """
     n = q.shape[0]
     nblocks = (n + BLOCK - 1) // BLOCK
-    P = P.copy()  # thread-local copies: see the module docstring
+    P = P.copy()  # stripe-local copies: see the module docstring
     load = load.copy()
     cs = np.empty((1, 12))
     ql = np.empty((1, 6))
@@ -1415,7 +1422,7 @@ def evaluate_q_stripe(
             status[i] = code
 
 
-@njit(cache=True, parallel=True, error_model="numpy")
+@njit(**_PARALLEL)
 def evaluate_q_batch(P, q, ik_status, kind, geometric, load, inv_length, max_cond, values, status):
     """:func:`evaluate_q_stripe` over the whole batch, its stripes in parallel."""
     nblocks = (q.shape[0] + BLOCK - 1) // BLOCK
@@ -1437,7 +1444,7 @@ def evaluate_q_batch(P, q, ik_status, kind, geometric, load, inv_length, max_con
         )
 
 
-@njit(cache=True, nogil=True, error_model="numpy")
+@njit(**_STRIPE)
 def placements_stripe(
     P,
     points,
@@ -1487,7 +1494,7 @@ def placements_stripe(
     per_point = point_value.shape[1] == n_pts
     count = stop - start
     nblocks = (count + BLOCK - 1) // BLOCK
-    P = P.copy()  # thread-local copies: see the module docstring
+    P = P.copy()  # stripe-local copies: see the module docstring
     mask = mask.copy()
     need = need.copy()
     load = load.copy()
@@ -1597,7 +1604,7 @@ def placements_stripe(
             first_failed[g] = first
 
 
-@njit(cache=True, parallel=True, error_model="numpy")
+@njit(**_PARALLEL)
 def placements_batch(
     P,
     points,

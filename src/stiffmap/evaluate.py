@@ -253,8 +253,8 @@ def ik_compiled(
         hi = min(n, lo + CHUNK_POSES)
         ref_c = ref if shared else _kernel_array(ref[lo:hi])
         T_c = _kernel_array(flat[lo:hi])
-        _launch(kern.ik_stripe, kern.ik_batch, hi - lo,
-                P, T_c, mask, ref_c, q[lo:hi], status[lo:hi], br[lo:hi])  # fmt: skip
+        out = (q[lo:hi], status[lo:hi], br[lo:hi])
+        _launch(kern.ik_stripe, kern.ik_batch, hi - lo, P, T_c, mask, ref_c, *out)
     return IKResult(q=q.reshape(*batch, 6), status=status.reshape(batch), branch=br.reshape(batch))
 
 
