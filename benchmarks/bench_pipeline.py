@@ -21,12 +21,12 @@ import importlib.util
 import json
 import os
 import platform
-import resource
 import subprocess
 import sys
 import tempfile
 import time
 from collections.abc import Callable
+from pathlib import Path
 
 import numba
 import numpy as np
@@ -42,6 +42,7 @@ from stiffmap.evaluate import (
 )
 from stiffmap.ik import ik
 from stiffmap.kinematics import fk, jacobian
+from stiffmap.paths import zigzag
 from stiffmap.robot import Robot
 
 ROBOT = "nachi-sc300f-02"
@@ -51,8 +52,29 @@ REFERENCE_MAX = 10**5
 BASELINE_SAMPLE = 2000
 TARGET_RATE = 3e6
 TARGET_SPEEDUP = 10.0
+TARGET_RTB_SPEEDUP = 100.0
 TARGET_DENSE_S = 20.0
 TARGET_RSS_GB = 2.0
+
+
+def cpu_ticks() -> tuple[int, int]:
+    """(steal, total) CPU ticks since boot, from /proc/stat (steal: taken by the hypervisor)."""
+    with open("/proc/stat", encoding="ascii") as f:
+        fields = [int(x) for x in f.readline().split()[1:]]
+    return fields[7] if len(fields) > 7 else 0, sum(fields[:8])
+
+
+def steal_since(start: tuple[int, int]) -> str:
+    """Share of CPU time the hypervisor took since ``start`` (a :func:`cpu_ticks` reading)."""
+    steal, total = cpu_ticks()
+    return f"{(steal - start[0]) / max(1, total - start[1]):.0%}"
+
+
+def cpu_seconds(func: Callable[[], object]) -> float:
+    """CPU time of one call, all threads (stolen time is not counted), s."""
+    start = time.process_time()
+    func()
+    return time.process_time() - start
 
 
 def median_time(func: Callable[[], object], repeats: int) -> float:
@@ -86,17 +108,11 @@ def reachable_configurations(robot: Robot, n: int, seed: int) -> np.ndarray:
 
 
 def paper_zigzag() -> np.ndarray:
-    """The paper's 100 × 100 × 30 mm zigzag as 48 turning points: passes along x at
-    y = 0, 14, …, 98, layers z = 0, 10, 20, both ends of each pass, serpentine; origin at the
-    footprint's centre."""
-    pts = []
-    k = 0
-    for z in (0.0, 10.0, 20.0):
-        for y in np.arange(0.0, 99.0, 14.0):
-            ends = (0.0, 100.0) if k % 2 == 0 else (100.0, 0.0)
-            pts += [(x - 50.0, y - 50.0, z) for x in ends]
-            k += 1
-    return np.array(pts)
+    """The paper's 100 × 100 × 30 mm zigzag (10 mm layers, 20 mm track, 30 % overlap) as its
+    48 turning points (:func:`stiffmap.paths.zigzag`): passes along x 14 mm apart, both ends of
+    each, serpentine, origin at the footprint's centre."""
+    path = zigzag(length=100.0, width=100.0, height=30.0, layer=10.0, track_width=20.0, overlap=0.3)
+    return np.array(path.turning_points)
 
 
 def dense_positions(n_side: int) -> np.ndarray:
@@ -224,15 +240,26 @@ def child_dense(n_side: int, n_angles: int) -> dict[str, float]:
     angles = np.radians(np.arange(n_angles) * 60.0)
     # Load the compiled (parallel) kernel first: enough work to leave the serial path.
     evaluate_placements(robot, pts, positions[:1000], angles, branch=BRANCH)
-    start = time.perf_counter()
+    start, cpu = time.perf_counter(), time.process_time()
     res = evaluate_placements(robot, pts, positions, angles, branch=BRANCH)
-    seconds = time.perf_counter() - start
+    seconds, cpu = time.perf_counter() - start, time.process_time() - cpu
     return {
         "seconds": seconds,
+        "cpu_seconds": cpu,
         "evaluations": float(len(positions) * n_angles * len(pts)),
-        "rss_gb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 2**20,
+        "rss_gb": peak_rss_gb(),
         "ok_fraction": float(np.mean(res.status == 0)),
     }
+
+
+def peak_rss_gb() -> float:
+    """Peak resident set size of this process image, GB (``VmHWM``; ``getrusage`` would also
+    count the parent's pages from before ``exec``)."""
+    with open("/proc/self/status", encoding="ascii") as f:
+        for line in f:
+            if line.startswith("VmHWM:"):
+                return int(line.split()[1]) / 2**20
+    raise RuntimeError("no VmHWM in /proc/self/status")
 
 
 def run_child(args: list[str], env: dict[str, str] | None = None) -> dict[str, float]:
@@ -240,6 +267,111 @@ def run_child(args: list[str], env: dict[str, str] | None = None) -> dict[str, f
         [sys.executable, __file__, *args], check=True, capture_output=True, text=True, env=env
     )
     return json.loads(out.stdout.strip().splitlines()[-1])
+
+
+# ---------------------------------------------------------------------- profile
+def profile(robot: Robot, T: np.ndarray) -> None:
+    """Single-thread CPU time per pose of the pipeline's stages (cumulative), from the
+    kernels' own helpers, beside the cost of the libm calls they make."""
+    from numba import njit
+
+    from stiffmap import _kernels as kern
+    from stiffmap.evaluate import _kernel_args, _selection
+    from stiffmap.ik import branch_mask
+
+    P = kern.pack_robot(robot)
+    mask, need, _ = _selection(robot, BRANCH)
+
+    @njit
+    def stages(P, T, mask, need, upto):
+        qs = np.empty((8, 6))
+        st = np.empty(8, dtype=np.int64)
+        trig = np.empty((8, 12))
+        F = np.empty((8, 4, 4))
+        J = np.empty((6, 6))
+        Jinv = np.empty((6, 6))
+        acc = 0.0
+        for i in range(T.shape[0]):
+            valid = kern.valid_pose(T, i)
+            if upto >= 1:
+                kern.ik_solutions(P, T, i, valid, mask, need, qs, st, trig)
+                _, b = kern.choose_any(P, qs, st, mask, need)
+                acc += trig[b, 0]
+            if upto >= 2:
+                kern.chain_frames(P, trig, b, F)
+                kern.jacobian_from_frames(F, J)
+            if upto >= 3:
+                kern.inverse_spherical(F, Jinv)
+            if upto >= 4:
+                acc += kern.cond_bracket(J, Jinv, True, 1e-3, 1e6)
+            if upto >= 5:
+                acc += kern.paper_value(P, Jinv)
+            acc += valid + J[0, 0] + Jinv[0, 0]
+        return acc
+
+    @njit
+    def libm(x, which):
+        acc = 0.0
+        for i in range(x.size - 1):
+            if which == 0:
+                acc += np.arctan2(x[i], x[i + 1])
+            elif which == 1:
+                acc += np.sqrt(x[i] + acc * 1e-300)
+            else:
+                acc += x[i] / (x[i + 1] + acc * 1e-300)
+        return acc
+
+    names = ["valid_pose", "+ IK (one shoulder-elbow, choose_any)", "+ frames, J",
+             "+ J⁻¹ (3×3 blocks)", "+ condition bracket", "+ paper index E"]  # fmt: skip
+    Ts = np.ascontiguousarray(T[:50_000])
+    n = len(Ts)
+    print("\nprofile: single-thread CPU ns/pose, cumulative (min of 7)")
+    previous = 0.0
+    for k, name in enumerate(names):
+        stages(P, Ts[:10], mask, need, k)
+        ns = min(cpu_seconds(lambda k=k: stages(P, Ts, mask, need, k)) for _ in range(7)) / n * 1e9
+        print(f"  {name:40s} {ns:7.0f}  (+{ns - previous:.0f})")
+        previous = ns
+    load, inv_length, max_cond = _kernel_args(None)
+    v, s = np.empty(n), np.empty(n, dtype=np.int8)
+    for label, branch in (
+        (f"whole kernel, '{BRANCH}'", BRANCH),
+        ("whole kernel, all branches", None),
+    ):
+        m, nd, fast = _selection(robot, branch)
+
+        def run(m: np.ndarray = m, nd: np.ndarray = nd, fast: bool = fast) -> None:
+            kern.evaluate_stripe(
+                P, Ts, m, nd, fast, kern.PAPER, False, load, inv_length, max_cond, v, s, 0, 1
+            )
+
+        run()
+        ns = min(cpu_seconds(run) for _ in range(7)) / n * 1e9
+        print(f"  {label:40s} {ns:7.0f}")
+    q_out, st_out, br_out = np.empty((n, 6)), np.empty(n, dtype=np.int8), np.empty(n, np.int8)
+    home = robot.home.reshape(1, 6).copy()
+    all8 = branch_mask(None)
+
+    def ik8() -> None:
+        kern.ik_stripe(P, Ts, all8, home, q_out, st_out, br_out, 0, 1)
+
+    ik8()
+    ns = min(cpu_seconds(ik8) for _ in range(7)) / n * 1e9
+    print(f"  {'ik_compiled, 8 branches':40s} {ns:7.0f}")
+    x = np.random.default_rng(0).uniform(0.1, 3.0, 10**6)
+    for which, name in enumerate(("atan2", "sqrt (dependent)", "division (dependent)")):
+        libm(x[:10], which)
+        ns = min(cpu_seconds(lambda w=which: libm(x, w)) for _ in range(5)) / x.size * 1e9
+        print(f"  one {name:36s} {ns:7.1f}")
+
+
+def built_in_study() -> None:
+    """The paper's study through the CLI's engine, results and report written to a temporary
+    folder."""
+    from stiffmap.study import paper_study, run_study
+
+    with tempfile.TemporaryDirectory() as out:
+        run_study(paper_study()).save(Path(out) / "out")
 
 
 # ---------------------------------------------------------------------- main
@@ -258,6 +390,7 @@ def cpu_model() -> str:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="skip the slow measurements")
+    parser.add_argument("--profile", action="store_true", help="only the per-stage profile")
     parser.add_argument("--child", nargs="+", help=argparse.SUPPRESS)
     args = parser.parse_args()
     if args.child:
@@ -268,11 +401,15 @@ def main() -> None:
         print(json.dumps(result))
         return
 
+    run_ticks = cpu_ticks()
     robot = Robot.preset(ROBOT)
     targets: list[tuple[str, bool, str]] = []
     q = reachable_configurations(robot, max(SIZES), seed=1)
     T = fk_compiled(robot, q)
     n = len(q)
+    if args.profile:
+        profile(robot, T)
+        return
     print(f"machine: {os.cpu_count()} CPUs, {cpu_model()}")
     print(
         f"numba {numba.__version__} ({numba.threading_layer()} threading layer, "
@@ -280,6 +417,7 @@ def main() -> None:
         f"Python {platform.python_version()}; load average {os.getloadavg()[0]:.2f} at start"
     )
 
+    ticks = cpu_ticks()
     # --- kinematics at 10⁶
     print(f"\nkinematics of {n:.0e} poses, s (compiled: median of 3; NumPy: 10⁵ poses × 10)")
     rows = [
@@ -301,6 +439,8 @@ def main() -> None:
         t_r = median_time(reference, 1) * n / REFERENCE_MAX
         print(f"  {name:16s} compiled {t_c:7.3f}   NumPy {t_r:7.2f}   ratio {t_r / t_c:6.1f}")
         targets.append((f"{name} of 10⁶ poses well under 1 s", t_c < 1.0, f"{t_c:.3f} s"))
+    print(f"  (CPU time stolen by the hypervisor meanwhile: {steal_since(ticks)})")
+    ticks = cpu_ticks()
 
     # --- pipeline throughput
     print(f"\nevaluate_poses, index 'paper', branch '{BRANCH}', poses/s (median of repeats)")
@@ -326,7 +466,14 @@ def main() -> None:
     print(f"  (the reference is skipped above {reference_max:.0e}: it runs at the rate above)")
     t_all = median_time(lambda: evaluate_poses(robot, T), 3)
     print(f"  branch=None (all 8 branches, nearest home), 10⁶: {n / t_all:.3e} poses/s")
+    print(f"  (CPU time stolen by the hypervisor meanwhile: {steal_since(ticks)})")
     best = rates[max(SIZES)]
+    cpu = cpu_seconds(lambda: evaluate_poses(robot, T, branch=BRANCH))
+    threads = numba.get_num_threads()
+    print(
+        f"  CPU time per pose at 10⁶: {cpu / n * 1e9:.0f} ns, i.e. "
+        f"{n * threads / cpu:.3e} poses/s on {threads} cores the hypervisor leaves alone"
+    )
     targets.append(("pipeline ≥ 3·10⁶ poses/s", best >= TARGET_RATE, f"{best:.2e} poses/s"))
 
     # --- baselines
@@ -339,6 +486,8 @@ def main() -> None:
             f"  roboticstoolbox-python ik_LM + jacob0 + inv: {rate:9.3e} poses/s "
             f"(kernel ×{best / rate:,.0f}); IK success {success:.1%}; max |ΔJ| {dj:.1e}"
         )
+        ok = best / rate >= TARGET_RTB_SPEEDUP
+        targets.append(("≥ 100× the roboticstoolbox loop", ok, f"×{best / rate:,.0f}"))
     else:
         print("  roboticstoolbox-python: not installed, skipped")
     if importlib.util.find_spec("pinocchio") is not None:
@@ -361,13 +510,24 @@ def main() -> None:
         for key in ("import_fk", "evaluate_poses", "evaluate_placements", "ik", "total"):
             print(f"  {key:20s} {cold[key]:6.1f} / {warm[key]:5.2f}")
 
-    # --- dense study
+    # --- the built-in study end to end (warm cache), outputs included
+    study_s = median_time(built_in_study, 3)
+    print(f"\nbuilt-in study (`stiffmap study`, both paths, report written): {study_s:.2f} s")
+
+    # --- dense study (compile the parallel placement kernel here first, so that the child's
+    # peak RSS is the evaluation's, not the compiler's)
+    evaluate_placements(robot, paper_zigzag(), dense_positions(10), [0.0], branch=BRANCH)
+    ticks = cpu_ticks()
     dense = run_child(["--child", "dense", "100", "1"])
     rate = dense["evaluations"] / dense["seconds"]
     print(
         f"\ndense study, 10⁶ positions × 1 angle × 48 points = {dense['evaluations']:.1e} poses: "
         f"{dense['seconds']:.1f} s ({rate:.2e} poses/s), peak RSS {dense['rss_gb']:.2f} GB, "
-        f"{dense['ok_fraction']:.1%} of placements OK"
+        f"{dense['ok_fraction']:.1%} of placements OK; CPU time stolen: {steal_since(ticks)}"
+    )
+    print(
+        f"  CPU time {dense['cpu_seconds']:.1f} s: {dense['cpu_seconds'] / threads:.1f} s on "
+        f"{threads} cores the hypervisor leaves alone"
     )
     ok = dense["seconds"] < TARGET_DENSE_S
     targets.append(("dense study under 20 s", ok, f"{dense['seconds']:.1f} s"))
@@ -380,7 +540,10 @@ def main() -> None:
         ok = big["rss_gb"] < TARGET_RSS_GB
         targets.append(("memory < 2 GB at ~10⁸ poses", ok, f"{big['rss_gb']:.2f} GB"))
 
-    print(f"\nload average at end: {os.getloadavg()[0]:.2f}\ntargets:")
+    print(
+        f"\nload average at end: {os.getloadavg()[0]:.2f}; CPU time stolen by the hypervisor "
+        f"over the run: {steal_since(run_ticks)}\ntargets:"
+    )
     for name, ok, figure in targets:
         print(f"  {verdict(ok):6s} {name}: {figure}")
 

@@ -160,6 +160,12 @@ def _dh_rot(c, s, ca, sa):
 
 
 @njit(**_HELPER)
+def _mat3(P, o):
+    """The row-major 3×3 matrix stored at ``P[o : o + 9]`` as a 9-tuple."""
+    return (P[o], P[o + 1], P[o + 2], P[o + 3], P[o + 4], P[o + 5], P[o + 6], P[o + 7], P[o + 8])
+
+
+@njit(**_HELPER)
 def _mul3(A, B):
     """Product of two 3×3 matrices given as row-major 9-tuples."""
     return (
@@ -361,6 +367,15 @@ def valid_pose(T, n):
 
 
 @njit(**_HELPER)
+def _times_tool_inv(P, T, n, r, c):
+    """Entry ``(r, c)`` of ``T[n] · tool⁻¹`` (the flange pose ``T06``)."""
+    t = P_TINV + c
+    return (
+        T[n, r, 0] * P[t] + T[n, r, 1] * P[t + 4] + T[n, r, 2] * P[t + 8] + T[n, r, 3] * P[t + 12]
+    )
+
+
+@njit(**_HELPER)
 def ik_solutions(P, T, n, valid, mask, need, qs, st, trig):
     """The closed-form solutions of pose ``T[n] (4, 4)`` on the branches ``mask (8,)`` allows.
 
@@ -381,54 +396,20 @@ def ik_solutions(P, T, n, valid, mask, need, qs, st, trig):
                 st[k] = INVALID
         return
     # T06 = T · tool⁻¹.
-    t = P_TINV
     R = (
-        T[n, 0, 0] * P[t] + T[n, 0, 1] * P[t + 4] + T[n, 0, 2] * P[t + 8] + T[n, 0, 3] * P[t + 12],
-        T[n, 0, 0] * P[t + 1]
-        + T[n, 0, 1] * P[t + 5]
-        + T[n, 0, 2] * P[t + 9]
-        + T[n, 0, 3] * P[t + 13],
-        T[n, 0, 0] * P[t + 2]
-        + T[n, 0, 1] * P[t + 6]
-        + T[n, 0, 2] * P[t + 10]
-        + T[n, 0, 3] * P[t + 14],
-        T[n, 1, 0] * P[t] + T[n, 1, 1] * P[t + 4] + T[n, 1, 2] * P[t + 8] + T[n, 1, 3] * P[t + 12],
-        T[n, 1, 0] * P[t + 1]
-        + T[n, 1, 1] * P[t + 5]
-        + T[n, 1, 2] * P[t + 9]
-        + T[n, 1, 3] * P[t + 13],
-        T[n, 1, 0] * P[t + 2]
-        + T[n, 1, 1] * P[t + 6]
-        + T[n, 1, 2] * P[t + 10]
-        + T[n, 1, 3] * P[t + 14],
-        T[n, 2, 0] * P[t] + T[n, 2, 1] * P[t + 4] + T[n, 2, 2] * P[t + 8] + T[n, 2, 3] * P[t + 12],
-        T[n, 2, 0] * P[t + 1]
-        + T[n, 2, 1] * P[t + 5]
-        + T[n, 2, 2] * P[t + 9]
-        + T[n, 2, 3] * P[t + 13],
-        T[n, 2, 0] * P[t + 2]
-        + T[n, 2, 1] * P[t + 6]
-        + T[n, 2, 2] * P[t + 10]
-        + T[n, 2, 3] * P[t + 14],
+        _times_tool_inv(P, T, n, 0, 0),
+        _times_tool_inv(P, T, n, 0, 1),
+        _times_tool_inv(P, T, n, 0, 2),
+        _times_tool_inv(P, T, n, 1, 0),
+        _times_tool_inv(P, T, n, 1, 1),
+        _times_tool_inv(P, T, n, 1, 2),
+        _times_tool_inv(P, T, n, 2, 0),
+        _times_tool_inv(P, T, n, 2, 1),
+        _times_tool_inv(P, T, n, 2, 2),
     )
-    p0 = (
-        T[n, 0, 0] * P[t + 3]
-        + T[n, 0, 1] * P[t + 7]
-        + T[n, 0, 2] * P[t + 11]
-        + T[n, 0, 3] * P[t + 15]
-    )
-    p1 = (
-        T[n, 1, 0] * P[t + 3]
-        + T[n, 1, 1] * P[t + 7]
-        + T[n, 1, 2] * P[t + 11]
-        + T[n, 1, 3] * P[t + 15]
-    )
-    p2 = (
-        T[n, 2, 0] * P[t + 3]
-        + T[n, 2, 1] * P[t + 7]
-        + T[n, 2, 2] * P[t + 11]
-        + T[n, 2, 3] * P[t + 15]
-    )
+    p0 = _times_tool_inv(P, T, n, 0, 3)
+    p1 = _times_tool_inv(P, T, n, 1, 3)
+    p2 = _times_tool_inv(P, T, n, 2, 3)
 
     s1g = P[P_OPW + 0]
     sigma5 = P[P_OPW + 2]
@@ -467,9 +448,7 @@ def ik_solutions(P, T, n, valid, mask, need, qs, st, trig):
     else:
         beta = np.arctan2(s1g * b, rho) if need[0] else 0.0
         cbeta, sbeta = _cos_sin(s1g * b, rho)
-    rx = P_RX
-    Rx = (P[rx], P[rx + 1], P[rx + 2], P[rx + 3], P[rx + 4], P[rx + 5], P[rx + 6], P[rx + 7])
-    RR = _mul3(R, (*Rx, P[rx + 8]))
+    RR = _mul3(R, _mat3(P, P_RX))
     Y = s1g * (pz - d1)
     for s in range(2):
         if not (mask[4 * s] or mask[4 * s + 1] or mask[4 * s + 2] or mask[4 * s + 3]):

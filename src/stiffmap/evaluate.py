@@ -31,6 +31,13 @@ number exceeds :data:`stiffmap.stiffness.SINGULAR_COND` (the rule of
 :data:`~stiffmap.stiffness.DEFAULT_LENGTH_MM`).
 Values are NaN where the status is worse than SINGULAR; at SINGULAR the paper index is NaN
 (``K`` is unbounded) while the compliance-based indices are finite.
+
+When the branch allows one shoulder and one elbow (``"front-up"``, the study's default) the
+compiled pipeline skips what cannot change a result: the choice between the two wrists (same
+status, and the same ``K`` and ``C``, the flip negating one Jacobian column) and the angles of
+joints whose range spans a full turn (they always fit their limits). Whether a joint fits does
+not depend on the reference configuration within the limits, so along a path no point then
+depends on the previous one; values and statuses are those of the reference.
 """
 
 from __future__ import annotations

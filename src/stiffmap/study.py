@@ -142,30 +142,7 @@ def parse_study(text: str, *, source: str, base: Path | None) -> Study:
 
     robot_tbl = top.subtable("robot", required=True)
     assert robot_tbl is not None
-    robot_tbl.reject_unknown({"preset", "file", "branch"})
-    if robot_tbl.has("preset") == robot_tbl.has("file"):
-        raise robot_tbl.error("preset", "expected exactly one of 'preset' or 'file'")
-    if robot_tbl.has("preset"):
-        name = robot_tbl.string("preset")
-        try:
-            robot = Robot.preset(name)
-        except InputError:
-            raise robot_tbl.error("preset", f"unknown preset {name!r}") from None
-    else:
-        robot = Robot.from_file(_resolve(robot_tbl.string("file"), base))
-    branch: str | None = "front-up" if robot.closed_form else None
-    if robot_tbl.has("branch"):
-        branch = robot_tbl.string("branch")
-        if not robot.closed_form:
-            raise robot_tbl.error(
-                "branch",
-                f"robot {robot.name!r} has no closed-form IK, so branches cannot be chosen; "
-                "leave 'branch' out (each point starts from the previous solution)",
-            )
-        try:
-            branch_mask(branch)
-        except InputError as exc:
-            raise robot_tbl.error("branch", exc.problem) from None
+    robot, branch = parse_robot_table(robot_tbl, base)
 
     ev = top.subtable("evaluation") or Fields({}, source, "evaluation")
     ev.reject_unknown({"index", "aggregate", "secondary_index", "scheduler"})
@@ -209,6 +186,36 @@ def parse_study(text: str, *, source: str, base: Path | None) -> Study:
         text=text,
         scheduler=scheduler,
     )
+
+
+def parse_robot_table(tbl: Fields, base: Path | None) -> tuple[Robot, str | None]:
+    """The robot of a ``[robot]`` table and its IK branch (``None``: nearest the previous
+    point, for robots without the closed form); file names are taken from ``base``."""
+    tbl.reject_unknown({"preset", "file", "branch"})
+    if tbl.has("preset") == tbl.has("file"):
+        raise tbl.error("preset", "expected exactly one of 'preset' or 'file'")
+    if tbl.has("preset"):
+        name = tbl.string("preset")
+        try:
+            robot = Robot.preset(name)
+        except InputError:
+            raise tbl.error("preset", f"unknown preset {name!r}") from None
+    else:
+        robot = Robot.from_file(_resolve(tbl.string("file"), base))
+    branch: str | None = "front-up" if robot.closed_form else None
+    if tbl.has("branch"):
+        branch = tbl.string("branch")
+        if not robot.closed_form:
+            raise tbl.error(
+                "branch",
+                f"robot {robot.name!r} has no closed-form IK, so branches cannot be chosen; "
+                "leave 'branch' out (each point starts from the previous solution)",
+            )
+        try:
+            branch_mask(branch)
+        except InputError as exc:
+            raise tbl.error("branch", exc.problem) from None
+    return robot, branch
 
 
 def _resolve(name: str, base: Path | None) -> Path:
