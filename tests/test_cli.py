@@ -77,7 +77,7 @@ def test_evaluate_prints_a_point_table(tmp_path: Path, capsys: pytest.CaptureFix
     assert main(["evaluate", "--at", "0", "1500", "1000", "--angle", "60", "--csv", str(csv)]) == 0
     out = capsys.readouterr().out
     assert "j1_deg" in out and "status" in out
-    assert "paper-small at (0, 1500, 1000) mm, 60 deg: sum =" in out
+    assert "paper-small at (0, 1500, 1000) mm, 60 deg, tool angle 0 deg: sum =" in out
     assert len(csv.read_text().splitlines()) == 48 + 1
 
 
@@ -104,3 +104,13 @@ def test_study_on_a_local_dask_cluster_matches_the_local_run(
     assert main(["study", "--out", str(tmp_path / "x"), "--scheduler", "tcp://127.0.0.1:1"]) == 2
     err = capsys.readouterr().err
     assert "cannot reach the Dask scheduler at tcp://127.0.0.1:1" in err and err.count("\n") == 1
+
+
+def test_closed_pipe_is_not_a_traceback() -> None:
+    """``stiffmap robots | head -1``: the reader closes the pipe before stiffmap writes."""
+    exe = Path(sys.executable).with_name("stiffmap")
+    proc = subprocess.Popen([exe, "robots"], stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    proc.stdout.close()  # before the interpreter has even started
+    err = proc.stderr.read().decode()
+    assert proc.wait(timeout=120) == 141
+    assert err == ""

@@ -78,6 +78,14 @@ def dense():
     return inputs, local
 
 
+def engine(study, case, index, aggregate, progress=None, client=None):
+    """The study engine on one case, locally or on ``client``."""
+    angles = np.radians(case.angles_deg)
+    return st._evaluate_chunked(
+        study, case, case.positions, angles, index, aggregate, progress, client
+    )
+
+
 # ---------------------------------------------------------------------------- results
 def test_paper_study_identical_to_local_engine(client) -> None:
     study = stiffmap.paper_study()
@@ -88,8 +96,8 @@ def test_paper_study_identical_to_local_engine(client) -> None:
             (study.index, study.aggregate),
             (study.secondary_index, secondary_agg),
         ):
-            want = st._evaluate_chunked(study, case, index, aggregate, None)
-            got = sd.evaluate_case(client, study, case, index, aggregate)
+            want = engine(study, case, index, aggregate)
+            got = engine(study, case, index, aggregate, client=client)
             assert got["value"].shape == (len(case.positions), len(case.angles_deg))
             assert_identical(got, want)
 
@@ -134,13 +142,21 @@ def test_progress_sums_to_the_evaluations(client) -> None:
     case = study.cases[0]
     per_position = len(case.angles_deg) * case.path.n_turning
     local_calls: list[int] = []
-    st._evaluate_chunked(study, case, study.index, study.aggregate, local_calls.append)
+    engine(study, case, study.index, study.aggregate, local_calls.append)
     calls: list[int] = []
-    sd.evaluate_case(client, study, case, study.index, study.aggregate, calls.append, chunk=7)
+    sd.evaluate_placements_distributed(
+        client,
+        study.robot,
+        case.path.turning_points,
+        case.positions,
+        np.radians(case.angles_deg),
+        chunk=7,
+        progress=calls.append,
+    )
     assert sum(calls) == sum(local_calls) == 45 * 6 * 48
     assert sorted(calls) == sorted([3 * per_position] + [7 * per_position] * 6)
     calls.clear()
-    sd.evaluate_case(client, study, case, study.index, study.aggregate, calls.append)
+    engine(study, case, study.index, study.aggregate, calls.append, client)
     assert len(calls) == math.ceil(45 / sd.chunk_size(45, 2, per_position)) == 8
     assert sum(calls) == 45 * 6 * 48
 
@@ -264,6 +280,6 @@ def test_repeated_calls_on_one_client(client) -> None:
     (the scattered robot and points, the results) of the next."""
     study = stiffmap.paper_study()
     case = study.cases[0]
-    want = st._evaluate_chunked(study, case, study.index, study.aggregate, None)
+    want = engine(study, case, study.index, study.aggregate)
     for _ in range(5):
-        assert_identical(sd.evaluate_case(client, study, case, study.index, study.aggregate), want)
+        assert_identical(engine(study, case, study.index, study.aggregate, client=client), want)

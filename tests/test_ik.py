@@ -269,3 +269,28 @@ def test_presets_match_published_opw_parameters(name: str) -> None:
     np.testing.assert_allclose(frames[:, 4, :3, 3], wrist, atol=1e-9)
     flange = np.linalg.norm(frames[:, 6, :3, 3] - frames[:, 4, :3, 3], axis=-1)
     np.testing.assert_allclose(flange, p["c4"], atol=1e-9)
+
+
+def test_ik_with_a_base_solves_in_dh_frame_zero(nachi: Robot) -> None:
+    from dataclasses import replace
+
+    from stiffmap.ik import ik
+    from stiffmap.robot import rotation_zyx
+
+    base = np.eye(4)
+    base[:3, :3] = rotation_zyx([2.5, 0.4, -0.2])
+    base[:3, 3] = [-300.0, 800.0, 120.0]
+    moved = replace(nachi, base=base)
+    q = random_configurations(nachi, 100, seed=12)
+    T0 = nachi.fk(q)
+    T = base @ T0
+    for branch in (None, "front-up", "back-down-flip"):
+        got, want = ik(moved, T, branch=branch), ik(nachi, T0, branch=branch)
+        np.testing.assert_array_equal(got.status, want.status)
+        np.testing.assert_allclose(got.q, want.q, atol=1e-9)
+    sol = ik(moved, T, q_prev=q)
+    assert sol.ok.all()
+    _assert_reproduces(moved, sol.q, T)
+    num = ik_numeric(moved, T[:10], q0=q[:10] + 0.05)
+    assert num.ok.all()
+    _assert_reproduces(moved, num.q, T[:10])

@@ -362,3 +362,40 @@ def test_shortcut_selection_equals_the_full_one(name: str) -> None:
         np.testing.assert_array_equal(out[0][1], out[1][1])
         np.testing.assert_allclose(out[1][0], out[0][0], rtol=1e-12, equal_nan=True)
         assert (out[0][1] == Status.JOINT_LIMIT).any()
+
+
+def test_compiled_pipeline_honours_the_base(nachi: Robot) -> None:
+    from stiffmap.evaluate import evaluate_poses, evaluate_poses_reference
+    from stiffmap.robot import rotation_zyx
+
+    assert kern.pack_robot(nachi)[kern.P_HAS_BASE] == 0.0
+    base = np.eye(4)
+    base[:3, :3] = rotation_zyx([0.7, -0.1, 0.3])
+    base[:3, 3] = [100.0, -50.0, 250.0]
+    moved = replace(nachi, base=base)
+    P = kern.pack_robot(moved)
+    assert P[kern.P_HAS_BASE] == 1.0
+    np.testing.assert_allclose(P[kern.P_BINV : kern.P_BINV + 16].reshape(4, 4) @ base, np.eye(4),
+                               atol=1e-12)  # fmt: skip
+    q = random_configurations(nachi, 400, seed=13)
+    np.testing.assert_allclose(fk_compiled(moved, q, frames=True), fk(moved, q, frames=True),
+                               atol=1e-9)  # fmt: skip
+    np.testing.assert_allclose(jacobian_compiled(moved, q), jacobian(moved, q), atol=1e-9)
+    T = fk(moved, q)
+    for branch in MASKS:
+        got, want = ik_compiled(moved, T, branch=branch), ik(moved, T, branch=branch)
+        np.testing.assert_array_equal(got.status, want.status)
+        assert_same_q(got.q, want.q, moved.home)
+    for index in ("paper", "displacement"):
+        v, s = evaluate_poses(moved, T, index=index, branch="front-up")
+        v_ref, s_ref = evaluate_poses_reference(moved, T, index=index, branch="front-up")
+        np.testing.assert_array_equal(s, s_ref)
+        np.testing.assert_allclose(v, v_ref, rtol=1e-9)
+    # A pure translation of the base moves the poses and changes no stiffness value.
+    shift = np.eye(4)
+    shift[:3, 3] = [500.0, 20.0, -30.0]
+    T0 = fk(nachi, q)
+    v_shift, s_shift = evaluate_poses(replace(nachi, base=shift), shift @ T0, branch="front-up")
+    v0, s0 = evaluate_poses(nachi, T0, branch="front-up")
+    np.testing.assert_array_equal(s_shift, s0)
+    np.testing.assert_allclose(v_shift, v0, rtol=1e-9)

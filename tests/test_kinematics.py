@@ -96,3 +96,28 @@ def test_tool_jacobian_by_pauls_method_is_base_jacobian_rotated(preset_robot: Ro
 def test_jacobian_rejects_unknown_frame(nachi: Robot) -> None:
     with pytest.raises(ValueError, match="frame must be"):
         nachi.jacobian(np.zeros(6), frame="world")  # type: ignore[arg-type]
+
+
+def test_base_transform_starts_every_frame(nachi: Robot) -> None:
+    from dataclasses import replace
+
+    from stiffmap.kinematics import fk, jacobian
+    from stiffmap.robot import rotation_zyx
+
+    base = np.eye(4)
+    base[:3, :3] = rotation_zyx([0.5, -0.3, 2.0])
+    base[:3, 3] = [250.0, -100.0, 400.0]
+    moved = replace(nachi, base=base)
+    q = random_configurations(nachi, 30, seed=11).reshape(3, 10, 6)
+    frames = fk(moved, q, frames=True)
+    np.testing.assert_array_equal(frames[..., 0, :, :], np.broadcast_to(base, (3, 10, 4, 4)))
+    np.testing.assert_allclose(frames, base @ fk(nachi, q, frames=True), atol=1e-9)
+    R = base[:3, :3]
+    J, J0 = jacobian(moved, q), jacobian(nachi, q)
+    np.testing.assert_allclose(J[..., :3, :], R @ J0[..., :3, :], atol=1e-9)
+    np.testing.assert_allclose(J[..., 3:, :], R @ J0[..., 3:, :], atol=1e-12)
+    # Relative to the TCP nothing changes; the two frames still satisfy J_base = diag(R, R) J_tool.
+    Jt = jacobian(moved, q, frame="tool")
+    np.testing.assert_allclose(Jt, jacobian(nachi, q, frame="tool"), atol=1e-9)
+    Rt = frames[..., 7, :3, :3]
+    np.testing.assert_allclose(J[..., :3, :], Rt @ Jt[..., :3, :], atol=1e-9)

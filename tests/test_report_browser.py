@@ -6,11 +6,14 @@ from __future__ import annotations
 import re
 import shutil
 import subprocess
+from dataclasses import replace
 from pathlib import Path
 
 import pytest
 
-from stiffmap.study import paper_study, run_study
+from stiffmap.optimise import optimise_study
+from stiffmap.robot import Robot
+from stiffmap.study import OptimiserSettings, RobotChoice, paper_study, run_study
 
 CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
 pytestmark = pytest.mark.skipif(
@@ -25,25 +28,51 @@ FLAGS = [
 ]  # fmt: skip
 
 
+def render(page: Path, profile: Path) -> tuple[str, list[str]]:
+    """The DOM headless Chromium built from ``page`` (scripts removed) and its console errors."""
+    proc = subprocess.run(
+        [CHROMIUM, *FLAGS, f"--user-data-dir={profile}", "--dump-dom", page.as_uri()],
+        capture_output=True, text=True, timeout=180,
+    )  # fmt: skip
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    dom = re.sub(r"<script[^>]*>.*?</script>", "", proc.stdout, flags=re.DOTALL)
+    console_errors = [
+        line for line in proc.stderr.splitlines()
+        if re.search(r":(ERROR|FATAL):CONSOLE", line) or "Uncaught" in line
+    ]  # fmt: skip
+    return dom, console_errors
+
+
 def test_report_opens_offline_and_draws_the_3d_map(tmp_path: Path) -> None:
     out = tmp_path / "out"
     run_study(paper_study()).save(out)
     html = (out / "report.html").read_text()
     # Nothing is fetched: no script, style sheet or image comes from a URL.
     assert not re.search(r"<(script|link|img)[^>]*(src|href)=[\"']?(https?:)?//", html)
-    proc = subprocess.run(
-        [CHROMIUM, *FLAGS, f"--user-data-dir={tmp_path / 'profile'}", "--dump-dom",
-         (out / "report.html").as_uri()],
-        capture_output=True, text=True, timeout=180,
-    )  # fmt: skip
-    assert proc.returncode == 0, proc.stderr[-2000:]
-    dom = re.sub(r"<script[^>]*>.*?</script>", "", proc.stdout, flags=re.DOTALL)
+    dom, console_errors = render(out / "report.html", tmp_path / "profile")
     # Plotly rendered: a WebGL scene for the 3-D map and SVG for the orientation charts.
     assert dom.count('class="gl-container"') >= 1
     assert dom.count('class="main-svg"') >= 3
     assert "WebGL is not supported" not in dom
-    console_errors = [
-        line for line in proc.stderr.splitlines()
-        if re.search(r":(ERROR|FATAL):CONSOLE", line) or "Uncaught" in line
-    ]  # fmt: skip
+    assert console_errors == []
+
+
+def test_report_of_a_comparison_with_optimum_and_deflection(tmp_path: Path) -> None:
+    """The sections beyond the paper draw too: deflection along the path, the robot
+    comparison, the optimisation's convergence."""
+    study = paper_study()
+    study = replace(
+        study,
+        cases=study.cases[:1],
+        others=(RobotChoice(Robot.preset("abb-irb2400"), "front-up"),),
+        optimiser=OptimiserSettings(maxiter=5),
+    )
+    result = run_study(study)
+    result = replace(result, optima=optimise_study(study, result))
+    out = tmp_path / "out"
+    result.save(out)
+    dom, console_errors = render(out / "report.html", tmp_path / "profile")
+    for title in ("TCP deflection under the load", "Best placement per robot",
+                  "Placement optimisation: best value per generation"):  # fmt: skip
+        assert title in dom
     assert console_errors == []

@@ -154,3 +154,49 @@ def test_missing_binary_and_unknown_preset(tmp_path: Path) -> None:
         Robot.from_file(junk)
     with pytest.raises(InputError, match="unknown preset 'nachi'; expected one of"):
         Robot.preset("nachi")
+
+
+def test_base_table_rpy_zyx_and_round_trip(tmp_path: Path) -> None:
+    def robot_with(base: str) -> Robot:
+        path = tmp_path / "b.toml"
+        path.write_text(NACHI_TEXT.replace("[tool]", f"[base]\n{base}\n\n[tool]", 1))
+        return Robot.from_file(path)
+
+    rpy = robot_with("xyz = [100.0, -20.0, 500.0]\nrpy = [10.0, -20.0, 30.0]")
+    zyx = robot_with("xyz = [100.0, -20.0, 500.0]\nzyx = [30.0, -20.0, 10.0]")
+    np.testing.assert_allclose(rpy.base[:3, 3], [100.0, -20.0, 500.0])
+    np.testing.assert_allclose(rpy.base, zyx.base, atol=1e-15)
+    # URDF's rpy: Rz(yaw) Ry(pitch) Rx(roll), written out.
+    c, s = np.cos(np.radians([10.0, -20.0, 30.0])), np.sin(np.radians([10.0, -20.0, 30.0]))
+    Rx = [[1, 0, 0], [0, c[0], -s[0]], [0, s[0], c[0]]]
+    Ry = [[c[1], 0, s[1]], [0, 1, 0], [-s[1], 0, c[1]]]
+    Rz = [[c[2], -s[2], 0], [s[2], c[2], 0], [0, 0, 1]]
+    np.testing.assert_allclose(rpy.base[:3, :3], np.array(Rz) @ Ry @ Rx, atol=1e-15)
+    q = np.radians([10.0, 80.0, 5.0, 0.0, 60.0, 0.0])
+    np.testing.assert_allclose(rpy.fk(q), rpy.base @ Robot.preset("nachi-sc300f-02").fk(q),
+                               atol=1e-9)  # fmt: skip
+    rpy.to_file(tmp_path / "again.toml")
+    again = Robot.from_file(tmp_path / "again.toml")
+    np.testing.assert_allclose(again.base, rpy.base, atol=1e-12)
+    assert again.stiffness_source == rpy.stiffness_source
+    with pytest.raises(InputError) as info:
+        robot_with("rpy = [0.0, 0.0, 0.0]\nzyx = [0.0, 0.0, 0.0]")
+    assert (
+        str(info.value)
+        == f"{tmp_path / 'b.toml'}: base.zyx: expected one of 'rpy' or 'zyx', not both"
+    )
+    assert robot_with("xyz = [0.0, 0.0, 0.0]").base_is_identity
+
+
+def test_presets_state_their_stiffness_provenance() -> None:
+    for name in presets():
+        robot = Robot.preset(name)
+        assert robot.stiffness_is_placeholder, name
+        assert robot.base_is_identity and robot.chain is None
+
+
+def test_base_must_be_rigid(nachi: Robot) -> None:
+    from dataclasses import replace
+
+    with pytest.raises(ValueError, match="rigid transform"):
+        replace(nachi, base=np.diag([2.0, 1.0, 1.0, 1.0]))

@@ -11,6 +11,7 @@ import pytest
 from stiffmap.errors import InputError
 from stiffmap.ik import ik_path
 from stiffmap.placement import TOOL_DOWN, place_points, tcp_poses
+from stiffmap.report import tables
 from stiffmap.stiffness import cartesian_stiffness, paper_index
 from stiffmap.study import default_study_text, load_study, paper_study, run_study
 
@@ -95,6 +96,25 @@ def test_best_is_the_stiffest_reachable_placement(paper_result) -> None:
     table = paper_result.table
     for _, row in best.iterrows():
         assert row["value"] == table[table["study"] == row["study"]]["value"].max()
+
+
+def test_details_point_at_their_own_case(paper_result, tmp_path: Path) -> None:
+    """Each case's best and worst rows index the whole table (not the case's own rows), and
+    the best placement's points file places the path there."""
+    from stiffmap.placement import place_points
+
+    best = paper_result.best().set_index("study")
+    for case in paper_result.study.cases:
+        detail = paper_result.details[case.name]
+        row = paper_result.table.loc[detail.best_row]
+        assert row["study"] == case.name
+        assert paper_result.table.loc[detail.worst_row, "study"] == case.name
+        assert row["value"] == best.loc[case.name, "value"]
+        text = tables.path_points_csv(paper_result, case)
+        first = [float(v) for v in text.splitlines()[1].split(",")[1:4]]
+        xyz = place_points(case.path.turning_points[:1], row[["x", "y", "z"]].to_numpy(float),
+                           np.radians(row["angle_deg"]))  # fmt: skip
+        np.testing.assert_allclose(first, xyz[0], rtol=1e-12)
 
 
 def test_outputs_written_and_reruns_identical(paper_result, tmp_path: Path) -> None:

@@ -6,10 +6,13 @@ method (Wang et al. 2016), the conventions and the command line.
 
 from importlib.metadata import PackageNotFoundError, version
 
+from stiffmap.chain import KinematicChain
 from stiffmap.errors import InputError, StiffmapError
 from stiffmap.evaluate import evaluate_placements, evaluate_poses
+from stiffmap.frames import ControllerFrame, frame_from_matrix, placement_frame
 from stiffmap.ik import BRANCHES, IKResult, ik_path
 from stiffmap.loads import ToolLoad
+from stiffmap.optimise import Optimum, optimise_study
 from stiffmap.paths import Toolpath, turning_points, zigzag
 from stiffmap.placement import TOOL_DOWN, place_points, tcp_poses, workspace_grid
 from stiffmap.readers import read_gcode, read_points_csv, write_points_csv
@@ -32,6 +35,7 @@ from stiffmap.stiffness import (
     to_si,
 )
 from stiffmap.study import StudyResult, load_study, paper_study, run_study
+from stiffmap.toolaxis import ToolAxis, tool_rotation
 
 try:
     __version__ = version("stiffmap")
@@ -42,12 +46,16 @@ __all__ = [
     "BRANCHES",
     "INDICES",
     "TOOL_DOWN",
+    "ControllerFrame",
     "IKResult",
     "InputError",
+    "KinematicChain",
+    "Optimum",
     "Robot",
     "Status",
     "StiffmapError",
     "StudyResult",
+    "ToolAxis",
     "ToolLoad",
     "Toolpath",
     "__version__",
@@ -59,6 +67,7 @@ __all__ = [
     "displacement_index",
     "evaluate_placements",
     "evaluate_poses",
+    "frame_from_matrix",
     "geometric_stiffness",
     "ik_path",
     "jacobian_derivative",
@@ -66,15 +75,18 @@ __all__ = [
     "joint_torques",
     "load_study",
     "min_translational_stiffness",
+    "optimise_study",
     "paper_index",
     "paper_study",
     "place_points",
+    "placement_frame",
     "presets",
     "read_gcode",
     "read_points_csv",
     "run_study",
     "tcp_poses",
     "to_si",
+    "tool_rotation",
     "turning_points",
     "workspace_grid",
     "write_points_csv",

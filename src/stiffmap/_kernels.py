@@ -59,7 +59,10 @@ P_TINV = 88  # (16,) its inverse, row-major
 P_OPW = 104  # (13,) s1, s3, σ5, b, d1, a1, a2, l3, ψ, d6, w (3,)
 P_RX = 117  # (9,) Rx(−α6), row-major
 P_PSI = 126  # (2,) cos ψ, sin ψ
-P_SIZE = 128
+P_BASE = 128  # (16,) T_world_dh0, row-major (identity by default)
+P_BINV = 144  # (16,) its inverse, row-major
+P_HAS_BASE = 160  # 1.0 when the base is not the identity (the IK then applies its inverse)
+P_SIZE = 161
 
 OK = int(Status.OK)
 SINGULAR = int(Status.SINGULAR)
@@ -115,6 +118,9 @@ def pack_robot(robot: Robot) -> NDArray[np.float64]:
     p[P_ISQKQ : P_ISQKQ + 6] = 1.0 / np.sqrt(robot.joint_stiffness)
     p[P_TOOL : P_TOOL + 16] = robot.tool.ravel()
     p[P_TINV : P_TINV + 16] = np.linalg.inv(robot.tool).ravel()
+    p[P_BASE : P_BASE + 16] = robot.base.ravel()
+    p[P_BINV : P_BINV + 16] = robot.base_inv.ravel()
+    p[P_HAS_BASE] = 0.0 if robot.base_is_identity else 1.0
     g = robot._opw
     if g is not None:
         opw = (g.s1, g.s3, g.sigma5, g.b, g.d1, g.a1, g.a2, g.l3, g.psi, g.d6, *g.w)
@@ -187,12 +193,12 @@ def chain_frames(P, cs, n, F):
     """Frames of the DH chain into ``F (8, 4, 4)``: base, frames 1–6, TCP.
 
     ``cs[n] (12,)`` holds ``cos θ1..θ6`` then ``sin θ1..θ6`` of the DH angles
-    ``θ = q + offset``.
-    Each step is ``F_i = F_{i−1} · A_i`` with ``A = Rz(θ) Tz(d) Tx(a) Rx(α)``.
+    ``θ = q + offset``. ``F_0`` is the robot's base (world → DH frame 0) and each step is
+    ``F_i = F_{i−1} · A_i`` with ``A = Rz(θ) Tz(d) Tx(a) Rx(α)``.
     """
     for r in range(4):
         for c in range(4):
-            F[0, r, c] = 1.0 if r == c else 0.0
+            F[0, r, c] = P[P_BASE + 4 * r + c]
     for i in range(6):
         ct = cs[n, i]
         st = cs[n, 6 + i]
@@ -395,7 +401,7 @@ def ik_solutions(P, T, n, valid, mask, need, qs, st, trig):
             if mask[k]:
                 st[k] = INVALID
         return
-    # T06 = T · tool⁻¹.
+    # T06 = base⁻¹ · T · tool⁻¹ (base⁻¹ only when the base is not the identity).
     R = (
         _times_tool_inv(P, T, n, 0, 0),
         _times_tool_inv(P, T, n, 0, 1),
@@ -410,6 +416,15 @@ def ik_solutions(P, T, n, valid, mask, need, qs, st, trig):
     p0 = _times_tool_inv(P, T, n, 0, 3)
     p1 = _times_tool_inv(P, T, n, 1, 3)
     p2 = _times_tool_inv(P, T, n, 2, 3)
+    if P[P_HAS_BASE] != 0.0:
+        t = P_BINV
+        Rb = (P[t], P[t + 1], P[t + 2], P[t + 4], P[t + 5], P[t + 6], P[t + 8], P[t + 9], P[t + 10])
+        R = _mul3(Rb, R)
+        p0, p1, p2 = (
+            P[t] * p0 + P[t + 1] * p1 + P[t + 2] * p2 + P[t + 3],
+            P[t + 4] * p0 + P[t + 5] * p1 + P[t + 6] * p2 + P[t + 7],
+            P[t + 8] * p0 + P[t + 9] * p1 + P[t + 10] * p2 + P[t + 11],
+        )
 
     s1g = P[P_OPW + 0]
     sigma5 = P[P_OPW + 2]

@@ -95,7 +95,7 @@ class Fields:
         self.source = str(source)
         self.prefix = prefix
         if not isinstance(table, Mapping):
-            raise InputError(self.source, prefix or None, f"expected a table, got {_kind(table)}")
+            raise InputError(self.source, prefix or None, f"expected a table, got {kind_of(table)}")
         self.table = table
 
     def key(self, name: str) -> str:
@@ -141,7 +141,7 @@ class Fields:
     ) -> int:
         value = self._get(name, default, required)
         if isinstance(value, bool) or not isinstance(value, int):
-            raise self.error(name, f"expected an integer, got {_kind(value)}")
+            raise self.error(name, f"expected an integer, got {kind_of(value)}")
         if value < minimum:
             raise self.error(name, f"expected an integer >= {minimum}, got {value}")
         return value
@@ -156,7 +156,7 @@ class Fields:
     ) -> str:
         value = self._get(name, default, required)
         if not isinstance(value, str):
-            raise self.error(name, f"expected a string, got {_kind(value)}")
+            raise self.error(name, f"expected a string, got {kind_of(value)}")
         if choices is not None:
             choices = list(choices)
             if value not in choices:
@@ -168,7 +168,7 @@ class Fields:
     def boolean(self, name: str, default: bool | None = None, *, required: bool = False) -> bool:
         value = self._get(name, default, required)
         if not isinstance(value, bool):
-            raise self.error(name, f"expected true or false, got {_kind(value)}")
+            raise self.error(name, f"expected true or false, got {kind_of(value)}")
         return value
 
     def numbers(
@@ -183,7 +183,7 @@ class Fields:
     ) -> list[float]:
         value = self._get(name, default, required)
         if not isinstance(value, list):
-            raise self.error(name, f"expected a list of numbers, got {_kind(value)}")
+            raise self.error(name, f"expected a list of numbers, got {kind_of(value)}")
         if length is not None and len(value) != length:
             raise self.error(name, f"expected {length} numbers, got {len(value)}")
         if len(value) < min_length:
@@ -201,7 +201,9 @@ class Fields:
     def tables(self, name: str, *, required: bool = False) -> list[Fields]:
         value = self._get(name, [], required)
         if not isinstance(value, list) or not all(isinstance(v, Mapping) for v in value):
-            raise self.error(name, f"expected an array of tables ([[{name}]]), got {_kind(value)}")
+            raise self.error(
+                name, f"expected an array of tables ([[{name}]]), got {kind_of(value)}"
+            )
         return [Fields(v, self.source, f"{self.key(name)}[{i}]") for i, v in enumerate(value)]
 
 
@@ -209,7 +211,7 @@ def _check_number(
     value: Any, fields: Fields, name: str, *, positive: bool = False, nonnegative: bool = False
 ) -> float:
     if isinstance(value, bool) or not isinstance(value, int | float):
-        raise fields.error(name, f"expected a number, got {_kind(value)}")
+        raise fields.error(name, f"expected a number, got {kind_of(value)}")
     try:
         value = float(value)
     except OverflowError:  # an integer beyond the float range
@@ -228,7 +230,7 @@ def _quoted(text: str) -> str:
     return repr(text) if len(text) <= _MAX_SHOWN else repr(text[:_MAX_SHOWN]) + "..."
 
 
-def _kind(value: Any) -> str:
+def kind_of(value: Any) -> str:
     if isinstance(value, bool):
         return f"a boolean ({str(value).lower()})"
     if isinstance(value, str):

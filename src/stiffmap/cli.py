@@ -1,4 +1,4 @@
-"""The ``stiffmap`` command line: ``study``, ``evaluate``, ``robots``, ``robot show``.
+"""The ``stiffmap`` command line: ``study``, ``optimise``, ``evaluate``, ``robots``, ``robot show``.
 
 A user mistake exits with status 2 and one line on stderr; ``--debug`` shows the traceback.
 """
@@ -6,6 +6,7 @@ A user mistake exits with status 2 and one line on stderr; ``--debug`` shows the
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 from collections.abc import Sequence
 from pathlib import Path
@@ -53,6 +54,22 @@ def _parser() -> argparse.ArgumentParser:
     p.set_defaults(run=_cmd_study)
 
     p = sub.add_parser(
+        "optimise",
+        aliases=["optimize"],
+        help="find the best placement within bounds (after the study's grid) and write it",
+        description="Run the study's grid, then search each study's position, turn about the "
+        "vertical (and tool angle) continuously by differential evolution, seeded from the "
+        "grid's best; writes the study's outputs, optimum.json and convergence.png.",
+    )
+    p.add_argument("file", nargs="?", type=Path, help="study file (default: the paper's)")
+    p.add_argument("--out", type=Path, default=Path("stiffmap-out"), help="output folder")
+    p.add_argument("--force", action="store_true", help="overwrite files in a non-empty --out")
+    p.add_argument(
+        "--study", action="append", metavar="NAME", help="optimise this [[study]] only (repeat)"
+    )
+    p.set_defaults(run=_cmd_optimise, scheduler=None, workers=None)
+
+    p = sub.add_parser(
         "evaluate",
         help="one path at one placement: a table of every turning point",
         description="Solve and score one placement of a study's path, point by point.",
@@ -63,6 +80,13 @@ def _parser() -> argparse.ArgumentParser:
         "--at", nargs=3, type=float, metavar=("X", "Y", "Z"), required=True, help="position, mm"
     )
     p.add_argument("--angle", type=float, default=0.0, help="rotation about z, degrees")
+    p.add_argument(
+        "--tool-angle",
+        type=float,
+        default=0.0,
+        help="turn of the tool about its axis at every point, degrees (default 0: the fixed "
+        "orientation; the study's [tool_axis] search is not run here)",
+    )
     p.add_argument("--csv", type=Path, help="also write the table to this CSV file")
     p.set_defaults(run=_cmd_evaluate)
 
@@ -72,8 +96,11 @@ def _parser() -> argparse.ArgumentParser:
     p = sub.add_parser("robot", help="robot commands")
     rsub = p.add_subparsers(dest="robot_command", metavar="ROBOT_COMMAND", required=True)
     show = rsub.add_parser("show", help="print a robot's parameters and draw it at home")
-    show.add_argument("name", help="preset name or robot file")
+    show.add_argument("name", help="preset name, robot file (TOML) or URDF file (.urdf)")
     show.add_argument("--png", type=Path, help="where to draw the robot (default NAME.png)")
+    show.add_argument("--base-link", help="URDF: the chain's first link (default: the root)")
+    show.add_argument("--tip-link", help="URDF: the chain's last link (default: the only end)")
+    show.add_argument("--stiffness-file", type=Path, help="URDF: joint stiffness side file (TOML)")
     show.set_defaults(run=_cmd_robot_show)
     return parser
 
@@ -92,6 +119,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("stiffmap: interrupted (no output file is half-written)", file=sys.stderr)
         return 130
+    except BrokenPipeError:  # the reader went away (``stiffmap robots | head``): stop quietly
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 141
 
 
 def _load(file: Path | None):
@@ -101,16 +131,33 @@ def _load(file: Path | None):
 
 
 def _cmd_study(args: argparse.Namespace) -> int:
-    from tqdm import tqdm
-
-    from stiffmap.report import output_folder, write_outputs
-    from stiffmap.study import default_study_text, run_study
+    from stiffmap.study import default_study_text
 
     if args.print_default:
         sys.stdout.write(default_study_text())
         return 0
+    return _run(args, _load(args.file), optimise=None)
+
+
+def _cmd_optimise(args: argparse.Namespace) -> int:
     study = _load(args.file)
-    total = sum(len(c.positions) * len(c.angles_deg) * c.path.n_turning for c in study.cases)
+    names = [c.name for c in study.cases]
+    for name in args.study or []:
+        if name not in names:
+            raise InputError(study.source, "study", f"no study named {name!r}; have {names}")
+    return _run(args, study, optimise=args.study or names)
+
+
+def _run(args: argparse.Namespace, study, optimise: list[str] | None) -> int:
+    """Evaluate ``study`` (and optimise the named cases), then write every output."""
+    from dataclasses import replace
+
+    from tqdm import tqdm
+
+    from stiffmap.report import output_folder, write_outputs
+    from stiffmap.study import run_study
+
+    total = study.n_evaluations * len(study.robots)
     written: list[Path] = []
     # The folder is checked and locked before any time is spent evaluating.
     with output_folder(args.out, force=args.force) as out:
@@ -125,6 +172,8 @@ def _cmd_study(args: argparse.Namespace) -> int:
                         result = run_study(study, progress=bar.update, client=client)
                 else:
                     result = run_study(study, progress=bar.update)
+            if optimise:
+                result = replace(result, optima=_optimise(study, result, optimise))
             write_outputs(result, out, on_written=written.append)
         except KeyboardInterrupt:
             done = (
@@ -137,6 +186,30 @@ def _cmd_study(args: argparse.Namespace) -> int:
     _print_summary(result)
     print(f"wrote {len(written)} files to {out}/ (open {out / 'report.html'})")
     return 0
+
+
+def _optimise(study, result, names: list[str]):
+    """:func:`stiffmap.optimise.optimise_study` with a progress bar per study."""
+    from tqdm import tqdm
+
+    from stiffmap.optimise import optimise_study
+
+    bars: dict[str, tqdm] = {}
+
+    def on_generation(name: str, generation: int, value: float) -> None:
+        if name not in bars:
+            for bar in bars.values():
+                bar.close()
+            bars[name] = tqdm(total=study.optimiser.maxiter, unit="gen",
+                              desc=f"optimising {name}", disable=None)  # fmt: skip
+        bars[name].update(1)
+        bars[name].set_postfix(best=f"{value:.6g}", refresh=False)
+
+    try:
+        return optimise_study(study, result, cases=names, on_generation=on_generation)
+    finally:
+        for bar in bars.values():
+            bar.close()
 
 
 def _print_summary(result) -> None:
@@ -168,6 +241,17 @@ def _print_summary(result) -> None:
             across_pos = ((wide.max(axis=0) - wide.min(axis=0)) / wide.min(axis=0) * 100).mean()
             msg += f"; across positions: {across_pos:.1f}%"
         print(msg)
+    if result.others:
+        for _, r in result.comparison().iterrows():
+            print(f"  {r['robot']}, {r['study']}: best value {r['value']:.6g} "
+                  f"({r['relative']:.1%} of the best robot's)")  # fmt: skip
+    info = result.study.info
+    for opt in result.optima:
+        p = opt.optimum
+        relative = opt.improvement(info.larger_is_better)[1]
+        print(f"  {opt.case}: optimum at ({p.x:.2f}, {p.y:.2f}, {p.z:.2f}) mm, angle "
+              f"{p.angle_deg:.3f} deg, tool angle {p.tool_angle_deg:.3f} deg, value "
+              f"{p.value:.6g} ({relative:+.2%} over the grid's best)")  # fmt: skip
     print(f"evaluated in {result.seconds:.2f} s")
 
 
@@ -176,8 +260,9 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
 
     from stiffmap.evaluate import evaluate_placements
     from stiffmap.ik import ik_path
-    from stiffmap.placement import TOOL_DOWN, place_points, tcp_poses
+    from stiffmap.placement import place_points, tcp_poses
     from stiffmap.status import status_labels
+    from stiffmap.toolaxis import tool_rotation
 
     study = _load(args.file)
     names = [c.name for c in study.cases]
@@ -189,13 +274,14 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
         raise InputError("--study", None, f"expected one of {', '.join(names)}, got {args.study!r}")
     position = np.array(args.at)
     angle = np.radians(args.angle)
+    rotation = tool_rotation(np.radians(args.tool_angle))
     res = evaluate_placements(
         study.robot, case.path.turning_points, position[None], np.array([angle]),
-        index=study.index, branch=study.branch, load=study.load, rotation=TOOL_DOWN,
-        aggregate=study.aggregate, per_point=True,
+        index=study.index, branch=study.branch, load=study.load, rotation=rotation,
+        aggregate=study.aggregate, per_point=True, geometric=study.geometric,
     )  # fmt: skip
     base = place_points(case.path.turning_points, position, angle)
-    q = ik_path(study.robot, tcp_poses(base, TOOL_DOWN), branch=study.branch).q
+    q = ik_path(study.robot, tcp_poses(base, rotation), branch=study.branch).q
     ctrl = study.robot.controller_from_joints(q)
     table = pd.DataFrame(
         {"point": np.arange(1, len(base) + 1), "x": base[:, 0], "y": base[:, 1], "z": base[:, 2]}
@@ -208,7 +294,8 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
         print(table.to_string(index=False, float_format=lambda v: f"{v:.6g}"))
     print(
         f"{case.name} at ({position[0]:g}, {position[1]:g}, {position[2]:g}) mm, "
-        f"{args.angle:g} deg: {study.aggregate} = {res.value[0, 0]:.6g} "
+        f"{args.angle:g} deg, tool angle {args.tool_angle:g} deg: "
+        f"{study.aggregate} = {res.value[0, 0]:.6g} "
         f"({study.info.label} [{study.info.unit}]), status {status_labels(res.status)[0, 0]}"
     )
     if args.csv:
@@ -225,34 +312,69 @@ def _cmd_robots(args: argparse.Namespace) -> int:
         robot = Robot.preset(name)
         print(f"{name}: {robot.description}")
         print(f"    reach {robot.reach:.0f} mm; source: {robot.source}")
+        print(f"    joint stiffness: {robot.stiffness_source or 'not stated'}")
         if robot.notes:
             print(f"    notes: {robot.notes}")
     return 0
 
 
 def _cmd_robot_show(args: argparse.Namespace) -> int:
+    from stiffmap.chain import rpy_from_rotation
+    from stiffmap.errors import InputError
     from stiffmap.report import atomic_write
     from stiffmap.report.figures import robot_figure
     from stiffmap.robot import Robot, presets
 
-    robot = Robot.preset(args.name) if args.name in presets() else Robot.from_file(args.name)
+    is_urdf = Path(args.name).suffix.lower() == ".urdf"
+    urdf_only = {"--base-link": args.base_link, "--tip-link": args.tip_link,
+                 "--stiffness-file": args.stiffness_file}  # fmt: skip
+    if not is_urdf and any(v is not None for v in urdf_only.values()):
+        flag = next(k for k, v in urdf_only.items() if v is not None)
+        raise InputError("argument", flag, "only for a URDF file (NAME ending in .urdf)")
+    stiffness_given = not is_urdf or args.stiffness_file is not None
+    if is_urdf:
+        # Without a stiffness file the geometry is shown and the stiffness left blank.
+        robot = Robot.from_urdf(
+            args.name, args.base_link, args.tip_link,
+            stiffness_file=args.stiffness_file,
+            stiffness=None if stiffness_given else [1.0] * 6,
+        )  # fmt: skip
+    elif args.name in presets():
+        robot = Robot.preset(args.name)
+    else:
+        robot = Robot.from_file(args.name)
     print(f"{robot.name}: {robot.description}")
     print(f"source: {robot.source}")
     if robot.notes:
         print(f"notes: {robot.notes}")
-    print(" joint      d [mm]      a [mm]  alpha [deg]  offset [deg]   range [deg, controller]"
-          "   stiffness [N·m/rad]")  # fmt: skip
+    if robot.chain is not None:
+        print(f"chain: URDF joints {', '.join(robot.chain.joint_names)}, converted to DH rows")
+    else:
+        print("chain: DH rows")
+    problem = robot.closed_form_problem
+    print("closed-form IK: " + ("yes (ortho-parallel with a spherical wrist)" if problem is None
+          else f"no, numeric IK ({problem})"))  # fmt: skip
+    xyz = np.round(robot.base[:3, 3], 6) + 0.0
+    rpy = np.round(np.degrees(rpy_from_rotation(robot.base[:3, :3])), 6) + 0.0
+    print(f"base (world -> DH frame 0): xyz {xyz.tolist()} mm, rpy {rpy.tolist()} deg")
+    print(" joint      d [mm]      a [mm]  alpha [deg]  offset [deg]  sign"
+          "   range [deg, controller]   stiffness [N·m/rad]")  # fmt: skip
     lo, hi = np.sort(
         np.degrees(robot.controller_sign[:, None] * robot.joint_limits
                    + robot.controller_offset[:, None]), axis=1).T  # fmt: skip
     for i in range(6):
+        k = f"{robot.joint_stiffness[i] / 1000:14.4g}" if stiffness_given else "     not given"
         print(
             f"{i + 1:6d} {robot.d[i]:11.1f} {robot.a[i]:11.1f} {np.degrees(robot.alpha[i]):12.1f}"
-            f" {np.degrees(robot.theta_offset[i]):13.1f}   {lo[i]:8.1f} … {hi[i]:7.1f}"
-            f"   {robot.joint_stiffness[i] / 1000:14.4g}"
+            f" {np.degrees(robot.theta_offset[i]):13.1f} {robot.controller_sign[i]:+5.0f}"
+            f"   {lo[i]:8.1f} … {hi[i]:7.1f}   {k}"
         )
+    if stiffness_given:
+        print(f"joint stiffness source: {robot.stiffness_source or 'not stated'}")
+    else:
+        print("joint stiffness: not given (--stiffness-file); needed to evaluate stiffness")
     tcp = robot.fk(robot.home)
-    print(f"tool (flange → TCP) translation: {robot.tool[:3, 3].tolist()} mm")
+    print(f"tool (flange → TCP) translation: {(np.round(robot.tool[:3, 3], 6) + 0.0).tolist()} mm")
     print(f"home (controller deg): {np.round(robot.controller_from_joints(robot.home), 3).tolist()}"
           f"; TCP at {np.round(tcp[:3, 3], 3).tolist()} mm")  # fmt: skip
     import io

@@ -9,8 +9,8 @@ first_failed arrays, bit for bit, in the same order.
 - :func:`connect` gives a :class:`distributed.Client`: to an existing scheduler
   (``"tcp://HOST:8786"``) or to a :class:`distributed.LocalCluster` of ``N`` worker processes
   that it starts and stops.
-- :func:`evaluate_placements_distributed` evaluates one set of placements on that client;
-  :func:`evaluate_case` does it for one case of a study, as ``study._evaluate_chunked``.
+- :func:`evaluate_placements_distributed` evaluates one set of placements on that client
+  (:func:`stiffmap.run_study` calls it for each case and tool angle when given a client).
 
 **Chunks.** Positions are split into consecutive chunks, each task evaluating its chunk at
 every angle and every turning point. The chunk size (:func:`chunk_size`) is
@@ -57,7 +57,6 @@ if TYPE_CHECKING:
 
     from stiffmap.loads import ToolLoad
     from stiffmap.robot import Robot
-    from stiffmap.study import Case, Study
 
 __all__ = [
     "FIELDS",
@@ -66,11 +65,10 @@ __all__ = [
     "TASKS_PER_THREAD",
     "chunk_size",
     "connect",
-    "evaluate_case",
     "evaluate_placements_distributed",
 ]
 
-#: The arrays returned, in order, as ``study._evaluate_chunked`` builds them.
+#: The arrays returned, in order (those of :class:`stiffmap.evaluate.PlacementResult`).
 FIELDS = ("value", "worst", "status", "n_failed", "first_failed")
 #: Tasks per worker thread, at least (while there are enough positions).
 TASKS_PER_THREAD = 4
@@ -365,34 +363,3 @@ def evaluate_placements_distributed(
         name: np.concatenate([part[k] for part in parts if part is not None], axis=0)
         for k, name in enumerate(FIELDS)
     }
-
-
-def evaluate_case(
-    client: Client,
-    study: Study,
-    case: Case,
-    index: str,
-    aggregate: str,
-    progress: Callable[[int], None] | None = None,
-    *,
-    chunk: int | None = None,
-) -> dict[str, NDArray]:
-    """One case of a study on the cluster: the distributed twin of ``study._evaluate_chunked``.
-
-    Same arguments (plus the client) and the same dict of ``(P, A)`` arrays.
-    """
-    return evaluate_placements_distributed(
-        client,
-        study.robot,
-        case.path.turning_points,
-        case.positions,
-        np.radians(case.angles_deg),
-        index=index,
-        branch=study.branch,
-        load=study.load,
-        rotation=TOOL_DOWN,
-        aggregate=aggregate,
-        geometric=study.geometric,
-        chunk=chunk,
-        progress=progress,
-    )

@@ -4,7 +4,9 @@ The closed form follows the geometry of Brandstötter, Angerer & Hofbaur (2014),
 solution of the inverse kinematics problem of industrial serial manipulators with an
 ortho-parallel basis and a spherical wrist", written directly in terms of the DH rows: it
 applies when ``α1, α3 = ±90°``, ``α2 = 0``, ``α4 = −α5 = ±90°``, ``a4 = a5 = a6 = 0`` and
-``d5 = 0`` (``d2 + d3`` is the lateral offset). It returns all eight solutions.
+``d5 = 0`` (``d2 + d3`` is the lateral offset). It returns all eight solutions. A robot loaded
+from URDF is tested for this geometry on its axis lines and converted to DH rows of this form
+(:mod:`stiffmap.chain`); poses are solved in DH frame 0, ``base⁻¹ · T · tool⁻¹``.
 
 Branches are named by three words, any of which may be left out:
 
@@ -189,7 +191,10 @@ def _principal_solutions(robot: Robot, T: NDArray) -> tuple[NDArray, NDArray]:
     g: OPWGeometry = robot._opw
     valid = _valid_poses(T)
     T = np.where(valid[..., None, None], T, np.eye(4))
+    # T06 = base⁻¹ · T · tool⁻¹, the flange in DH frame 0 (base⁻¹ only for a non-identity base).
     T06 = T @ np.linalg.inv(robot.tool)
+    if not robot.base_is_identity:
+        T06 = robot.base_inv @ T06
     R = T06[..., :3, :3]
     p = T06[..., :3, 3]
     pw = p - g.d6 * (R @ np.asarray(g.w))
@@ -346,7 +351,8 @@ def ik(
     robot
         The robot; its closed form is used when its geometry allows, else :func:`ik_numeric`.
     T
-        ``(..., 4, 4)`` TCP poses in the base frame.
+        ``(..., 4, 4)`` TCP poses in the base (world) frame; the closed form solves
+        ``base⁻¹ · T · tool⁻¹`` in DH frame 0.
     branch
         Branch name (see the module docstring); ``None`` allows all eight.
     q_prev

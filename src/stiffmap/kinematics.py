@@ -66,13 +66,15 @@ def fk(robot: Robot, q: ArrayLike, *, frames: bool = False) -> NDArray:
     Returns
     -------
     ``(..., 4, 4)`` TCP pose ``T_base_tcp`` (translation in mm); with ``frames=True``,
-    ``(..., 8, 4, 4)``: the base (identity), frames 1–6 of the DH chain, then the TCP.
-    Joint ``i`` (1-based) turns about the z axis of frame ``i − 1``.
+    ``(..., 8, 4, 4)``: DH frame 0 (the robot's ``base``, identity unless the robot has one),
+    frames 1–6 of the DH chain, then the TCP. Joint ``i`` (1-based) turns about the z axis of
+    frame ``i − 1``. Everything is in the robot's base (world) frame:
+    ``T = base · A_1 ⋯ A_6 · tool``.
     """
     q = np.asarray(q, dtype=float)
     links = _link_matrices(robot, q)
     out = np.empty((*q.shape[:-1], 8, 4, 4))
-    out[..., 0, :, :] = np.eye(4)
+    out[..., 0, :, :] = robot.base
     for i in range(6):
         out[..., i + 1, :, :] = out[..., i, :, :] @ links[..., i, :, :]
     out[..., 7, :, :] = out[..., 6, :, :] @ robot.tool
@@ -89,10 +91,12 @@ def jacobian(robot: Robot, q: ArrayLike, frame: Frame = "base") -> NDArray:
     q
         ``(..., 6)`` DH joint variables in radians.
     frame
-        ``"base"``: TCP velocity expressed in the base frame (cross-product construction).
+        ``"base"``: TCP velocity expressed in the base (world) frame (cross-product
+        construction on the frames of :func:`fk`, which start at the robot's ``base``).
         ``"tool"``: relative to the TCP frame, by Paul's method (the paper's eq. 21), from
         ``^{i-1}T_tcp = A_i ⋯ A_6 · tool``. The two satisfy
-        ``J_base = blockdiag(R, R) · J_tool`` with ``R`` the TCP rotation.
+        ``J_base = blockdiag(R, R) · J_tool`` with ``R`` the TCP rotation (in the world);
+        ``J_tool`` does not depend on the base.
 
     Returns
     -------

@@ -1,4 +1,5 @@
-"""The robot description: standard DH rows, tool, joint limits, joint stiffness, controller mapping.
+"""The robot description: standard DH rows, base, tool, joint limits, joint stiffness, controller
+mapping; robot files, URDF files, presets.
 
 A :class:`Robot` is immutable and holds no work arrays; the algorithms live in
 :mod:`stiffmap.kinematics` and :mod:`stiffmap.ik` (its methods are shortcuts to them).
@@ -7,7 +8,9 @@ Conventions
 -----------
 * Standard Denavit–Hartenberg: ``A_i = Rz(θ_i) · Tz(d_i) · Tx(a_i) · Rx(α_i)`` with the joint
   variable ``θ_i = q_i + theta_offset_i``. The Python API's joint vector ``q`` is in radians.
-* The TCP pose is ``A_1 ⋯ A_6 · tool`` where ``tool`` is ``T_flange_tcp``.
+* The TCP pose is ``base · A_1 ⋯ A_6 · tool`` where ``base`` is ``T_world_dh0`` (identity unless
+  given: a robot file's ``[base]``, or the conversion of a URDF chain) and ``tool`` is
+  ``T_flange_tcp``. "Base frame" everywhere means the world frame the base maps from.
 * The robot controller shows joint ``i`` as ``controller_i = sign_i · q_i + offset_i``
   (degrees in files). Joint limits and the home configuration are given in controller degrees
   in robot files, as datasheets give them.
@@ -29,8 +32,11 @@ from stiffmap._validate import Fields, display_name, load_toml
 from stiffmap.errors import InputError
 
 if TYPE_CHECKING:
+    from collections.abc import Mapping, Sequence
+
     from numpy.typing import ArrayLike, NDArray
 
+    from stiffmap.chain import KinematicChain
     from stiffmap.ik import IKResult
 
 __all__ = ["Robot", "presets", "rotation_zyx", "zyx_from_rotation"]
@@ -41,7 +47,17 @@ ANGLE_UNITS = {"deg": np.pi / 180.0, "rad": 1.0}
 # Joint stiffness units, as factor to N·mm/rad.
 STIFFNESS_UNITS = {"N*m/rad": 1000.0, "N·m/rad": 1000.0, "N*mm/rad": 1.0, "N·mm/rad": 1.0}
 
-_TOP_KEYS = {"name", "description", "source", "units", "tool", "joint", "notes"}
+_TOP_KEYS = {
+    "name",
+    "description",
+    "source",
+    "stiffness_source",
+    "units",
+    "base",
+    "tool",
+    "joint",
+    "notes",
+}
 _JOINT_KEYS = {
     "d",
     "a",
@@ -107,8 +123,15 @@ class Robot:
         ``(6,)`` each: the controller displays ``sign · q + offset`` (offset in radians).
     home
         ``(6,)`` home configuration ``q`` in radians.
+    base
+        ``(4, 4)`` world → DH frame 0 (``T_world_dh0``), translation in mm; default identity.
     description, source, notes
         Free text: what the robot is, where its numbers come from, which are placeholders.
+    stiffness_source
+        Where the joint stiffness comes from; by convention it starts with ``"placeholder"``
+        when the values are not identified (see :attr:`stiffness_is_placeholder`).
+    chain
+        The general chain the DH rows were converted from (a URDF robot), else ``None``.
     """
 
     name: str
@@ -122,16 +145,25 @@ class Robot:
     controller_sign: NDArray[np.float64]
     controller_offset: NDArray[np.float64]
     home: NDArray[np.float64]
+    base: NDArray[np.float64] = field(default_factory=lambda: np.eye(4))
     description: str = ""
     source: str = ""
     notes: str = ""
+    stiffness_source: str = ""
+    chain: KinematicChain | None = None
     _opw: Any = field(init=False, repr=False)
+    _base_inv: NDArray[np.float64] = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
         set_ = object.__setattr__
         for attr in ("d", "a", "alpha", "theta_offset", "joint_stiffness", "home"):
             set_(self, attr, _frozen(getattr(self, attr), (N_JOINTS,)))
         set_(self, "tool", _frozen(self.tool, (4, 4)))
+        base = _frozen(self.base, (4, 4))
+        if not _is_rigid(base):
+            raise ValueError("base must be a rigid transform (orthonormal rotation, det +1)")
+        set_(self, "base", base)
+        set_(self, "_base_inv", _frozen(np.linalg.inv(base), (4, 4)))
         set_(self, "joint_limits", _frozen(self.joint_limits, (N_JOINTS, 2)))
         sign = _frozen(self.controller_sign, (N_JOINTS,))
         if not np.all(np.abs(sign) == 1.0):
@@ -233,6 +265,24 @@ class Robot:
         tool[:3, :3] = rotation_zyx(zyx)
         tool[:3, 3] = xyz
 
+        base = np.eye(4)
+        base_tbl = top.subtable("base")
+        if base_tbl is not None:
+            base_tbl.reject_unknown({"xyz", "rpy", "zyx"})
+            if base_tbl.has("rpy") and base_tbl.has("zyx"):
+                raise base_tbl.error("zyx", "expected one of 'rpy' or 'zyx', not both")
+            base[:3, 3] = [
+                _scaled(base_tbl, f"xyz[{i}]", v, length)
+                for i, v in enumerate(base_tbl.numbers("xyz", [0.0, 0.0, 0.0], length=3))
+            ]
+            if base_tbl.has("rpy"):  # URDF order: roll, pitch, yaw = Rz(yaw) Ry(pitch) Rx(roll)
+                rpy = np.array(base_tbl.numbers("rpy", length=3)) * angle
+                base[:3, :3] = rotation_zyx(rpy[::-1])
+            else:
+                base[:3, :3] = rotation_zyx(
+                    np.array(base_tbl.numbers("zyx", [0.0, 0.0, 0.0], length=3)) * angle
+                )
+
         return cls(
             name=top.string("name", required=True),
             d=cols["d"],
@@ -245,9 +295,69 @@ class Robot:
             controller_sign=sign,
             controller_offset=offset,
             home=home_q,
+            base=base,
             description=top.string("description", ""),
             source=top.string("source", ""),
             notes=top.string("notes", ""),
+            stiffness_source=top.string("stiffness_source", ""),
+        )
+
+    @classmethod
+    def from_urdf(
+        cls,
+        path: str | Path,
+        base_link: str | None = None,
+        tip_link: str | None = None,
+        *,
+        stiffness: Sequence[float] | Mapping[str, float] | None = None,
+        stiffness_units: str = "N*m/rad",
+        stiffness_file: str | Path | None = None,
+        tool: ArrayLike | None = None,
+        home: ArrayLike | None = None,
+        name: str | None = None,
+    ) -> Robot:
+        """A robot from the serial chain of a URDF file between two links.
+
+        Parameters
+        ----------
+        path
+            The URDF file (read with yourdfpy; meshes are neither needed nor loaded).
+        base_link, tip_link
+            The chain's first and last link; default the file's root link and its only end
+            link. Six revolute joints must lie between them; fixed joints are folded into the
+            neighbouring transforms, and what follows the last joint up to ``tip_link`` is the
+            tool.
+        stiffness
+            Joint stiffness, one value per joint in chain order or a mapping joint name →
+            value, in ``stiffness_units`` (``"N*m/rad"`` or ``"N*mm/rad"``). URDF has none:
+            give this or ``stiffness_file``.
+        stiffness_file
+            A TOML side file: ``units = "N*m/rad"``, ``stiffness = [...]`` (per joint) or a
+            ``[stiffness]`` table by joint name, optional ``source`` (the provenance).
+        tool
+            ``(4, 4)`` extra transform ``tip_link`` → TCP, translation in mm (default identity).
+        home
+            ``(6,)`` home configuration as URDF joint values, radians (default 0, clipped to
+            the limits).
+        name
+            The robot's name (default the URDF's).
+
+        The URDF joint values are the controller's: ``controller_sign`` is −1 where the DH
+        joint turns against the URDF axis, ``controller_offset`` is 0, and the limits and home
+        are the URDF's. See :mod:`stiffmap.chain` for the DH conversion and the closed-form test.
+        """
+        from stiffmap.urdf import robot_from_urdf
+
+        return robot_from_urdf(
+            path,
+            base_link,
+            tip_link,
+            stiffness=stiffness,
+            stiffness_units=stiffness_units,
+            stiffness_file=stiffness_file,
+            tool=tool,
+            home=home,
+            name=name,
         )
 
     def to_file(self, path: str | Path) -> None:
@@ -275,12 +385,20 @@ class Robot:
                     "home": float(ctrl_home[i]),
                 }
             )
-        doc = {
+        doc: dict[str, Any] = {
             "name": self.name,
             "description": self.description,
             "source": self.source,
+            "stiffness_source": self.stiffness_source,
             "notes": self.notes,
             "units": {"length": "mm", "angle": "deg", "joint_stiffness": "N*m/rad"},
+        }
+        if not self.base_is_identity:
+            doc["base"] = {
+                "xyz": [float(v) for v in self.base[:3, 3]],
+                "rpy": [float(v) for v in deg(zyx_from_rotation(self.base[:3, :3]))[::-1]],
+            }
+        doc |= {
             "tool": {
                 "xyz": [float(v) for v in self.tool[:3, 3]],
                 "zyx": [float(v) for v in deg(zyx_from_rotation(self.tool[:3, :3]))],
@@ -323,6 +441,39 @@ class Robot:
         """True when the arm is ortho-parallel with a spherical wrist (closed-form IK applies)."""
         return self._opw is not None
 
+    @property
+    def closed_form_problem(self) -> str | None:
+        """Why the closed form does not apply (``None`` when it does), as a phrase."""
+        if self.closed_form:
+            return None
+        from stiffmap.chain import KinematicChain
+
+        chain = self.chain or KinematicChain.from_dh(
+            self.d, self.a, self.alpha, self.theta_offset, base=self.base, tool=self.tool
+        )
+        problem = chain.ortho_parallel_problem()
+        if problem is None:
+            return (
+                "the geometry is ortho-parallel with a spherical wrist, but the DH rows do not "
+                "follow the closed form's convention (alpha2 = 0, alpha5 = -alpha4)"
+            )
+        return problem
+
+    @property
+    def base_inv(self) -> NDArray[np.float64]:
+        """``(4, 4)`` inverse of :attr:`base` (DH frame 0 → world)."""
+        return self._base_inv
+
+    @property
+    def base_is_identity(self) -> bool:
+        """True when :attr:`base` is exactly the identity (DH frame 0 is the world frame)."""
+        return bool(np.array_equal(self.base, np.eye(4)))
+
+    @property
+    def stiffness_is_placeholder(self) -> bool:
+        """True when :attr:`stiffness_source` says the joint stiffness is a placeholder."""
+        return self.stiffness_source.lower().startswith("placeholder")
+
     # ------------------------------------------------------------------ algorithms
     def fk(self, q: ArrayLike, *, frames: bool = False) -> NDArray[np.float64]:
         """TCP pose ``(..., 4, 4)`` of ``q (..., 6)`` (compiled; the NumPy reference is
@@ -364,6 +515,17 @@ def _scaled(fields: Fields, name: str, value: float, factor: float) -> float:
     if not math.isfinite(out):
         raise fields.error(name, f"expected a finite number once converted, got {value:g}")
     return out
+
+
+def _is_rigid(T: NDArray[np.float64], tol: float = 1e-9) -> bool:
+    """True when ``T (4, 4)`` is a finite rigid transform: orthonormal rotation, det +1."""
+    R = T[:3, :3]
+    return bool(
+        np.all(np.isfinite(T))
+        and np.array_equal(T[3], [0.0, 0.0, 0.0, 1.0])
+        and np.max(np.abs(R.T @ R - np.eye(3))) < tol
+        and np.linalg.det(R) > 0
+    )
 
 
 def presets() -> list[str]:

@@ -9,29 +9,45 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from importlib import resources
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 import pandas as pd
 
-from stiffmap._validate import Fields, load_toml
+from stiffmap._validate import Fields, kind_of, load_toml
 from stiffmap.errors import InputError
 from stiffmap.evaluate import AGGREGATES, evaluate_placements
 from stiffmap.ik import branch_mask
 from stiffmap.loads import ToolLoad
 from stiffmap.paths import Toolpath, zigzag
-from stiffmap.placement import TOOL_DOWN, workspace_grid
+from stiffmap.placement import workspace_grid
 from stiffmap.readers import read_gcode, read_points_csv
 from stiffmap.robot import Robot
 from stiffmap.status import Status, status_labels
 from stiffmap.stiffness import INDICES
+from stiffmap.toolaxis import MAX_CANDIDATES as MAX_TOOL_ANGLES
+from stiffmap.toolaxis import MODES as TOOL_AXIS_MODES
+from stiffmap.toolaxis import (
+    ToolAxis,
+    choose_per_placement,
+    choose_per_point,
+    fold_points,
+    tool_rotation,
+)
+
+if TYPE_CHECKING:
+    from stiffmap.optimise import Optimum
 
 __all__ = [
     "INDEX_INFO",
+    "Bounds",
     "Case",
     "CaseDetail",
+    "OptimiserSettings",
+    "RobotChoice",
     "Study",
     "StudyResult",
     "default_study_text",
@@ -62,6 +78,11 @@ INDEX_INFO = {
 } | {"deflection": IndexInfo("TCP deflection under the load", "mm", False)}
 #: Placements per call of the engine, so the progress bar moves on large studies.
 CHUNK_PLACEMENTS = 4096
+#: Per-point values held at once in the per-point tool-axis mode (placements × angles ×
+#: points × tool angles): 4·10⁶ values, 32 MB.
+POINT_MODE_BUDGET = 4_000_000
+#: The ``(P, A)`` arrays of the engine, in order (as :data:`stiffmap.distributed.FIELDS`).
+FIELDS = ("value", "worst", "status", "n_failed", "first_failed")
 
 
 @dataclass(frozen=True, eq=False)
@@ -88,6 +109,47 @@ class Case:
     positions: np.ndarray
     angles_deg: np.ndarray
     cube: float | None = None
+    bounds: Bounds = field(default_factory=lambda: Bounds(None, None, None))
+
+
+@dataclass(frozen=True)
+class Bounds:
+    """Where ``stiffmap optimise`` may put a case's path: ``(lower, upper)`` pairs, mm for
+    ``x``, ``y``, ``z`` (base frame) and degrees for the ``angle`` about the vertical;
+    ``None``: the listed positions' extent widened by the optimiser's ``margin``."""
+
+    x: tuple[float, float] | None
+    y: tuple[float, float] | None
+    z: tuple[float, float] | None
+    angle: tuple[float, float] = (-180.0, 180.0)
+
+
+@dataclass(frozen=True)
+class OptimiserSettings:
+    """Settings of :func:`stiffmap.optimise.optimise_case` (SciPy's differential evolution).
+
+    Attributes
+    ----------
+    maxiter, popsize, tol, seed
+        As :func:`scipy.optimize.differential_evolution` (``popsize`` per variable).
+    margin
+        For a list of positions, without bounds in ``[study.optimise]``: how far beyond the
+        positions' extent the search goes, mm.
+    """
+
+    maxiter: int = 150
+    popsize: int = 15
+    tol: float = 1e-7
+    seed: int = 0
+    margin: float = 200.0
+
+
+@dataclass(frozen=True, eq=False)
+class RobotChoice:
+    """A robot of the study and its IK branch (``None``: nearest the previous point)."""
+
+    robot: Robot
+    branch: str | None
 
 
 @dataclass(frozen=True, eq=False)
@@ -105,10 +167,25 @@ class Study:
     source: str = "<built-in>"
     text: str = ""
     scheduler: str | None = None
+    tool_axis: ToolAxis = field(default_factory=ToolAxis)
+    others: tuple[RobotChoice, ...] = ()
+    optimiser: OptimiserSettings = field(default_factory=OptimiserSettings)
 
     @property
     def info(self) -> IndexInfo:
         return INDEX_INFO[self.index]
+
+    @property
+    def robots(self) -> tuple[RobotChoice, ...]:
+        """Every robot of the study, the main one (``robot``, ``branch``) first."""
+        return (RobotChoice(self.robot, self.branch), *self.others)
+
+    @property
+    def n_evaluations(self) -> int:
+        """Pose evaluations of the main index per robot: positions × angles × points × tool
+        angles, summed over the cases (what the progress bar counts)."""
+        per_tool = sum(len(c.positions) * len(c.angles_deg) * c.path.n_turning for c in self.cases)
+        return per_tool * len(self.tool_axis.angles_deg)
 
 
 def default_study_text() -> str:
@@ -138,11 +215,10 @@ def parse_study(text: str, *, source: str, base: Path | None) -> Study:
     except tomllib.TOMLDecodeError as exc:
         raise InputError(source, None, f"not valid TOML: {exc}") from None
     top = Fields(data, source)
-    top.reject_unknown({"robot", "evaluation", "load", "study"})
+    top.reject_unknown({"robot", "robots", "evaluation", "load", "tool_axis", "optimise", "study"})
 
-    robot_tbl = top.subtable("robot", required=True)
-    assert robot_tbl is not None
-    robot, branch = parse_robot_table(robot_tbl, base)
+    choices = _parse_robots(top, base)
+    robot, branch = choices[0].robot, choices[0].branch
 
     ev = top.subtable("evaluation") or Fields({}, source, "evaluation")
     ev.reject_unknown({"index", "aggregate", "secondary_index", "scheduler"})
@@ -167,6 +243,8 @@ def parse_study(text: str, *, source: str, base: Path | None) -> Study:
         if name == "deflection" and load is None:
             raise ev.error(where, "the 'deflection' index needs a [load] table")
 
+    tool_axis = _parse_tool_axis(top.subtable("tool_axis"))
+    optimiser = _parse_optimiser(top.subtable("optimise"))
     cases = tuple(_parse_case(t, base) for t in top.tables("study", required=True))
     if not cases:
         raise top.error("study", "expected at least one [[study]] table")
@@ -185,23 +263,157 @@ def parse_study(text: str, *, source: str, base: Path | None) -> Study:
         source=source,
         text=text,
         scheduler=scheduler,
+        tool_axis=tool_axis,
+        others=choices[1:],
+        optimiser=optimiser,
     )
+
+
+def _parse_robots(top: Fields, base: Path | None) -> tuple[RobotChoice, ...]:
+    """The ``[robot]`` table, or the ``robots = [...]`` list of a robot comparison (preset
+    names, or inline tables with the keys of ``[robot]``)."""
+    if not top.has("robots"):
+        top.subtable("robot", required=True)  # missing: the error of a required table
+    elif top.has("robot"):
+        raise top.error("robot", "expected exactly one of a [robot] table or a 'robots' list")
+    if top.has("robot"):
+        tbl = top.subtable("robot")
+        assert tbl is not None
+        return (RobotChoice(*parse_robot_table(tbl, base)),)
+    raw = top._get("robots", None, True)
+    if not isinstance(raw, list) or not raw:
+        raise top.error("robots", "expected a non-empty list of preset names or robot tables")
+    out = []
+    for i, item in enumerate(raw):
+        where = f"robots[{i}]"
+        if not isinstance(item, str | dict):
+            problem = f"expected a preset name or a robot table, got {kind_of(item)}"
+            raise InputError(top.source, where, problem)
+        tbl = Fields({"preset": item} if isinstance(item, str) else item, top.source, where)
+        out.append(RobotChoice(*parse_robot_table(tbl, base)))
+    names = [c.robot.name for c in out]
+    if len(set(names)) != len(names):
+        raise top.error("robots", f"robot names must be unique, got {names}")
+    return tuple(out)
+
+
+def _parse_tool_axis(tbl: Fields | None) -> ToolAxis:
+    if tbl is None:
+        return ToolAxis()
+    tbl.reject_unknown({"mode", "range", "step", "max_change"})
+    mode = tbl.string("mode", "none", choices=TOOL_AXIS_MODES)
+    lower, upper = tbl.numbers("range", [-180.0, 180.0], length=2)
+    if not lower <= upper <= lower + 360.0:
+        raise tbl.error("range", f"expected [lower, upper] with lower <= upper <= lower + 360, "
+                        f"got [{lower:g}, {upper:g}]")  # fmt: skip
+    step = tbl.number("step", 10.0, positive=True)
+    if (upper - lower) / step + 1 > MAX_TOOL_ANGLES:
+        raise tbl.error("step", f"expected at most {MAX_TOOL_ANGLES} candidate angles over "
+                        f"'range', got a step of {step:g} degrees")  # fmt: skip
+    max_change = tbl.number("max_change", 10.0, nonnegative=True)
+    try:
+        return ToolAxis(mode=mode, lower=lower, upper=upper, step=step, max_change=max_change)
+    except InputError as exc:  # name the file's key
+        raise tbl.error(exc.location or "mode", exc.problem) from None
+
+
+def _parse_optimiser(tbl: Fields | None) -> OptimiserSettings:
+    if tbl is None:
+        return OptimiserSettings()
+    tbl.reject_unknown({"maxiter", "popsize", "tol", "seed", "margin"})
+    default = OptimiserSettings()
+    return OptimiserSettings(
+        maxiter=tbl.integer("maxiter", default.maxiter, minimum=1),
+        popsize=tbl.integer("popsize", default.popsize, minimum=5),
+        tol=tbl.number("tol", default.tol, positive=True),
+        seed=tbl.integer("seed", default.seed),
+        margin=tbl.number("margin", default.margin, nonnegative=True),
+    )
+
+
+def _parse_bounds(tbl: Fields | None, grid: list[tuple[float, float]] | None) -> Bounds:
+    """``[study.optimise]`` bounds; a missing ``x``, ``y`` or ``z`` is the grid's extent, or
+    ``None`` for a list of positions (the optimiser then takes the positions' box widened by
+    its ``margin``)."""
+    tbl = tbl or Fields({}, "", "")
+    tbl.reject_unknown({"x", "y", "z", "angle"})
+    pairs: dict[str, tuple[float, float] | None] = {}
+    for k, key in enumerate("xyz"):
+        if tbl.has(key):
+            pairs[key] = tuple(tbl.numbers(key, length=2))
+        else:
+            pairs[key] = None if grid is None else tuple(grid[k])
+    pairs["angle"] = tuple(tbl.numbers("angle", [-180.0, 180.0], length=2))
+    for key, pair in pairs.items():
+        if pair is not None and not pair[0] <= pair[1]:
+            problem = f"expected [lower, upper] with lower <= upper, got [{pair[0]:g}, {pair[1]:g}]"
+            raise tbl.error(key, problem)
+    return Bounds(**pairs)
 
 
 def parse_robot_table(tbl: Fields, base: Path | None) -> tuple[Robot, str | None]:
     """The robot of a ``[robot]`` table and its IK branch (``None``: nearest the previous
-    point, for robots without the closed form); file names are taken from ``base``."""
-    tbl.reject_unknown({"preset", "file", "branch"})
-    if tbl.has("preset") == tbl.has("file"):
-        raise tbl.error("preset", "expected exactly one of 'preset' or 'file'")
+    point, for robots without the closed form); file names are taken from ``base``.
+
+    A URDF robot: ``urdf = "arm.urdf"``, optional ``base_link``, ``tip_link``, ``tool`` (a
+    table: ``xyz`` mm, ``zyx`` degrees, after ``tip_link``) and ``home`` (URDF joint values,
+    degrees), and its joint stiffness as ``stiffness_file`` or ``stiffness`` (N*m/rad: six
+    numbers in chain order, or a table by joint name).
+    """
+    from stiffmap.robot import rotation_zyx
+
+    urdf_keys = {"base_link", "tip_link", "stiffness", "stiffness_file", "tool", "home"}
+    tbl.reject_unknown({"preset", "file", "urdf", "branch", *urdf_keys})
+    given = [k for k in ("preset", "file", "urdf") if tbl.has(k)]
+    if len(given) != 1:
+        raise tbl.error("preset", "expected exactly one of 'preset', 'file' or 'urdf'")
+    if not tbl.has("urdf"):
+        extra = next((k for k in sorted(urdf_keys) if tbl.has(k)), None)
+        if extra is not None:
+            raise tbl.error(extra, "only for a URDF robot (urdf = ...)")
     if tbl.has("preset"):
         name = tbl.string("preset")
         try:
             robot = Robot.preset(name)
         except InputError:
             raise tbl.error("preset", f"unknown preset {name!r}") from None
-    else:
+    elif tbl.has("file"):
         robot = Robot.from_file(_resolve(tbl.string("file"), base))
+    else:
+        if tbl.has("stiffness") == tbl.has("stiffness_file"):
+            raise tbl.error(
+                "stiffness",
+                "missing: a URDF robot needs its joint stiffness, as 'stiffness' (N*m/rad, six "
+                "numbers or a table by joint name) or 'stiffness_file'"
+                if not tbl.has("stiffness")
+                else "expected one of 'stiffness' or 'stiffness_file', not both",
+            )
+        values = tbl.table.get("stiffness")
+        if values is not None and not isinstance(values, list | dict):
+            raise tbl.error("stiffness", "expected six numbers or a table by joint name")
+        tool = None
+        tool_tbl = tbl.subtable("tool")
+        if tool_tbl is not None:
+            tool_tbl.reject_unknown({"xyz", "zyx"})
+            tool = np.eye(4)
+            tool[:3, 3] = tool_tbl.numbers("xyz", [0.0, 0.0, 0.0], length=3)
+            tool[:3, :3] = rotation_zyx(np.radians(tool_tbl.numbers("zyx", [0.0] * 3, length=3)))
+        home = np.radians(tbl.numbers("home", length=6)) if tbl.has("home") else None
+        stiffness_file = tbl.string("stiffness_file") if tbl.has("stiffness_file") else None
+        try:
+            robot = Robot.from_urdf(
+                _resolve(tbl.string("urdf"), base),
+                tbl.string("base_link") if tbl.has("base_link") else None,
+                tbl.string("tip_link") if tbl.has("tip_link") else None,
+                stiffness=values,
+                stiffness_file=None if stiffness_file is None else _resolve(stiffness_file, base),
+                tool=tool,
+                home=home,
+            )
+        except InputError as exc:
+            if exc.source != "argument":
+                raise
+            raise tbl.error(exc.location or "urdf", exc.problem) from None
     branch: str | None = "front-up" if robot.closed_form else None
     if tbl.has("branch"):
         branch = tbl.string("branch")
@@ -224,7 +436,7 @@ def _resolve(name: str, base: Path | None) -> Path:
 
 
 def _parse_case(tbl: Fields, base: Path | None) -> Case:
-    tbl.reject_unknown({"name", "angles", "path", "placements"})
+    tbl.reject_unknown({"name", "angles", "path", "placements", "optimise"})
     name = tbl.string("name", required=True)
     angles = np.array(tbl.numbers("angles", [0.0]))
     path_tbl = tbl.subtable("path", required=True)
@@ -249,6 +461,7 @@ def _parse_case(tbl: Fields, base: Path | None) -> Case:
     if pkind == "grid":
         pl.reject_unknown({"kind", "x", "y", "z", "cube"})
         ranges = [tuple(pl.numbers(axis, required=True, length=2)) for axis in "xyz"]
+        grid: list[tuple[float, float]] | None = ranges
         cube = pl.number("cube", required=True, positive=True)
         try:
             positions = workspace_grid(*ranges, cube, source=tbl.source)
@@ -263,13 +476,22 @@ def _parse_case(tbl: Fields, base: Path | None) -> Case:
         holder = Fields({f"positions[{i}]": v for i, v in enumerate(raw)}, tbl.source, pl.prefix)
         positions = np.array([holder.numbers(f"positions[{i}]", length=3) for i in range(len(raw))])
         cube = None
-    return Case(name=name, path=path, positions=positions, angles_deg=angles, cube=cube)
+        grid = None
+    bounds = _parse_bounds(tbl.subtable("optimise"), grid)
+    return Case(
+        name=name, path=path, positions=positions, angles_deg=angles, cube=cube, bounds=bounds
+    )
 
 
 # ---------------------------------------------------------------------------- evaluation
 @dataclass(frozen=True, eq=False)
 class CaseDetail:
-    """Per-point values of one case at its best and worst placements (for the figures)."""
+    """Per-point values of one case at its best and worst placements (for the figures).
+
+    ``best_tool_angles`` ``(N,)`` are the tool angles (degrees) chosen at the best placement's
+    points; ``best_deflection`` ``(N,)`` the TCP deflection there, mm, when the study has a
+    load (else ``None``).
+    """
 
     best_row: int
     worst_row: int
@@ -277,6 +499,8 @@ class CaseDetail:
     worst_values: np.ndarray
     best_status: np.ndarray
     worst_status: np.ndarray
+    best_tool_angles: np.ndarray
+    best_deflection: np.ndarray | None = None
 
 
 @dataclass(eq=False)
@@ -293,12 +517,48 @@ class StudyResult:
         Per case name: per-point values at the best and worst placement.
     seconds
         Wall time of the evaluation.
+    others
+        A robot comparison's other robots, one result each (their own ``others`` empty).
+    optima
+        What ``stiffmap optimise`` found per case (:class:`stiffmap.optimise.Optimum`), if run.
     """
 
     study: Study
     table: pd.DataFrame
     details: dict[str, CaseDetail] = field(default_factory=dict)
     seconds: float = 0.0
+    others: tuple[StudyResult, ...] = ()
+    optima: tuple[Optimum, ...] = ()
+
+    @property
+    def all(self) -> tuple[StudyResult, ...]:
+        """This result and the other robots', the main robot first."""
+        return (self, *self.others)
+
+    def comparison(self) -> pd.DataFrame:
+        """One row per (robot, study): the best placement, its value and the share of
+        reachable placements; ``relative`` is the value over the best robot's (a larger-is-
+        better index) or the best robot's over the value (a smaller-is-better one)."""
+        rows = []
+        for res in self.all:
+            best = res.best().set_index("study")
+            for case in self.study.cases:
+                t = res.table[res.table["study"] == case.name]
+                row = {"robot": res.study.robot.name, "study": case.name}
+                if case.name in best.index:
+                    b = best.loc[case.name]
+                    row |= {k: b[k] for k in ("position", "x", "y", "z", "angle_deg", "value")}
+                else:
+                    row |= {k: np.nan for k in ("position", "x", "y", "z", "angle_deg", "value")}
+                row["reachable_share"] = float(t["reachable"].mean())
+                rows.append(row)
+        table = pd.DataFrame(rows)
+        top = table.groupby("study")["value"].transform(
+            "max" if self.study.info.larger_is_better else "min"
+        )
+        ratio = table["value"] / top if self.study.info.larger_is_better else top / table["value"]
+        table["relative"] = ratio
+        return table
 
     def best(self) -> pd.DataFrame:
         """The best reachable placement of each study (largest value when larger is stiffer)."""
@@ -322,68 +582,256 @@ class StudyResult:
 def run_study(
     study: Study, progress: Callable[[int], None] | None = None, *, client: object = None
 ) -> StudyResult:
-    """Evaluate every placement of every case of ``study``.
+    """Evaluate every placement of every case of ``study``, for each of its robots.
 
-    ``progress`` is called with the number of pose evaluations done since its last call. With
-    a Dask ``client`` (see :func:`stiffmap.distributed.connect`) the placements are evaluated
-    on its cluster, with results identical to the local run.
+    ``progress`` is called with the number of pose evaluations of the main index done since
+    its last call. With a Dask ``client`` (see :func:`stiffmap.distributed.connect`) the
+    placements are evaluated on its cluster, with results identical to the local run (the
+    per-point tool-axis mode runs locally). A robot comparison (``robots = [...]``) gives the
+    main robot's result with the others' in :attr:`StudyResult.others`.
     """
     start = time.perf_counter()
-    frames = []
-    details = {}
-    for case in study.cases:
-        points = case.path.turning_points
-        angles = np.radians(case.angles_deg)
-        main = _evaluate_chunked(study, case, study.index, study.aggregate, progress, client)
-        second = None
-        if study.secondary_index is not None:
-            secondary_agg = "min" if INDEX_INFO[study.secondary_index].larger_is_better else "max"
-            second = _evaluate_chunked(
-                study, case, study.secondary_index, secondary_agg, None, client
-            )
-        frame = _case_table(study, case, main, second)
-        frames.append(frame)
-        details[case.name] = _case_detail(study, case, frame, points, angles)
-    table = pd.concat(frames, ignore_index=True)
+    results = []
+    for choice in study.robots:
+        single = replace(study, robot=choice.robot, branch=choice.branch, others=())
+        frames = []
+        details = {}
+        offset = 0
+        for case in study.cases:
+            angles = np.radians(case.angles_deg)
+            main, second = evaluate_case(single, case, case.positions, angles, progress, client)
+            frame = _case_table(single, case, main, second)
+            # Rows keep their place in the whole table, which CaseDetail's rows index.
+            frame.index = pd.RangeIndex(offset, offset + len(frame))
+            offset += len(frame)
+            frames.append(frame)
+            details[case.name] = _case_detail(single, case, frame)
+        table = pd.concat(frames, ignore_index=True)
+        results.append(StudyResult(study=single, table=table, details=details))
+    first = results[0]
     return StudyResult(
-        study=study, table=table, details=details, seconds=time.perf_counter() - start
+        study=study,
+        table=first.table,
+        details=first.details,
+        seconds=time.perf_counter() - start,
+        others=tuple(results[1:]),
+    )
+
+
+def _secondary_aggregate(index: str) -> str:
+    """The secondary index is reported at its worst point."""
+    return "min" if INDEX_INFO[index].larger_is_better else "max"
+
+
+def evaluate_case(
+    study: Study,
+    case: Case,
+    positions: np.ndarray,
+    angles: np.ndarray,
+    progress: Callable[[int], None] | None = None,
+    client: object = None,
+) -> tuple[dict[str, np.ndarray], dict[str, np.ndarray] | None]:
+    """The main and the secondary index of ``case`` at placements ``positions (P, 3)`` (mm) ×
+    ``angles (A,)`` (radians), in the study's tool-axis mode.
+
+    Returns dicts of ``(P, A)`` arrays ``value``, ``worst``, ``status``, ``n_failed``,
+    ``first_failed``; the main one also ``tool_angle_min`` and ``tool_angle_max`` (degrees,
+    equal unless the mode is ``"point"``). The secondary is ``None`` when the study has none.
+    """
+    mode = study.tool_axis.mode
+    if mode == "point":
+        return _evaluate_per_point(study, case, positions, angles, progress)
+    gammas = np.radians(study.tool_axis.angles_deg)
+    mains = [
+        _evaluate_chunked(
+            study, case, positions, angles, study.index, study.aggregate, progress, client, g
+        )
+        for g in gammas
+    ]
+    pick = choose_per_placement(
+        np.stack([m["value"] for m in mains]),
+        np.stack([m["n_failed"] for m in mains]),
+        study.info.larger_is_better,
+    )
+    main = _take(mains, pick)
+    main["tool_angle_min"] = main["tool_angle_max"] = study.tool_axis.angles_deg[pick]
+    second = None
+    if study.secondary_index is not None:
+        second = _secondary_at(study, case, positions, angles, pick, gammas, client)
+    return main, second
+
+
+def _secondary_at(
+    study: Study,
+    case: Case,
+    positions: np.ndarray,
+    angles: np.ndarray,
+    pick: np.ndarray,
+    gammas: np.ndarray,
+    client: object,
+) -> dict[str, np.ndarray]:
+    """The secondary index at the tool angle ``gammas[pick]`` of each placement ``(P, A)``:
+    per candidate, only the positions where it was picked are evaluated."""
+    index = study.secondary_index
+    assert index is not None
+    agg = _secondary_aggregate(index)
+    if len(positions) == 0:
+        return _evaluate_chunked(study, case, positions, angles, index, agg, None, client)
+    out: dict[str, np.ndarray] = {}
+    for g in np.unique(pick):
+        rows = np.flatnonzero((pick == g).any(axis=1))
+        part = _evaluate_chunked(
+            study, case, positions[rows], angles, index, agg, None, client, gammas[g]
+        )
+        here = pick[rows] == g
+        for name, values in part.items():
+            full = out.setdefault(name, np.empty(pick.shape, dtype=values.dtype))
+            block = full[rows]
+            block[here] = values[here]
+            full[rows] = block
+    return out
+
+
+def _take(candidates: list[dict[str, np.ndarray]], pick: np.ndarray) -> dict[str, np.ndarray]:
+    """Per placement, the arrays of the candidate ``pick (P, A)`` chose."""
+    return {
+        name: np.take_along_axis(np.stack([c[name] for c in candidates]), pick[None], 0)[0]
+        for name in candidates[0]
+    }
+
+
+def engine_options(
+    study: Study, index: str, aggregate: str = "sum", tool_angle: float = 0.0
+) -> dict[str, object]:
+    """Keyword arguments of :func:`stiffmap.evaluate.evaluate_placements` for ``index`` in
+    ``study``, with the tool turned by ``tool_angle`` (radians) about its axis."""
+    return dict(
+        index=index,
+        branch=study.branch,
+        load=study.load,
+        rotation=tool_rotation(tool_angle),
+        aggregate=aggregate,
+        geometric=study.geometric,
     )
 
 
 def _evaluate_chunked(
     study: Study,
     case: Case,
+    positions: np.ndarray,
+    angles: np.ndarray,
     index: str,
     aggregate: str,
     progress: Callable[[int], None] | None,
     client: object = None,
+    tool_angle: float = 0.0,
 ) -> dict[str, np.ndarray]:
-    if client is not None:
-        from stiffmap.distributed import evaluate_case
-
-        return evaluate_case(client, study, case, index, aggregate, progress)
+    """One index at every placement with one tool angle (radians): ``(P, A)`` arrays."""
+    options = engine_options(study, index, aggregate, tool_angle)
     points = case.path.turning_points
-    angles = np.radians(case.angles_deg)
-    parts: dict[str, list[np.ndarray]] = {}
-    for lo in range(0, len(case.positions), CHUNK_PLACEMENTS):
-        chunk = case.positions[lo : lo + CHUNK_PLACEMENTS]
-        res = evaluate_placements(
-            study.robot,
-            points,
-            chunk,
-            angles,
-            index=index,
-            branch=study.branch,
-            load=study.load,
-            rotation=TOOL_DOWN,
-            aggregate=aggregate,
-            geometric=study.geometric,
+    if client is not None:
+        from stiffmap.distributed import evaluate_placements_distributed
+
+        return evaluate_placements_distributed(
+            client, study.robot, points, positions, angles, progress=progress, **options
         )
-        for name in ("value", "worst", "status", "n_failed", "first_failed"):
+    parts: dict[str, list[np.ndarray]] = {}
+    for lo in range(0, len(positions), CHUNK_PLACEMENTS):
+        chunk = positions[lo : lo + CHUNK_PLACEMENTS]
+        res = evaluate_placements(study.robot, points, chunk, angles, **options)
+        for name in FIELDS:
             parts.setdefault(name, []).append(np.asarray(getattr(res, name)))
         if progress is not None:
             progress(len(chunk) * len(angles) * len(points))
+    if not parts:
+        return {name: np.zeros((0, len(angles))) for name in FIELDS}
     return {k: np.concatenate(v, axis=0) for k, v in parts.items()}
+
+
+def point_values(
+    study: Study,
+    case: Case,
+    positions: np.ndarray,
+    angles: np.ndarray,
+    index: str,
+    progress: Callable[[int], None] | None = None,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Per-point values and statuses ``(P, A, N, G)`` of ``index`` at every placement and
+    every candidate tool angle of the study."""
+    values, status = [], []
+    points = case.path.turning_points
+    for g in np.radians(study.tool_axis.angles_deg):
+        options = engine_options(study, index, tool_angle=g)
+        res = evaluate_placements(study.robot, points, positions, angles, per_point=True, **options)
+        values.append(res.point_value)
+        status.append(res.point_status)
+        if progress is not None:
+            progress(len(positions) * len(angles) * len(points))
+    return np.stack(values, axis=-1), np.stack(status, axis=-1)
+
+
+def choose_tool_angles(
+    study: Study, case: Case, positions: np.ndarray, angles: np.ndarray, progress=None
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Mode ``"point"``: the chosen candidate index per point ``(P, A, N)``, with the main
+    index's per-point values and statuses at the choice ``(P, A, N)``."""
+    values, status = point_values(study, case, positions, angles, study.index, progress)
+    P, A, N, G = values.shape
+    choice = choose_per_point(
+        values.reshape(P * A, N, G),
+        status.reshape(P * A, N, G),
+        aggregate=study.aggregate,
+        larger_is_better=study.info.larger_is_better,
+        max_steps=study.tool_axis.max_steps,
+        circular=study.tool_axis.full_turn,
+    ).reshape(P, A, N)
+    pick = choice[..., None]
+    return (
+        choice,
+        np.take_along_axis(values, pick, -1)[..., 0],
+        np.take_along_axis(status, pick, -1)[..., 0],
+    )
+
+
+def _evaluate_per_point(
+    study: Study,
+    case: Case,
+    positions: np.ndarray,
+    angles: np.ndarray,
+    progress: Callable[[int], None] | None,
+) -> tuple[dict[str, np.ndarray], dict[str, np.ndarray] | None]:
+    """:func:`evaluate_case` in mode ``"point"``, a block of positions at a time (the per-point
+    arrays of every candidate are held for one block)."""
+    n_tool = len(study.tool_axis.angles_deg)
+    per_position = max(1, len(angles) * case.path.n_turning * n_tool)
+    block = max(1, POINT_MODE_BUDGET // per_position)
+    mains, seconds = [], []
+    larger = study.info.larger_is_better
+    for lo in range(0, len(positions), block):
+        pos = positions[lo : lo + block]
+        choice, value, status = choose_tool_angles(study, case, pos, angles, progress)
+        main = fold_points(value, status, study.aggregate, larger)
+        chosen_deg = study.tool_axis.chosen_deg(choice)
+        main["tool_angle_min"] = chosen_deg.min(axis=-1, initial=np.inf)
+        main["tool_angle_max"] = chosen_deg.max(axis=-1, initial=-np.inf)
+        mains.append(main)
+        if study.secondary_index is not None:
+            sec = study.secondary_index
+            v2, s2 = point_values(study, case, pos, angles, sec)
+            pick = choice[..., None]
+            seconds.append(
+                fold_points(
+                    np.take_along_axis(v2, pick, -1)[..., 0],
+                    np.take_along_axis(s2, pick, -1)[..., 0],
+                    _secondary_aggregate(sec),
+                    INDEX_INFO[sec].larger_is_better,
+                )
+            )
+
+    def join(parts: list[dict[str, np.ndarray]]) -> dict[str, np.ndarray]:
+        return {k: np.concatenate([p[k] for p in parts], axis=0) for k in parts[0]}
+
+    return join(mains), (join(seconds) if seconds else None)
 
 
 def _case_table(
@@ -420,6 +868,11 @@ def _case_table(
     frame["first_failed"] = pd.array(np.where(first >= 0, first + 1, 0), dtype="Int64")
     frame.loc[first < 0, "first_failed"] = pd.NA
     frame["worst"] = np.where(reachable, main["worst"].reshape(-1), np.nan)
+    if study.tool_axis.mode == "placement":
+        frame["tool_angle_deg"] = main["tool_angle_min"].reshape(-1)
+    elif study.tool_axis.mode == "point":
+        frame["tool_angle_min_deg"] = main["tool_angle_min"].reshape(-1)
+        frame["tool_angle_max_deg"] = main["tool_angle_max"].reshape(-1)
     if second is not None and study.secondary_index is not None:
         info = INDEX_INFO[study.secondary_index]
         column = f"{study.secondary_index}_{info.unit.replace('/', '_per_')}"
@@ -428,13 +881,7 @@ def _case_table(
     return frame
 
 
-def _case_detail(
-    study: Study,
-    case: Case,
-    frame: pd.DataFrame,
-    points: np.ndarray,
-    angles: np.ndarray,
-) -> CaseDetail | None:
+def _case_detail(study: Study, case: Case, frame: pd.DataFrame) -> CaseDetail | None:
     ok = frame[frame["reachable"]]
     if ok.empty:
         return None
@@ -445,21 +892,43 @@ def _case_detail(
     worst_row = int(
         ok.index[np.argmin(values) if study.info.larger_is_better else np.argmax(values)]
     )
-    rows = frame.loc[[best_row, worst_row]]
-    out = []
-    for _, row in rows.iterrows():
-        res = evaluate_placements(
-            study.robot,
-            points,
-            np.array([[row["x"], row["y"], row["z"]]]),
-            np.radians([row["angle_deg"]]),
-            index=study.index,
-            branch=study.branch,
-            load=study.load,
-            rotation=TOOL_DOWN,
-            aggregate=study.aggregate,
-            per_point=True,
-            geometric=study.geometric,
-        )
-        out.append((res.point_value[0, 0], res.point_status[0, 0]))
-    return CaseDetail(best_row, worst_row, out[0][0], out[1][0], out[0][1], out[1][1])
+    out = [placement_points(study, case, frame.loc[row]) for row in (best_row, worst_row)]
+    deflection = None
+    if study.load is not None:
+        deflection = placement_points(study, case, frame.loc[best_row], "deflection")[0]
+    return CaseDetail(
+        best_row,
+        worst_row,
+        best_values=out[0][0],
+        worst_values=out[1][0],
+        best_status=out[0][1],
+        worst_status=out[1][1],
+        best_tool_angles=out[0][2],
+        best_deflection=deflection,
+    )
+
+
+def placement_points(
+    study: Study, case: Case, row: pd.Series, index: str | None = None
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Per-point values, statuses and tool angles (degrees) ``(N,)`` of one placement, a row
+    of the results table, for ``index`` (default the study's) at the tool angles the main
+    index chose there."""
+    index = index or study.index
+    position = np.array([[row["x"], row["y"], row["z"]]])
+    angle = np.radians([row["angle_deg"]])
+    if study.tool_axis.mode == "point":
+        choice, value, status = choose_tool_angles(study, case, position, angle)
+        if index != study.index:
+            v, s = point_values(study, case, position, angle, index)
+            pick = choice[..., None]
+            value = np.take_along_axis(v, pick, -1)[..., 0]
+            status = np.take_along_axis(s, pick, -1)[..., 0]
+        return value[0, 0], status[0, 0], study.tool_axis.chosen_deg(choice[0, 0])
+    tool_deg = float(row["tool_angle_deg"]) if study.tool_axis.mode == "placement" else 0.0
+    options = engine_options(study, index, tool_angle=np.radians(tool_deg))
+    res = evaluate_placements(
+        study.robot, case.path.turning_points, position, angle, per_point=True, **options
+    )
+    tools = np.full(case.path.n_turning, tool_deg)
+    return res.point_value[0, 0], res.point_status[0, 0], tools

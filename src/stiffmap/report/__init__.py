@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import fcntl
 import io
+import json
 import os
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
@@ -68,8 +69,10 @@ def output_folder(out: Path, *, force: bool) -> Iterator[Path]:
 def write_outputs(
     result: StudyResult, out: Path, on_written: Callable[[Path], None] | None = None
 ) -> list[Path]:
-    """Write ``results.csv``, ``table.md``, the PNG figures and ``report.html`` into ``out``,
-    a folder held by :func:`output_folder`. ``on_written`` is called after each file.
+    """Write ``results.csv``, ``table.md``, ``points-<study>.csv`` (the best placement's
+    points), the robot comparison (``comparison.csv``, ``comparison.md``, ``results-<robot>.csv``),
+    ``optimum.json`` when optimised, the PNG figures and ``report.html`` into ``out``, a
+    folder held by :func:`output_folder`. ``on_written`` is called after each file.
 
     Returns the paths written, in order.
     """
@@ -84,6 +87,19 @@ def write_outputs(
 
     put("results.csv", tables.results_csv(result.table))
     put("table.md", tables.paper_table_markdown(result))
+    for case in result.study.cases:
+        if result.details.get(case.name) is not None:
+            put(f"points-{case.name}.csv", tables.path_points_csv(result, case))
+    for other in result.others:
+        put(f"results-{other.study.robot.name}.csv", tables.results_csv(other.table))
+    if result.others:
+        put("comparison.csv", tables.results_csv(result.comparison()))
+        put("comparison.md", tables.comparison_markdown(result))
+    if result.optima:
+        from stiffmap.optimise import optimum_json
+
+        text = json.dumps(optimum_json(result.study, result.optima), indent=2, allow_nan=False)
+        put("optimum.json", text + "\n")
     for name, fig in figures.all_figures(result):
         buffer = io.BytesIO()
         fig.savefig(buffer, format="png", dpi=110, bbox_inches="tight", metadata={"Software": None})

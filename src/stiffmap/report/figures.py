@@ -22,11 +22,15 @@ if TYPE_CHECKING:
 
 __all__ = [
     "all_figures",
+    "comparison_chart",
+    "convergence_chart",
     "cube_map",
+    "deflection_chart",
     "orientation_chart",
     "path_values",
     "robot_figure",
     "spread_chart",
+    "tool_angle_chart",
 ]
 
 CMAP = colormaps["viridis"]
@@ -54,8 +58,17 @@ def all_figures(result: StudyResult) -> Iterator[tuple[str, Figure]]:
             yield f"spread-{case.name}.png", spread_chart(result, case, rows)
         if len(case.positions) <= 8:
             yield f"orientation-{case.name}.png", orientation_chart(result, case, rows)
-        if result.details.get(case.name) is not None:
+        detail = result.details.get(case.name)
+        if detail is not None:
             yield f"path-{case.name}.png", path_values(result, case, rows)
+            if detail.best_deflection is not None:
+                yield f"deflection-{case.name}.png", deflection_chart(result, case)
+            if result.study.tool_axis.mode == "point":
+                yield f"tool-angles-{case.name}.png", tool_angle_chart(result, case)
+    if result.others:
+        yield "comparison.png", comparison_chart(result)
+    if result.optima:
+        yield "convergence.png", convergence_chart(result)
 
 
 def _norm(rows: pd.DataFrame) -> Normalize:
@@ -209,6 +222,78 @@ def path_values(result: StudyResult, case: Case, rows: pd.DataFrame) -> Figure:
     ax.set_xlabel("turning point (path order)")
     ax.set_ylabel(f"{info.label} [{info.unit}]")
     ax.set_title(f"{case.name}: value along the path")
+    ax.legend(fontsize=8)
+    return fig
+
+
+def deflection_chart(result: StudyResult, case: Case) -> Figure:
+    """The TCP deflection under the study's load at every turning point of the best
+    placement, the worst point marked."""
+    detail = result.details[case.name]
+    d = detail.best_deflection
+    row = result.table.loc[detail.best_row]
+    fig = Figure(figsize=(8.0, 3.8))
+    ax = fig.add_subplot()
+    n = np.arange(1, len(d) + 1)
+    ax.plot(n, d, marker=".", ms=3, lw=0.8, color="tab:red")
+    if np.isfinite(d).any():
+        k = int(np.nanargmax(d))
+        ax.plot(n[k], d[k], "kv", ms=9, label=f"worst: point {k + 1}, {d[k]:.4g} mm")
+        ax.legend(fontsize=8)
+    ax.set_xlabel("turning point (path order)")
+    ax.set_ylabel("TCP deflection [mm]")
+    ax.set_title(f"{case.name}: deflection under the load at the best placement "
+                 f"(position {row['position']}, {row['angle_deg']:g}°)")  # fmt: skip
+    return fig
+
+
+def tool_angle_chart(result: StudyResult, case: Case) -> Figure:
+    """The tool angle chosen at every turning point of the best placement."""
+    detail = result.details[case.name]
+    fig = Figure(figsize=(8.0, 3.2))
+    ax = fig.add_subplot()
+    angles = detail.best_tool_angles
+    ax.step(np.arange(1, len(angles) + 1), angles, where="mid", color="tab:purple")
+    ax.set_xlabel("turning point (path order)")
+    ax.set_ylabel("tool angle [°]")
+    ax.set_title(f"{case.name}: tool angle about the tool axis at the best placement")
+    return fig
+
+
+def comparison_chart(result: StudyResult) -> Figure:
+    """The best value of each study per robot, relative to the best robot."""
+    table = result.comparison()
+    studies = list(dict.fromkeys(table["study"]))
+    robots = list(dict.fromkeys(table["robot"]))
+    fig = Figure(figsize=(max(6.0, 1.6 * len(studies) * len(robots)), 4.0))
+    ax = fig.add_subplot()
+    width = 0.8 / len(robots)
+    x = np.arange(len(studies))
+    for k, robot in enumerate(robots):
+        rows = table[table["robot"] == robot].set_index("study").reindex(studies)
+        ax.bar(x + k * width, rows["relative"].fillna(0.0), width, label=robot)
+    ax.set_xticks(x + width * (len(robots) - 1) / 2, studies)
+    ax.set_ylabel("best placement relative to the best robot")
+    ax.set_ylim(0, 1.05)
+    ax.legend(fontsize=8)
+    ax.set_title(f"Robot comparison: {result.study.info.label}")
+    return fig
+
+
+def convergence_chart(result: StudyResult) -> Figure:
+    """Best value per generation of the placement optimisation, with the grid's best."""
+    info = result.study.info
+    fig = Figure(figsize=(8.0, 3.8))
+    ax = fig.add_subplot()
+    for k, opt in enumerate(result.optima):
+        colour = f"C{k}"
+        ax.plot(np.arange(1, len(opt.history) + 1), opt.history, color=colour, label=opt.case)
+        if opt.grid_best is not None:
+            ax.axhline(opt.grid_best.value, color=colour, ls=":", lw=1,
+                       label=f"{opt.case}: grid's best")  # fmt: skip
+    ax.set_xlabel("generation")
+    ax.set_ylabel(f"best {info.label} [{info.unit}]")
+    ax.set_title("Placement optimisation (differential evolution)")
     ax.legend(fontsize=8)
     return fig
 

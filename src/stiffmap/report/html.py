@@ -18,7 +18,13 @@ if TYPE_CHECKING:
 
     from stiffmap.study import Case, StudyResult
 
-__all__ = ["cube_map_figure", "orientation_figure", "report_html"]
+__all__ = [
+    "comparison_figure",
+    "cube_map_figure",
+    "deflection_figure",
+    "orientation_figure",
+    "report_html",
+]
 
 # Corner offsets and the 12 triangles of a unit cube, for Mesh3d.
 _CORNERS = (
@@ -197,6 +203,30 @@ def report_html(result: StudyResult) -> str:
             parts.append(f"<p>The {MAX_TABLE_POSITIONS} best of {len(rows)} placements "
                          "(results.csv has them all):</p>")  # fmt: skip
             parts.append(top.to_html(index=False, na_rep="", float_format=lambda v: f"{v:.6g}"))
+        detail = result.details.get(case.name)
+        if detail is not None and detail.best_deflection is not None:
+            parts.append(_div(deflection_figure(result, case)))
+        if detail is not None and study.tool_axis.mode != "none":
+            angles = detail.best_tool_angles
+            parts.append(
+                f"<p>Tool angle about the tool axis at the best placement: "
+                f"{angles.min():g}° … {angles.max():g}° (mode {study.tool_axis.mode!r}; "
+                f"points-{html.escape(case.name)}.csv lists it per point).</p>"
+            )
+    if result.others:
+        parts.append("<h2>Robot comparison</h2>")
+        parts.append(
+            result.comparison().to_html(index=False, na_rep="", float_format=lambda v: f"{v:.6g}")
+        )
+        parts.append(_div(comparison_figure(result)))
+        for other in result.others:
+            if other.study.robot.notes:
+                parts.append(
+                    f"<p class='warn'><b>{html.escape(other.study.robot.name)}, placeholders:"
+                    f"</b> {html.escape(other.study.robot.notes)}</p>"
+                )
+    if result.optima:
+        parts += _optimisation_section(result)
     parts += [
         "<h2>Settings</h2>",
         f"<p>Study source: {html.escape(study.source)}. Robot source: "
@@ -206,6 +236,94 @@ def report_html(result: StudyResult) -> str:
         "</body></html>",
     ]
     return "\n".join(parts)
+
+
+def deflection_figure(result: StudyResult, case: Case) -> go.Figure:
+    """The TCP deflection along the path at the best placement, the worst point marked."""
+    detail = result.details[case.name]
+    d = detail.best_deflection
+    n = np.arange(1, len(d) + 1)
+    fig = go.Figure(go.Scatter(x=n, y=d, mode="lines+markers", name="deflection",
+                               marker={"size": 3}))  # fmt: skip
+    if np.isfinite(d).any():
+        k = int(np.nanargmax(d))
+        fig.add_trace(
+            go.Scatter(
+                x=[n[k]], y=[d[k]], mode="markers+text", name="worst point",
+                text=[f"point {k + 1}: {d[k]:.4g} mm"], textposition="top center",
+                marker={"size": 12, "symbol": "triangle-down", "color": "black"},
+            )
+        )  # fmt: skip
+    fig.update_layout(
+        title=f"{case.name}: TCP deflection under the load at the best placement",
+        xaxis_title="turning point (path order)",
+        yaxis_title="TCP deflection [mm]",
+        height=380,
+    )
+    return fig
+
+
+def comparison_figure(result: StudyResult) -> go.Figure:
+    """Best value of each study per robot, relative to the best robot."""
+    table = result.comparison()
+    fig = go.Figure()
+    for robot, rows in table.groupby("robot", sort=False):
+        fig.add_trace(go.Bar(x=rows["study"], y=rows["relative"], name=str(robot)))
+    fig.update_layout(
+        barmode="group",
+        title="Best placement per robot, relative to the best robot",
+        yaxis_title="relative",
+        height=380,
+    )
+    return fig
+
+
+def _optimisation_section(result: StudyResult) -> list[str]:
+    """Convergence, optimum against the grid's best, and the frames to enter."""
+    info = result.study.info
+    fig = go.Figure()
+    rows = []
+    for opt in result.optima:
+        gen = np.arange(1, len(opt.history) + 1)
+        fig.add_trace(go.Scatter(x=gen, y=opt.history, mode="lines", name=opt.case))
+        gain, relative = opt.improvement(info.larger_is_better)
+        for label, p in (("optimum", opt.optimum), ("grid's best", opt.grid_best)):
+            if p is None:
+                continue
+            part = p.to_dict()["part_frame"]
+            rows.append(
+                f"<tr><td>{html.escape(opt.case)}</td><td>{label}</td>"
+                f"<td>{p.x:.2f}</td><td>{p.y:.2f}</td><td>{p.z:.2f}</td>"
+                f"<td>{p.angle_deg:.3f}</td><td>{p.tool_angle_deg:.3f}</td>"
+                f"<td>{p.value:.6g}</td><td>{part['a_deg']:.3f}, {part['b_deg']:.3f}, "
+                f"{part['c_deg']:.3f}</td><td>"
+                + ", ".join(f"{q:.6f}" for q in part["quaternion_wxyz"])
+                + "</td></tr>"
+            )
+        rows.append(
+            f"<tr><td colspan='10'>{html.escape(opt.case)}: improvement over the grid "
+            f"{gain:.6g} ({relative:.2%}), {opt.generations} generations, "
+            f"{opt.evaluations} evaluations</td></tr>"
+        )
+    fig.update_layout(
+        title="Placement optimisation: best value per generation",
+        xaxis_title="generation",
+        yaxis_title=f"{info.label} [{info.unit}]",
+        height=380,
+    )
+    from stiffmap.frames import CONVENTION
+
+    return [
+        "<h2>Placement optimisation</h2>",
+        "<p>SciPy's differential evolution within the bounds, seeded with the grid's best; "
+        "placements with a failed point are infeasible. optimum.json has the details.</p>",
+        _div(fig),
+        "<table><tr><th>study</th><th></th><th>x</th><th>y</th><th>z</th><th>angle °</th>"
+        "<th>tool angle °</th><th>value</th><th>A, B, C °</th><th>q1, q2, q3, q4</th></tr>",
+        *rows,
+        "</table>",
+        f"<p>Frames: {html.escape(CONVENTION)}.</p>",
+    ]
 
 
 def _div(fig: go.Figure) -> str:

@@ -4,12 +4,19 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING
 
+import numpy as np
 import pandas as pd
 
 if TYPE_CHECKING:
-    from stiffmap.study import StudyResult
+    from stiffmap.study import Case, StudyResult
 
-__all__ = ["paper_table", "paper_table_markdown", "results_csv"]
+__all__ = [
+    "comparison_markdown",
+    "paper_table",
+    "paper_table_markdown",
+    "path_points_csv",
+    "results_csv",
+]
 
 MAX_MARKDOWN_POSITIONS = 1000
 """``table.md`` lists at most this many positions per study (``results.csv`` has them all)."""
@@ -69,3 +76,62 @@ def paper_table_markdown(result: StudyResult) -> str:
 
 def _fmt(angle: float) -> str:
     return f"{angle:g}"
+
+
+def comparison_markdown(result: StudyResult) -> str:
+    """``comparison.md``: the best placement of each study per robot."""
+    info = result.study.info
+    table = result.comparison()
+    lines = [
+        "# Robot comparison",
+        "",
+        f"Index: {info.label} [{info.unit}], {result.study.aggregate} over the turning points; "
+        f"{'larger' if info.larger_is_better else 'smaller'} is stiffer. `relative` compares "
+        "each robot's best placement with the best robot's (1 is the best).",
+        "",
+        "| study | robot | position | x | y | z | angle | value | relative | reachable |",
+        "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|",
+    ]
+    for _, r in table.iterrows():
+        if pd.isna(r["value"]):
+            cells = ["", "", "", "", "", "unreachable", ""]
+        else:
+            cells = [
+                f"{int(r['position'])}",
+                *(f"{r[k]:g}" for k in ("x", "y", "z")),
+                f"{r['angle_deg']:g}°",
+                f"{r['value']:.6g}",
+                f"{r['relative']:.3f}",
+            ]
+        cells = [r["study"], r["robot"], *cells, f"{r['reachable_share']:.0%}"]
+        lines.append("| " + " | ".join(cells) + " |")
+    return "\n".join(lines) + "\n"
+
+
+def path_points_csv(result: StudyResult, case: Case) -> str:
+    """Per turning point of the best placement: base-frame position, the tool angle chosen
+    there, the value and status, and the TCP deflection when the study has a load."""
+    from stiffmap.placement import place_points
+    from stiffmap.status import status_labels
+
+    detail = result.details[case.name]
+    row = result.table.loc[detail.best_row]
+    xyz = place_points(
+        case.path.turning_points,
+        np.array([row["x"], row["y"], row["z"]]),
+        np.radians(row["angle_deg"]),
+    )
+    frame = pd.DataFrame(
+        {
+            "point": np.arange(1, case.path.n_turning + 1),
+            "x": xyz[:, 0],
+            "y": xyz[:, 1],
+            "z": xyz[:, 2],
+            "tool_angle_deg": detail.best_tool_angles,
+            "value": detail.best_values,
+            "status": status_labels(detail.best_status),
+        }
+    )
+    if detail.best_deflection is not None:
+        frame["deflection_mm"] = detail.best_deflection
+    return frame.to_csv(index=False, lineterminator="\n", na_rep="")

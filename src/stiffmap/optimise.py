@@ -1,0 +1,397 @@
+"""Continuous placement optimisation: the best placement within bounds, not the best cube.
+
+For each case of a study, :func:`optimise_case` searches the position ``(x, y, z)``, the turn
+about the vertical and, in the tool-axis mode ``"placement"``, the tool angle, for the best
+value of the study's index and aggregate, with SciPy's :func:`~scipy.optimize.
+differential_evolution`. A placement is feasible when every turning point is OK; unreachable,
+out-of-limit and singular placements are infeasible (a constraint on the number of failed
+points, so a feasible placement always beats an infeasible one). The population is seeded
+with the grid's best placement, and the search keeps its best member, so the optimum is never
+worse than the grid's best. In the tool-axis mode ``"point"`` each candidate placement gets
+its per-point tool angles by the study's dynamic programme.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+import pandas as pd
+from numpy.typing import NDArray
+from scipy.optimize import NonlinearConstraint, differential_evolution
+
+from stiffmap.evaluate import evaluate_placements
+from stiffmap.frames import frame_from_matrix, placement_frame
+from stiffmap.status import status_labels
+from stiffmap.study import Bounds, Case, Study, StudyResult, choose_tool_angles, engine_options
+from stiffmap.toolaxis import fold_points, tool_rotation
+
+__all__ = [
+    "Optimum",
+    "PlacementValue",
+    "evaluate_placement",
+    "optimise_case",
+    "optimise_study",
+    "optimum_json",
+]
+
+
+@dataclass(frozen=True)
+class PlacementValue:
+    """One placement and what the study's index gives there.
+
+    Attributes
+    ----------
+    x, y, z
+        Position of the path's origin, base frame, mm.
+    angle_deg
+        Turn about the vertical, degrees.
+    tool_angle_deg
+        Tool angle about the tool axis, degrees (per point in mode ``"point"``: the first
+        point's; ``tool_angles_deg`` has them all).
+    value, worst
+        The aggregate and the worst point's value (NaN unless feasible).
+    status
+        The worst point status, as a label.
+    n_failed
+        Points whose status is not OK.
+    tool_angles_deg
+        ``(N,)`` the tool angle at every point.
+    """
+
+    x: float
+    y: float
+    z: float
+    angle_deg: float
+    tool_angle_deg: float
+    value: float
+    worst: float
+    status: str
+    n_failed: int
+    tool_angles_deg: NDArray[np.float64] = field(repr=False, compare=False)
+
+    @property
+    def feasible(self) -> bool:
+        return self.n_failed == 0
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain numbers for JSON; the part frame and the tool orientation as a controller
+        takes them (:mod:`stiffmap.frames`)."""
+        part = placement_frame((self.x, self.y, self.z), self.angle_deg)
+        tool = np.eye(4)
+        tool[:3, :3] = tool_rotation(math.radians(self.tool_angle_deg))
+        in_part = np.eye(4)
+        in_part[:3, :3] = part.matrix[:3, :3].T @ tool[:3, :3]
+        per_point = len(set(self.tool_angles_deg.tolist())) > 1
+        return {
+            "x_mm": self.x,
+            "y_mm": self.y,
+            "z_mm": self.z,
+            "angle_deg": self.angle_deg,
+            "tool_angle_deg": self.tool_angle_deg,
+            "tool_angle_range_deg": [
+                float(self.tool_angles_deg.min(initial=np.inf)),
+                float(self.tool_angles_deg.max(initial=-np.inf)),
+            ],
+            "value": _json_number(self.value),
+            "worst_point_value": _json_number(self.worst),
+            "status": self.status,
+            "n_failed": self.n_failed,
+            "part_frame": part.to_dict(),
+            "tool_orientation_in_part_frame": _rotation_dict(in_part),
+            "tool_orientation_in_base_frame": _rotation_dict(tool),
+            **({"tool_angles_deg": self.tool_angles_deg.tolist()} if per_point else {}),
+        }
+
+
+def _rotation_dict(T: NDArray[np.float64]) -> dict[str, Any]:
+    """A TCP orientation (``T`` with no translation) as controller angles, without x, y, z."""
+    frame = frame_from_matrix(T).to_dict()
+    return {k: v for k, v in frame.items() if not k.endswith("_mm")}
+
+
+def _json_number(value: float) -> float | None:
+    return None if not math.isfinite(value) else float(value)
+
+
+@dataclass(frozen=True, eq=False)
+class Optimum:
+    """What :func:`optimise_case` found for one case.
+
+    Attributes
+    ----------
+    case
+        The case's name.
+    robot
+        The robot's name.
+    optimum
+        The best placement found.
+    grid_best
+        The grid's best placement (the seed), ``None`` when no grid placement was feasible.
+    history
+        ``(G,)`` best value of the population after each generation.
+    evaluations, generations
+        Objective evaluations and generations the search used.
+    message
+        SciPy's message on stopping.
+    grid_best_in_bounds
+        False when the bounds leave the grid's best out (the seed is then the nearest point
+        within them, and the optimum may be worse than the grid's best).
+    """
+
+    case: str
+    robot: str
+    optimum: PlacementValue
+    grid_best: PlacementValue | None
+    history: NDArray[np.float64]
+    evaluations: int
+    generations: int
+    message: str
+    grid_best_in_bounds: bool = True
+
+    def improvement(self, larger_is_better: bool) -> tuple[float, float]:
+        """``(absolute, relative)`` gain of the optimum over the grid's best in the index's
+        unit (positive: better); NaN without a feasible grid placement."""
+        if self.grid_best is None or not self.optimum.feasible:
+            return math.nan, math.nan
+        gain = self.optimum.value - self.grid_best.value
+        gain = gain if larger_is_better else -gain
+        grid = abs(self.grid_best.value)
+        return gain, (gain / grid if grid > 0.0 else math.nan)
+
+
+def _bounds(study: Study, case: Case) -> Bounds:
+    """The case's bounds, a missing ``x``, ``y`` or ``z`` filled with the listed positions'
+    extent widened by the optimiser's margin."""
+    b, m = case.bounds, study.optimiser.margin
+    lo, hi = case.positions.min(axis=0) - m, case.positions.max(axis=0) + m
+    x, y, z = (
+        pair if pair is not None else (float(lo[k]), float(hi[k]))
+        for k, pair in enumerate((b.x, b.y, b.z))
+    )
+    return Bounds(x, y, z, b.angle)
+
+
+def evaluate_placement(
+    study: Study,
+    case: Case,
+    position: NDArray[np.float64],
+    angle_deg: float,
+    tool_angle_deg: float = 0.0,
+) -> PlacementValue:
+    """The study's index and aggregate at one placement (mm, degrees); in the tool-axis mode
+    ``"point"`` the tool angles come from the study's dynamic programme, otherwise the tool
+    angle is ``tool_angle_deg`` at every point."""
+    pos = np.asarray(position, dtype=float).reshape(1, 3)
+    ang = np.radians([angle_deg])
+    n = case.path.n_turning
+    if study.tool_axis.mode == "point":
+        choice, value, status = choose_tool_angles(study, case, pos, ang)
+        folded = fold_points(value, status, study.aggregate, study.info.larger_is_better)
+        r = {k: v[0, 0] for k, v in folded.items()}
+        tools = study.tool_axis.chosen_deg(choice[0, 0])
+    else:
+        options = engine_options(study, study.index, study.aggregate, math.radians(tool_angle_deg))
+        res = evaluate_placements(study.robot, case.path.turning_points, pos, ang, **options)
+        r = {k: getattr(res, k)[0, 0] for k in ("value", "worst", "status", "n_failed")}
+        tools = np.full(n, float(tool_angle_deg))
+    return PlacementValue(
+        x=float(pos[0, 0]),
+        y=float(pos[0, 1]),
+        z=float(pos[0, 2]),
+        angle_deg=float(angle_deg),
+        tool_angle_deg=float(tools[0]) if n else float(tool_angle_deg),
+        value=float(r["value"]),
+        worst=float(r["worst"]),
+        status=str(status_labels(np.array([r["status"]]))[0]),
+        n_failed=int(r["n_failed"]),
+        tool_angles_deg=tools,
+    )
+
+
+def _grid_best(study: Study, case: Case, result: StudyResult) -> pd.Series | None:
+    best = result.best()
+    rows = best[best["study"] == case.name]
+    return None if rows.empty else rows.iloc[0]
+
+
+def optimise_case(
+    study: Study,
+    case: Case,
+    grid_row: pd.Series | None,
+    *,
+    on_generation: Callable[[int, float], None] | None = None,
+) -> Optimum:
+    """The best placement of ``case`` within its bounds (see the module docstring).
+
+    ``grid_row`` is the grid's best row of the results table (the seed; ``None`` when no grid
+    placement was feasible). ``on_generation(generation, best_value)`` is called after each
+    generation.
+    """
+    bounds = _bounds(study, case)
+    larger = study.info.larger_is_better
+    per_placement = study.tool_axis.mode == "placement"
+    limits = [bounds.x, bounds.y, bounds.z, bounds.angle]
+    if per_placement:
+        limits.append((study.tool_axis.lower, study.tool_axis.upper))
+    grid_best = None
+    tool = 0.0
+    if grid_row is not None:
+        tool = float(grid_row["tool_angle_deg"]) if per_placement else 0.0
+        grid_best = evaluate_placement(
+            study, case, grid_row[["x", "y", "z"]].to_numpy(float), grid_row["angle_deg"], tool
+        )
+    # Variables with equal bounds are fixed; DE searches the rest.
+    free = [i for i, (lo, hi) in enumerate(limits) if hi > lo]
+    fixed = np.array([lo for lo, _ in limits], dtype=float)
+
+    def full(v: NDArray[np.float64]) -> NDArray[np.float64]:
+        x = fixed.copy()
+        x[free] = v
+        return x
+
+    cache: dict[bytes, PlacementValue] = {}
+
+    def at(v: NDArray[np.float64]) -> PlacementValue:
+        key = np.asarray(v, dtype=float).tobytes()
+        if key not in cache:
+            x = full(v)
+            tool = x[4] if per_placement else 0.0
+            cache[key] = evaluate_placement(study, case, x[:3], x[3], tool)
+        return cache[key]
+
+    def cost(v: NDArray[np.float64]) -> float:
+        p = at(v)
+        return -p.value if larger else p.value
+
+    history: list[float] = []
+
+    def callback(intermediate_result: Any) -> None:
+        value = -intermediate_result.fun if larger else intermediate_result.fun
+        history.append(float(value) if np.isfinite(value) else math.nan)
+        if on_generation is not None:
+            on_generation(len(history), history[-1])
+
+    x0 = None
+    seed = None
+    grid_in_bounds = True
+    if grid_best is not None:
+        start = np.array([grid_best.x, grid_best.y, grid_best.z, grid_best.angle_deg, tool])
+        start = start[: len(limits)]
+        start[3] = _wrap_angle(start[3], *bounds.angle)
+        lo, hi = np.array(limits, dtype=float).T
+        grid_in_bounds = bool(np.all((start >= lo) & (start <= hi)))
+        # A hair inside the bounds: DE checks x0 once scaled to [0, 1], where a value on a
+        # bound can round outside.
+        inset = 1e-9 * (hi - lo)
+        x0 = np.clip(start, lo + inset, hi - inset)[free]
+        seed = at(x0)
+    settings = study.optimiser
+    if free:
+        res = differential_evolution(
+            cost,
+            [limits[i] for i in free],
+            constraints=NonlinearConstraint(lambda v: at(v).n_failed, -np.inf, 0.0),
+            x0=x0,
+            maxiter=settings.maxiter,
+            popsize=settings.popsize,
+            tol=settings.tol,
+            rng=np.random.default_rng(settings.seed),
+            polish=False,
+            callback=callback,
+        )
+        best = at(res.x)
+        generations, message = int(res.nit), str(res.message)
+    else:
+        best = at(np.zeros(0))
+        generations, message = 0, "every variable is fixed by its bounds"
+    if seed is not None and seed.feasible and not _better(best, seed, larger):
+        best = seed  # the search keeps its best member, so this only guards rounding
+    return Optimum(
+        case=case.name,
+        robot=study.robot.name,
+        optimum=best,
+        grid_best=grid_best,
+        history=np.array(history),
+        evaluations=len(cache),
+        generations=generations,
+        message=message,
+        grid_best_in_bounds=grid_in_bounds,
+    )
+
+
+def _wrap_angle(angle: float, lo: float, hi: float) -> float:
+    """``angle`` (degrees) moved by whole turns into ``[lo, hi]`` where it fits, else as is."""
+    turned = lo + (angle - lo) % 360.0
+    return turned if turned <= hi else angle
+
+
+def _better(a: PlacementValue, b: PlacementValue, larger_is_better: bool) -> bool:
+    """``a`` is at least as good as ``b``: fewer failed points, else a value no worse."""
+    if a.n_failed != b.n_failed:
+        return a.n_failed < b.n_failed
+    return a.value >= b.value if larger_is_better else a.value <= b.value
+
+
+def optimise_study(
+    study: Study,
+    result: StudyResult,
+    *,
+    cases: list[str] | None = None,
+    on_generation: Callable[[str, int, float], None] | None = None,
+) -> tuple[Optimum, ...]:
+    """:func:`optimise_case` for each case (or the named ``cases``) of the study's main robot,
+    seeded from ``result``, the grid run of ``study``."""
+    chosen = [c for c in study.cases if cases is None or c.name in cases]
+    out = []
+    for case in chosen:
+
+        def report(gen: int, value: float, name: str = case.name) -> None:
+            if on_generation is not None:
+                on_generation(name, gen, value)
+
+        out.append(
+            optimise_case(study, case, _grid_best(study, case, result), on_generation=report)
+        )
+    return tuple(out)
+
+
+def optimum_json(study: Study, optima: tuple[Optimum, ...]) -> dict[str, Any]:
+    """The contents of ``optimum.json``."""
+    info = study.info
+    cases = []
+    for opt in optima:
+        gain, relative = opt.improvement(info.larger_is_better)
+        cases.append(
+            {
+                "study": opt.case,
+                "robot": opt.robot,
+                "optimum": opt.optimum.to_dict(),
+                "grid_best": None if opt.grid_best is None else opt.grid_best.to_dict(),
+                "grid_best_in_bounds": opt.grid_best_in_bounds,
+                "improvement": {
+                    "absolute": _json_number(gain),
+                    "relative": _json_number(relative),
+                },
+                "search": {
+                    "method": "scipy.optimize.differential_evolution",
+                    "generations": opt.generations,
+                    "evaluations": opt.evaluations,
+                    "message": opt.message,
+                    "best_value_per_generation": [_json_number(v) for v in opt.history],
+                },
+            }
+        )
+    return {
+        "index": study.index,
+        "index_label": info.label,
+        "unit": info.unit,
+        "aggregate": study.aggregate,
+        "larger_is_better": info.larger_is_better,
+        "tool_axis": study.tool_axis.mode,
+        "feasible": "every turning point OK (not unreachable, out of limits or singular)",
+        "cases": cases,
+    }
