@@ -18,6 +18,25 @@ def nachi() -> Robot:
     return Robot.preset("nachi-sc300f-02")
 
 
+@pytest.fixture
+def bent() -> Robot:
+    """A 6R arm that is not ortho-parallel (axes 2 and 3 tilted 5°, wrist offsets): no
+    closed form, so every route takes the numeric IK."""
+    return Robot(
+        name="bent",
+        d=[400.0, 30.0, 0.0, 500.0, 20.0, 100.0],
+        a=[100.0, 500.0, 80.0, 10.0, 0.0, 0.0],
+        alpha=np.radians([90.0, 5.0, 90.0, -90.0, 90.0, 0.0]),
+        theta_offset=np.zeros(6),
+        tool=np.eye(4),
+        joint_limits=np.tile([-np.pi, np.pi], (6, 1)),
+        joint_stiffness=np.full(6, 1e8),
+        controller_sign=np.ones(6),
+        controller_offset=np.zeros(6),
+        home=np.array([0.0, 1.0, 0.0, 0.0, 1.0, 0.0]),
+    )
+
+
 def random_configurations(robot: Robot, n: int, seed: int = 0, margin: float = 0.05) -> np.ndarray:
     """``(n, 6)`` joint vectors within limits, away from the wrist singularity."""
     rng = np.random.default_rng(seed)

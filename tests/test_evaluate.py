@@ -282,20 +282,7 @@ def test_placement_chunks(nachi: Robot, monkeypatch: pytest.MonkeyPatch) -> None
         np.testing.assert_array_equal(getattr(parts, field), getattr(whole, field))
 
 
-def test_robot_without_closed_form_uses_numeric_ik() -> None:
-    bent = Robot(
-        name="bent",
-        d=[400.0, 30.0, 0.0, 500.0, 20.0, 100.0],
-        a=[100.0, 500.0, 80.0, 10.0, 0.0, 0.0],
-        alpha=np.radians([90.0, 5.0, 90.0, -90.0, 90.0, 0.0]),
-        theta_offset=np.zeros(6),
-        tool=np.eye(4),
-        joint_limits=np.tile([-np.pi, np.pi], (6, 1)),
-        joint_stiffness=np.full(6, 1e8),
-        controller_sign=np.ones(6),
-        controller_offset=np.zeros(6),
-        home=np.array([0.0, 1.0, 0.0, 0.0, 1.0, 0.0]),
-    )
+def test_robot_without_closed_form_uses_numeric_ik(bent: Robot) -> None:
     T = fk(bent, bent.home + np.random.default_rng(25).normal(scale=0.05, size=(8, 6)))
     for index in ("paper", "displacement"):
         got = ev.evaluate_poses(bent, T, index=index)

@@ -196,20 +196,7 @@ def test_numeric_solver_matches_closed_form(nachi: Robot) -> None:
     _assert_reproduces(nachi, res.q[res.ok], T[res.ok])
 
 
-def test_numeric_solver_on_non_ortho_parallel_arm(nachi: Robot) -> None:
-    bent = Robot(
-        name="bent",
-        d=[400.0, 30.0, 0.0, 500.0, 20.0, 100.0],
-        a=[100.0, 500.0, 80.0, 10.0, 0.0, 0.0],
-        alpha=np.radians([90.0, 5.0, 90.0, -90.0, 90.0, 0.0]),
-        theta_offset=np.zeros(6),
-        tool=np.eye(4),
-        joint_limits=np.tile([-np.pi, np.pi], (6, 1)),
-        joint_stiffness=np.full(6, 1e8),
-        controller_sign=np.ones(6),
-        controller_offset=np.zeros(6),
-        home=np.array([0.0, 1.0, 0.0, 0.0, 1.0, 0.0]),
-    )
+def test_numeric_solver_on_non_ortho_parallel_arm(nachi: Robot, bent: Robot) -> None:
     assert not bent.closed_form
     q = random_configurations(bent, 100, seed=16, margin=0.5)
     q = q[np.abs(q[:, 4]) > 0.3]

@@ -201,7 +201,7 @@ def test_ik_with_references(nachi: Robot) -> None:
         assert_same_q(got.q, want.q, np.broadcast_to(r, got.q.shape))
 
 
-def test_ik_shapes_and_non_closed_form_delegation(nachi: Robot) -> None:
+def test_ik_shapes_and_non_closed_form_delegation(nachi: Robot, bent: Robot) -> None:
     T = fk(nachi, random_configurations(nachi, 24, seed=8)).reshape(2, 3, 4, 4, 4)
     res = ik_compiled(nachi, T)
     assert res.q.shape == (2, 3, 4, 6) and res.status.shape == (2, 3, 4)
@@ -209,19 +209,6 @@ def test_ik_shapes_and_non_closed_form_delegation(nachi: Robot) -> None:
     one = ik_compiled(nachi, T[1, 2, 3])
     assert one.q.shape == (6,) and one.status.shape == ()
     np.testing.assert_array_equal(one.q, res.q[1, 2, 3])
-    bent = Robot(
-        name="bent",
-        d=[400.0, 30.0, 0.0, 500.0, 20.0, 100.0],
-        a=[100.0, 500.0, 80.0, 10.0, 0.0, 0.0],
-        alpha=np.radians([90.0, 5.0, 90.0, -90.0, 90.0, 0.0]),
-        theta_offset=np.zeros(6),
-        tool=np.eye(4),
-        joint_limits=np.tile([-np.pi, np.pi], (6, 1)),
-        joint_stiffness=np.full(6, 1e8),
-        controller_sign=np.ones(6),
-        controller_offset=np.zeros(6),
-        home=np.array([0.0, 1.0, 0.0, 0.0, 1.0, 0.0]),
-    )
     qb = random_configurations(bent, 5, seed=9, margin=0.5)
     Tb = fk(bent, qb)
     got, want = ik_compiled(bent, Tb, q_prev=qb + 0.01), ik(bent, Tb, q_prev=qb + 0.01)

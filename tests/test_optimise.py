@@ -187,6 +187,22 @@ def test_bad_bounds() -> None:
     )
 
 
+@pytest.mark.parametrize(
+    ("table", "message"),
+    [
+        ("maxiter = 0", "s.toml: optimise.maxiter: expected an integer >= 1, got 0"),
+        ("popsize = 100000", "s.toml: optimise.popsize: expected an integer <= 1000, got 100000"),
+        ("tol = -1.0", "s.toml: optimise.tol: expected a positive number, got -1"),
+        ("budget = 3", "s.toml: optimise.budget: unknown key; expected one of margin, maxiter, "
+                       "popsize, seed, tol"),
+    ],
+)  # fmt: skip
+def test_bad_optimiser_settings(table: str, message: str) -> None:
+    with pytest.raises(InputError) as exc:
+        parse_study(paper_study().text + f"\n[optimise]\n{table}\n", source="s.toml", base=None)
+    assert str(exc.value) == message
+
+
 def test_deflection_along_the_path_matches_a_hand_route(tmp_path: Path) -> None:
     """The report's deflection at the best placement, recomputed from IK, J, C = J Kq⁻¹ Jᵀ and
     the load's wrench with the NumPy reference modules."""

@@ -237,6 +237,17 @@ def test_per_point_angles_are_smooth_and_fold_to_the_value(three_modes) -> None:
             rotation=tool_rotation(np.radians(angles[k])),
         )  # fmt: skip
         assert direct.point_value[0, 0, k] == detail.best_values[k]
+    # The secondary index (the worst point's displacement) at the same per-point angles.
+    per_angle = {
+        g: evaluate_placements(
+            study.robot, case.path.turning_points, np.array([[row.x, row.y, row.z]]),
+            np.radians([row.angle_deg]), branch=study.branch, per_point=True,
+            index="displacement", rotation=tool_rotation(np.radians(g)),
+        ).point_value[0, 0]
+        for g in set(angles.tolist())
+    }  # fmt: skip
+    worst = max(per_angle[g][k] for k, g in enumerate(angles))
+    assert worst == row["displacement_mm_per_N"]
 
 
 def test_study_file_tool_axis_table() -> None:

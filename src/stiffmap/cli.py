@@ -163,6 +163,9 @@ def _run(args: argparse.Namespace, study, optimise: list[str] | None) -> int:
     with output_folder(args.out, force=args.force) as out:
         bar = tqdm(total=total, unit="pose", unit_scale=True, desc="evaluating", disable=None)
         scheduler = args.scheduler or (None if args.workers else study.scheduler)
+        if (scheduler or args.workers) and study.tool_axis.mode == "point":
+            print("stiffmap: note: tool_axis mode 'point' is evaluated here, not on the "
+                  "cluster", file=sys.stderr)  # fmt: skip
         try:
             with bar:
                 if scheduler or args.workers:

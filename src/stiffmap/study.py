@@ -322,9 +322,14 @@ def _parse_optimiser(tbl: Fields | None) -> OptimiserSettings:
         return OptimiserSettings()
     tbl.reject_unknown({"maxiter", "popsize", "tol", "seed", "margin"})
     default = OptimiserSettings()
+    sizes = {}
+    for key, low, high in (("maxiter", 1, 100_000), ("popsize", 5, 1000)):
+        sizes[key] = tbl.integer(key, getattr(default, key), minimum=low)
+        if sizes[key] > high:
+            raise tbl.error(key, f"expected an integer <= {high}, got {sizes[key]}")
     return OptimiserSettings(
-        maxiter=tbl.integer("maxiter", default.maxiter, minimum=1),
-        popsize=tbl.integer("popsize", default.popsize, minimum=5),
+        maxiter=sizes["maxiter"],
+        popsize=sizes["popsize"],
         tol=tbl.number("tol", default.tol, positive=True),
         seed=tbl.integer("seed", default.seed),
         margin=tbl.number("margin", default.margin, nonnegative=True),
@@ -770,6 +775,34 @@ def point_values(
     return np.stack(values, axis=-1), np.stack(status, axis=-1)
 
 
+def values_at(
+    study: Study,
+    case: Case,
+    positions: np.ndarray,
+    angles: np.ndarray,
+    index: str,
+    choice: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Per-point values and statuses ``(P, A, N)`` of ``index`` at the chosen candidates
+    ``choice (P, A, N)``: per candidate, only the positions that use it are evaluated."""
+    value = np.full(choice.shape, np.nan)
+    status = np.zeros(choice.shape, dtype=np.int8)
+    points = case.path.turning_points
+    gammas = np.radians(study.tool_axis.angles_deg)
+    for g in np.unique(choice):
+        rows = np.flatnonzero((choice == g).any(axis=(1, 2)))
+        options = engine_options(study, index, tool_angle=gammas[g])
+        res = evaluate_placements(
+            study.robot, points, positions[rows], angles, per_point=True, **options
+        )
+        here = choice[rows] == g
+        for full, part in ((value, res.point_value), (status, res.point_status)):
+            block = full[rows]
+            block[here] = part[here]
+            full[rows] = block
+    return value, status
+
+
 def choose_tool_angles(
     study: Study, case: Case, positions: np.ndarray, angles: np.ndarray, progress=None
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -817,16 +850,9 @@ def _evaluate_per_point(
         mains.append(main)
         if study.secondary_index is not None:
             sec = study.secondary_index
-            v2, s2 = point_values(study, case, pos, angles, sec)
-            pick = choice[..., None]
-            seconds.append(
-                fold_points(
-                    np.take_along_axis(v2, pick, -1)[..., 0],
-                    np.take_along_axis(s2, pick, -1)[..., 0],
-                    _secondary_aggregate(sec),
-                    INDEX_INFO[sec].larger_is_better,
-                )
-            )
+            v2, s2 = values_at(study, case, pos, angles, sec, choice)
+            agg = _secondary_aggregate(sec)
+            seconds.append(fold_points(v2, s2, agg, INDEX_INFO[sec].larger_is_better))
 
     def join(parts: list[dict[str, np.ndarray]]) -> dict[str, np.ndarray]:
         return {k: np.concatenate([p[k] for p in parts], axis=0) for k in parts[0]}
@@ -920,10 +946,7 @@ def placement_points(
     if study.tool_axis.mode == "point":
         choice, value, status = choose_tool_angles(study, case, position, angle)
         if index != study.index:
-            v, s = point_values(study, case, position, angle, index)
-            pick = choice[..., None]
-            value = np.take_along_axis(v, pick, -1)[..., 0]
-            status = np.take_along_axis(s, pick, -1)[..., 0]
+            value, status = values_at(study, case, position, angle, index, choice)
         return value[0, 0], status[0, 0], study.tool_axis.chosen_deg(choice[0, 0])
     tool_deg = float(row["tool_angle_deg"]) if study.tool_axis.mode == "placement" else 0.0
     options = engine_options(study, index, tool_angle=np.radians(tool_deg))
