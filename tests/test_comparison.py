@@ -95,3 +95,21 @@ def test_bad_robot_lists(head: str, message: str) -> None:
     with pytest.raises(InputError) as exc:
         parse_study(head + BODY, source="c.toml", base=None)
     assert str(exc.value) == message
+
+
+def test_optimise_every_robot_of_a_comparison(compared) -> None:
+    from dataclasses import replace
+
+    from stiffmap.optimise import optimise_study
+    from stiffmap.study import OptimiserSettings
+
+    study = replace(compared.study, optimiser=OptimiserSettings(maxiter=5, popsize=6))
+    result = replace(compared, study=study)
+    labels: set[str] = set()
+    optima = optimise_study(study, result, on_generation=lambda name, g, v: labels.add(name))
+    assert [o.robot for o in optima] == ["nachi-sc300f-02", "abb-irb2400"]
+    assert labels == {"small (nachi-sc300f-02)", "small (abb-irb2400)"}
+    for opt, res in zip(optima, result.all, strict=True):
+        # Each robot is seeded with its own grid's best; smaller is stiffer here.
+        assert opt.grid_best.value == res.best().iloc[0]["value"]
+        assert opt.optimum.feasible and opt.optimum.value <= opt.grid_best.value

@@ -37,13 +37,14 @@ from stiffmap.paths import MAX_COORDINATE_MM
 SEEDS = Path(__file__).parent / "data" / "bad" / "seeds"
 SEED = {kind: (SEEDS / name).read_bytes() for kind, name in [
     ("robot", "robot.toml"), ("study", "study.toml"), ("gcode", "part.gcode"),
-    ("csv", "points.csv"),
+    ("csv", "points.csv"), ("study-beyond", "study-beyond.toml"),
 ]}  # fmt: skip
 FILE_NAME = {"robot": "fuzz-robot.toml", "study": "fuzz-study.toml", "gcode": "fuzz.gcode",
-             "csv": "fuzz.csv"}  # fmt: skip
+             "csv": "fuzz.csv", "study-beyond": "fuzz-study-beyond.toml"}  # fmt: skip
 READERS: dict[str, Callable[[Path], Any]] = {
     "robot": stiffmap.Robot.from_file,
     "study": stiffmap.load_study,
+    "study-beyond": stiffmap.load_study,
     "gcode": stiffmap.read_gcode,
     "csv": stiffmap.read_points_csv,
 }
@@ -115,11 +116,19 @@ def assert_study(study: Any) -> None:
         assert case.positions.ndim == 2 and case.positions.shape[1] == 3
         assert len(case.positions) >= 1 and np.all(np.isfinite(case.positions))
         assert len(case.angles_deg) >= 1 and np.all(np.isfinite(case.angles_deg))
+        for pair in (case.bounds.x, case.bounds.y, case.bounds.z, case.bounds.angle):
+            assert pair is None or (np.all(np.isfinite(pair)) and pair[0] <= pair[1])
+    for choice in study.others:
+        assert_robot(choice.robot)
+    angles = study.tool_axis.angles_deg
+    assert 1 <= len(angles) <= 3601 and np.all(np.isfinite(angles))
+    assert study.optimiser.maxiter >= 1 and study.optimiser.popsize >= 5
 
 
 CHECK_RESULT = {
     "robot": assert_robot,
     "study": assert_study,
+    "study-beyond": assert_study,
     "gcode": assert_toolpath,
     "csv": assert_toolpath,
 }
@@ -254,7 +263,7 @@ def test_mutated_valid_files(kind: str, data: st.DataObject, folder: Path) -> No
     assert run_reader(kind, data.draw(mutated(SEED[kind])), folder) in ("parsed", "error")
 
 
-@pytest.mark.parametrize("kind", ["robot", "study"])
+@pytest.mark.parametrize("kind", ["robot", "study", "study-beyond"])
 @settings(FUZZ, max_examples=150)
 @given(data=st.data())
 def test_toml_with_wrong_types(kind: str, data: st.DataObject, folder: Path) -> None:

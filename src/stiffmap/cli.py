@@ -252,7 +252,8 @@ def _print_summary(result) -> None:
     for opt in result.optima:
         p = opt.optimum
         relative = opt.improvement(info.larger_is_better)[1]
-        print(f"  {opt.case}: optimum at ({p.x:.2f}, {p.y:.2f}, {p.z:.2f}) mm, angle "
+        who = f"{opt.case} ({opt.robot})" if result.others else opt.case
+        print(f"  {who}: optimum at ({p.x:.2f}, {p.y:.2f}, {p.z:.2f}) mm, angle "
               f"{p.angle_deg:.3f} deg, tool angle {p.tool_angle_deg:.3f} deg, value "
               f"{p.value:.6g} ({relative:+.2%} over the grid's best)")  # fmt: skip
     print(f"evaluated in {result.seconds:.2f} s")

@@ -343,19 +343,23 @@ def optimise_study(
     cases: list[str] | None = None,
     on_generation: Callable[[str, int, float], None] | None = None,
 ) -> tuple[Optimum, ...]:
-    """:func:`optimise_case` for each case (or the named ``cases``) of the study's main robot,
-    seeded from ``result``, the grid run of ``study``."""
+    """:func:`optimise_case` for each case (or the named ``cases``) and each robot of the
+    study (a comparison optimises every robot), seeded from ``result``, the grid run of
+    ``study``. ``on_generation(label, generation, best_value)`` follows the search; the
+    label is the case's name, with the robot's in a comparison."""
     chosen = [c for c in study.cases if cases is None or c.name in cases]
     out = []
-    for case in chosen:
+    for res in result.all:
+        single = res.study
+        for case in chosen:
+            label = case.name if not result.others else f"{case.name} ({single.robot.name})"
 
-        def report(gen: int, value: float, name: str = case.name) -> None:
-            if on_generation is not None:
-                on_generation(name, gen, value)
+            def report(gen: int, value: float, label: str = label) -> None:
+                if on_generation is not None:
+                    on_generation(label, gen, value)
 
-        out.append(
-            optimise_case(study, case, _grid_best(study, case, result), on_generation=report)
-        )
+            grid = _grid_best(single, case, res)
+            out.append(optimise_case(single, case, grid, on_generation=report))
     return tuple(out)
 
 

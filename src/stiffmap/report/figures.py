@@ -285,12 +285,14 @@ def convergence_chart(result: StudyResult) -> Figure:
     info = result.study.info
     fig = Figure(figsize=(8.0, 3.8))
     ax = fig.add_subplot()
+    several = len({opt.robot for opt in result.optima}) > 1
     for k, opt in enumerate(result.optima):
-        colour = f"C{k}"
-        ax.plot(np.arange(1, len(opt.history) + 1), opt.history, color=colour, label=opt.case)
+        colour = f"C{k % 10}"
+        label = f"{opt.case} ({opt.robot})" if several else opt.case
+        ax.plot(np.arange(1, len(opt.history) + 1), opt.history, color=colour, label=label)
         if opt.grid_best is not None:
             ax.axhline(opt.grid_best.value, color=colour, ls=":", lw=1,
-                       label=f"{opt.case}: grid's best")  # fmt: skip
+                       label=f"{label}: grid's best")  # fmt: skip
     ax.set_xlabel("generation")
     ax.set_ylabel(f"best {info.label} [{info.unit}]")
     ax.set_title("Placement optimisation (differential evolution)")

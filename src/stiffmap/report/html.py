@@ -283,16 +283,18 @@ def _optimisation_section(result: StudyResult) -> list[str]:
     info = result.study.info
     fig = go.Figure()
     rows = []
+    several = len({opt.robot for opt in result.optima}) > 1
     for opt in result.optima:
         gen = np.arange(1, len(opt.history) + 1)
-        fig.add_trace(go.Scatter(x=gen, y=opt.history, mode="lines", name=opt.case))
+        name = f"{opt.case} ({opt.robot})" if several else opt.case
+        fig.add_trace(go.Scatter(x=gen, y=opt.history, mode="lines", name=name))
         gain, relative = opt.improvement(info.larger_is_better)
         for label, p in (("optimum", opt.optimum), ("grid's best", opt.grid_best)):
             if p is None:
                 continue
             part = p.to_dict()["part_frame"]
             rows.append(
-                f"<tr><td>{html.escape(opt.case)}</td><td>{label}</td>"
+                f"<tr><td>{html.escape(name)}</td><td>{label}</td>"
                 f"<td>{p.x:.2f}</td><td>{p.y:.2f}</td><td>{p.z:.2f}</td>"
                 f"<td>{p.angle_deg:.3f}</td><td>{p.tool_angle_deg:.3f}</td>"
                 f"<td>{p.value:.6g}</td><td>{part['a_deg']:.3f}, {part['b_deg']:.3f}, "
@@ -301,7 +303,7 @@ def _optimisation_section(result: StudyResult) -> list[str]:
                 + "</td></tr>"
             )
         rows.append(
-            f"<tr><td colspan='10'>{html.escape(opt.case)}: improvement over the grid "
+            f"<tr><td colspan='10'>{html.escape(name)}: improvement over the grid "
             f"{gain:.6g} ({relative:.2%}), {opt.generations} generations, "
             f"{opt.evaluations} evaluations</td></tr>"
         )
