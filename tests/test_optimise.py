@@ -262,3 +262,21 @@ def test_missing_bounds_of_listed_positions_take_the_margin(tmp_path: Path) -> N
 def load_study_text(folder: Path, text: str):
     (folder / "s.toml").write_text(text)
     return load_study(folder / "s.toml")
+
+
+def test_nothing_feasible_is_said_not_given_a_number(tmp_path: Path, capsys) -> None:
+    """A small arm and a part far out of its reach: no grid seed, no feasible optimum, and
+    optimum.json says so with nulls rather than numbers."""
+    text = paper_study().text.replace('preset = "nachi-sc300f-02"', 'preset = "kuka-kr6-r700-sixx"')
+    text = text.replace('branch = "front-up"', "")
+    text += "\n[optimise]\nmaxiter = 3\npopsize = 5\n"
+    study = load_study_text(tmp_path, text)
+    assert study.robot.name == "kuka-kr6-r700-sixx"
+    out = tmp_path / "out"
+    assert main(["optimise", str(tmp_path / "s.toml"), "--study", "paper-large", "--out",
+                 str(out)]) == 0  # fmt: skip
+    assert "paper-large: no feasible placement within the bounds" in capsys.readouterr().out
+    (case,) = json.loads((out / "optimum.json").read_text())["cases"]
+    assert case["grid_best"] is None and case["optimum"]["value"] is None
+    assert case["optimum"]["status"] == "unreachable" and case["optimum"]["n_failed"] > 0
+    assert case["improvement"] == {"absolute": None, "relative": None}

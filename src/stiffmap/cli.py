@@ -253,6 +253,10 @@ def _print_summary(result) -> None:
         p = opt.optimum
         relative = opt.improvement(info.larger_is_better)[1]
         who = f"{opt.case} ({opt.robot})" if result.others else opt.case
+        if not p.feasible:
+            print(f"  {who}: no feasible placement within the bounds; the least bad has "
+                  f"{p.n_failed} of {len(p.tool_angles_deg)} points {p.status}")  # fmt: skip
+            continue
         print(f"  {who}: optimum at ({p.x:.2f}, {p.y:.2f}, {p.z:.2f}) mm, angle "
               f"{p.angle_deg:.3f} deg, tool angle {p.tool_angle_deg:.3f} deg, value "
               f"{p.value:.6g} ({relative:+.2%} over the grid's best)")  # fmt: skip
