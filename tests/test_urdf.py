@@ -14,7 +14,7 @@ from stiffmap.errors import InputError
 from stiffmap.robot import Robot
 from stiffmap.stiffness import cartesian_stiffness
 from stiffmap.study import load_study, parse_study, run_study
-from urdf_writer import FLIP, nachi_urdf, write_urdf
+from urdf_writer import FLIP, dh_joints, nachi_urdf, write_urdf
 
 from conftest import random_configurations
 
@@ -273,3 +273,73 @@ def test_cli_study_with_a_urdf_robot(nachi_file: Path, tmp_path: Path) -> None:
     assert main(["study", str(study), "--out", str(tmp_path / "out")]) == 0
     text = (tmp_path / "out" / "results.csv").read_text()
     assert text.count("\n") == 7 and ",ok," in text
+
+
+def test_joint_1_about_minus_z_keeps_the_branch_names(tmp_path: Path) -> None:
+    """ROS-Industrial KUKA files turn joint 1 about -z. DH frame 0 still points up, so
+    "front-up" is the same physical configuration as for the preset (elbow above the line)."""
+    nachi = Robot.preset("nachi-sc300f-02")
+    flip = FLIP * np.array([-1.0, 1, 1, 1, 1, 1])
+    path = write_urdf(tmp_path / "down.urdf", dh_joints(nachi, flip), "nachi")
+    robot = Robot.from_urdf(path, *LINKS, stiffness=[1.0e6] * 6, home=flip * nachi.home)
+    assert robot.controller_sign[0] == -1.0 and robot.base[2, 2] == pytest.approx(1.0)
+    T = nachi.fk(random_configurations(nachi, 40, seed=12))
+    want = nachi.ik(T, branch="front-up")
+    got = robot.ik(T, branch="front-up")
+    ok = want.ok & got.ok
+    assert ok.sum() > 20
+    np.testing.assert_allclose(robot.fk(got.q[ok]), T[ok], atol=1e-7)
+    # Shoulder and elbow (joints 1-3) are what the branch fixes; the wrist is either.
+    np.testing.assert_allclose(
+        robot.controller_from_joints(got.q[ok])[:, :3],
+        np.degrees(flip * want.q[ok])[:, :3],
+        atol=1e-7,
+    )
+
+
+def test_more_bad_urdfs(nachi_file: Path, tmp_path: Path) -> None:
+    joints = _six_revolute()
+    loop = write_urdf(tmp_path / "loop.urdf", joints).read_text()
+    loop = loop.replace(
+        "</robot>",
+        '  <joint name="back" type="fixed"><parent link="link_3"/><child link="link_1"/>'
+        "</joint>\n</robot>",
+    )
+    (tmp_path / "loop.urdf").write_text(loop)
+    assert _message(tmp_path / "loop.urdf", base_link="link_0", tip_link="link_6") == (
+        f"{tmp_path / 'loop.urdf'}: joint 'back': link 'link_1' is already the child of joint "
+        "'j1': expected a tree of links"
+    )
+    two = write_urdf(tmp_path / "two.urdf", joints).read_text()
+    (tmp_path / "two.urdf").write_text(
+        two.replace('<axis xyz="0.0 1.0 0.0"/>', '<axis xyz="0 1"/>', 1)
+    )
+    assert _message(tmp_path / "two.urdf") == (
+        f"{tmp_path / 'two.urdf'}: joint 'j1': expected a non-zero, finite <axis xyz> of 3 numbers"
+    )
+    degrees = [dict(j, limit=(-190.0, 45.0)) if j["name"] == "j2" else j for j in joints]
+    deg_file = write_urdf(tmp_path / "deg.urdf", degrees)
+    assert _message(deg_file) == (
+        f"{deg_file}: joint 'j2': limits -190, 45 are more than two turns: URDF limits are "
+        "radians (degrees written by mistake?)"
+    )
+    assert _message(nachi_file, base_link=LINKS[0], tip_link=LINKS[1], stiffness=["a"] * 6) == (
+        "argument: stiffness[0]: expected a number, got a string ('a')"
+    )
+
+
+def test_nearly_parallel_axes_of_a_general_arm_are_refused(tmp_path: Path) -> None:
+    """Axes parallel but for rounding (90° written as 1.5708 rad) put the exact common normal
+    far away; the conversion is measured and refused rather than mis-modelled."""
+    joints = _six_revolute()
+    tilt = np.eye(4)
+    tilt[:3, :3] = stiffmap.chain.rotation_about([1.0, 0.0, 0.0], 2e-6)
+    joints[2]["origin"] = joints[2]["origin"] @ tilt  # axis 3 off axis 2 by 2 µrad
+    joints[3]["axis"] = [0.0, 0.0, 1.0]  # not ortho-parallel
+    path = write_urdf(tmp_path / "near.urdf", joints)
+    message = _message(path)
+    assert message.startswith(f"{path}: chain 'link_0' -> 'link_6': no DH model within 0.001 mm")
+    exact = _six_revolute()
+    exact[3]["axis"] = [0.0, 0.0, 1.0]
+    robot = Robot.from_urdf(write_urdf(tmp_path / "exact.urdf", exact), stiffness=K_NM)
+    assert not robot.closed_form

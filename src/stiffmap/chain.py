@@ -12,10 +12,13 @@ transform (world → DH frame 0) and a tool (DH frame 6 → TCP). The free choic
 canonically, so that an ortho-parallel arm with a spherical wrist comes out in the form the
 closed-form IK expects (:func:`stiffmap.ik.opw_geometry`):
 
-* DH ``z_{i−1}`` points along the chain's axis of joint ``i`` (``sign_i = +1``), except joint 3
-  when axes 2 and 3 are antiparallel: its z is reversed (``sign_3 = −1``) so that ``α2 = 0``;
+* DH ``z_{i−1}`` points along the chain's axis of joint ``i`` (``sign_i = +1``), except joint 1
+  when its axis points down (reversed, ``sign_1 = −1``, so that frame 0 stands upright and the
+  branch names keep their meaning) and joint 3 when axes 2 and 3 are antiparallel (reversed,
+  ``sign_3 = −1``, so that ``α2 = 0``);
 * frame 0 has its origin at the foot of the world origin on axis 1 and its x axis along the
-  world x axis projected onto the plane normal to axis 1 (world y if x is along axis 1), so an
+  world x axis projected onto the plane normal to axis 1 (world y when axis 1 is within 30° of
+  world x), so an
   upright arm standing at the world origin has a base that is a pure z offset or the identity;
 * between parallel axes the common normal passes through the previous origin (``d_i = 0``);
 * between intersecting axes ``x_i = ±z_{i−1} × z_i``, the sign giving ``θ_offset_i`` within
@@ -60,8 +63,10 @@ ANGLE_TOL = 1e-5
 #: Tolerance, mm, of the geometric test's distances (axes that should meet).
 LENGTH_TOL_MM = 1e-3
 #: Axes whose directions differ by less than this (|sin|) are treated as parallel, and lines
-#: closer than this (mm) as intersecting, when a chain is converted exactly.
-_EXACT_PARALLEL = 1e-12
+#: closer than this (mm) as intersecting, when a chain is converted exactly. Directions that
+#: differ by rounding only (90° written as 1.5708 rad) would otherwise put the common normal
+#: kilometres away; the conversion's deviation from the chain is measured either way.
+_EXACT_PARALLEL = 1e-7
 _EXACT_MEET_MM = 1e-9
 #: Configurations (fixed, seeded) at which a conversion is checked against the chain.
 _CHECK_Q = np.vstack([np.zeros(6), np.random.default_rng(20160).uniform(-np.pi, np.pi, (7, 6))])
@@ -308,6 +313,11 @@ class KinematicChain:
         par_tol, meet_tol = (ANGLE_TOL, LENGTH_TOL_MM) if opw else (_EXACT_PARALLEL, _EXACT_MEET_MM)
         points, dirs = self.axis_lines()
         sign = np.ones(6)
+        # DH z0 points up (world +z side) whatever the URDF's axis-1 direction, so that the
+        # branch names (elbow up/down, shoulder front/back) keep their physical meaning; a
+        # ROS-Industrial KUKA turns joint 1 about -z.
+        if dirs[0][2] < 0:
+            sign[0] = -1.0
         if np.linalg.norm(np.cross(dirs[1], dirs[2])) <= ANGLE_TOL and dirs[1] @ dirs[2] < 0:
             sign[2] = -1.0
         z = dirs * sign[:, None]

@@ -16,7 +16,7 @@ import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -108,6 +108,15 @@ def _load(path: Path, source: str):  # -> yourdfpy.URDF
         logger.setLevel(level)
 
 
+MAX_DEVIATION_MM = 1e-3
+MAX_DEVIATION_RAD = 1e-6
+"""Largest difference between a converted DH model and its URDF chain that is taken (frames
+and TCP at eight configurations); more, and the file is refused rather than mis-modelled."""
+MAX_LIMIT_RAD = 4.0 * math.pi
+"""Largest joint limit taken, radians (two turns): beyond it the file most likely gives
+degrees."""
+
+
 def read_urdf_chain(
     path: str | Path, base_link: str | None = None, tip_link: str | None = None
 ) -> UrdfChain:
@@ -119,7 +128,14 @@ def read_urdf_chain(
     source = display_name(path)
     model = _load(path, source).robot
     links = {link.name for link in model.links}
-    by_child = {j.child: j for j in model.joints}
+    by_child: dict[str, Any] = {}
+    for j in model.joints:
+        if j.child in by_child:  # a tree has one parent joint per link
+            raise InputError(
+                source, f"joint {j.name!r}", f"link {j.child!r} is already the child of joint "
+                f"{by_child[j.child].name!r}: expected a tree of links"
+            )  # fmt: skip
+        by_child[j.child] = j
     parents = {j.parent for j in model.joints}
     if base_link is None:
         roots = sorted(links - set(by_child))
@@ -142,14 +158,19 @@ def read_urdf_chain(
             raise InputError(source, key, f"no link named {link!r} (links: {_names(links)})")
     path_joints = []
     link = tip_link
+    seen = {link}
     while link != base_link:
         joint = by_child.get(link)
+        if joint is not None and joint.parent in seen:
+            raise InputError(source, f"joint {joint.name!r}", "closes a loop of links: "
+                             "expected a tree of links")  # fmt: skip
         if joint is None:
             raise InputError(
                 source, "tip_link", f"link {tip_link!r} is not below base_link {base_link!r}"
             )
         path_joints.append(joint)
         link = joint.parent
+        seen.add(link)
     path_joints.reverse()
 
     origins, axes, names, limits = [], [], [], []
@@ -173,9 +194,9 @@ def read_urdf_chain(
             )  # fmt: skip
         if joint.mimic is not None:
             raise InputError(source, where, "a mimic joint, expected an independent joint")
-        axis = np.array(joint.axis, dtype=float)
-        if not (np.all(np.isfinite(axis)) and np.linalg.norm(axis) > 0):
-            raise InputError(source, where, "expected a non-zero, finite <axis xyz>")
+        axis = np.array(joint.axis, dtype=float).ravel()
+        if not (axis.shape == (3,) and np.all(np.isfinite(axis)) and np.linalg.norm(axis) > 0):
+            raise InputError(source, where, "expected a non-zero, finite <axis xyz> of 3 numbers")
         lim = joint.limit
         if lim is None or lim.lower is None or lim.upper is None:
             raise InputError(source, where, "missing <limit lower upper> (radians)")
@@ -184,6 +205,11 @@ def read_urdf_chain(
             raise InputError(
                 source, where, f"expected finite limits with lower < upper, got {lo:g}, {hi:g}"
             )
+        if max(abs(lo), abs(hi)) > MAX_LIMIT_RAD:
+            raise InputError(
+                source, where, f"limits {lo:g}, {hi:g} are more than two turns: URDF limits are "
+                "radians (degrees written by mistake?)"
+            )  # fmt: skip
         origins.append(pending @ origin)
         pending = np.eye(4)
         axes.append(axis)
@@ -283,9 +309,14 @@ def robot_from_urdf(
     loaded = read_urdf_chain(path, base_link, tip_link)
     chain = loaded.chain
     if tool is not None:
+        from stiffmap.robot import _is_rigid
+
         extra = np.asarray(tool, dtype=float)
-        if extra.shape != (4, 4):
-            raise InputError("argument", "tool", f"expected a (4, 4) transform, got {extra.shape}")
+        if extra.shape != (4, 4) or not _is_rigid(extra):
+            raise InputError(
+                "argument", "tool", "expected a (4, 4) rigid transform (orthonormal rotation, "
+                f"det +1, bottom row 0 0 0 1), got shape {extra.shape}"
+            )  # fmt: skip
         chain = KinematicChain(chain.origins, chain.axes, chain.tool @ extra, chain.joint_names)
     names = chain.joint_names
     if stiffness is not None and stiffness_file is not None:
@@ -307,7 +338,9 @@ def robot_from_urdf(
     if home is None:
         u_home = np.clip(0.0, loaded.limits[:, 0], loaded.limits[:, 1])
     else:
-        u_home = np.asarray(home, dtype=float).reshape(6)
+        u_home = np.asarray(home, dtype=float).ravel()
+        if u_home.shape != (6,) or not np.all(np.isfinite(u_home)):
+            raise InputError("argument", "home", "expected 6 finite URDF joint values (radians)")
         if np.any((u_home < loaded.limits[:, 0]) | (u_home > loaded.limits[:, 1])):
             raise InputError("argument", "home", "expected URDF joint values within the limits")
     model = "ortho-parallel with a spherical wrist" if form.closed_form else "general 6R"
@@ -315,10 +348,18 @@ def robot_from_urdf(
         f"DH rows, base and tool converted from the URDF chain ({model}); the URDF joint values "
         "are the controller values."
     )
-    if form.closed_form and form.deviation_mm > 1e-9:
+    if not (form.deviation_mm <= MAX_DEVIATION_MM and form.deviation_rad <= MAX_DEVIATION_RAD):
+        raise InputError(
+            source, f"chain {loaded.base_link!r} -> {loaded.tip_link!r}",
+            f"no DH model within {MAX_DEVIATION_MM:g} mm of the chain (off by "
+            f"{form.deviation_mm:.3g} mm, {form.deviation_rad:.3g} rad): axes nearly but not "
+            "quite parallel? write them exactly parallel",
+        )  # fmt: skip
+    if form.deviation_mm > 1e-9 or form.deviation_rad > 1e-9:
+        what = "Idealised to exact ortho-parallel geometry" if form.closed_form else "Converted"
         notes += (
-            f" Idealised to exact ortho-parallel geometry: frames move by up to "
-            f"{form.deviation_mm:.3g} mm, {form.deviation_rad:.3g} rad."
+            f" {what}: frames move by up to {form.deviation_mm:.3g} mm, "
+            f"{form.deviation_rad:.3g} rad."
         )
     return Robot(
         name=name or loaded.robot_name,
@@ -345,5 +386,5 @@ def _stiffness_argument(
     values: Sequence[float] | Mapping[str, float], units: str, names: Sequence[str]
 ) -> NDArray[np.float64]:
     if not isinstance(values, Mapping):
-        values = [float(v) for v in np.asarray(values, dtype=float).ravel()]
+        values = list(values)  # Fields.numbers checks each entry, with a one-line error
     return joint_stiffness(values, units, names, "argument")
