@@ -44,7 +44,7 @@ from __future__ import annotations
 
 import weakref
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -572,42 +572,21 @@ def evaluate_placements(
     kind, larger = _check_index(index, load, geometric)
     pts, pos, ang, rot = _placement_inputs(points, positions, angles, rotation, aggregate)
     if not robot.closed_form:
+        options = dict(index=index, branch=branch, load=load, rotation=rot,
+                       aggregate=aggregate, per_point=per_point, geometric=geometric)  # fmt: skip
+        # At least one chunk, so that no positions give empty arrays of the right shapes.
         parts = [
             evaluate_placements_reference(
-                robot,
-                pts,
-                pos[lo : lo + CHUNK_PLACEMENTS],
-                ang,
-                index=index,
-                branch=branch,
-                load=load,
-                rotation=rot,
-                aggregate=aggregate,
-                per_point=per_point,
-                geometric=geometric,
+                robot, pts, pos[lo : lo + CHUNK_PLACEMENTS], ang, **options
             )
-            for lo in _chunks(len(pos), CHUNK_PLACEMENTS)
+            for lo in range(0, max(len(pos), 1), CHUNK_PLACEMENTS)
         ]
-        fields = ["value", "worst", "status", "n_failed", "first_failed"]
-        if per_point:
-            fields += ["point_value", "point_status"]
-        if not parts:
-            return evaluate_placements_reference(
-                robot,
-                pts,
-                pos,
-                ang,
-                index=index,
-                branch=branch,
-                load=load,
-                rotation=rot,
-                aggregate=aggregate,
-                per_point=per_point,
-                geometric=geometric,
-            )
-        return PlacementResult(
-            **{f: np.concatenate([getattr(r, f) for r in parts], axis=0) for f in fields}
-        )
+        joined = {
+            f.name: np.concatenate([getattr(r, f.name) for r in parts], axis=0)
+            for f in fields(PlacementResult)
+            if getattr(parts[0], f.name) is not None
+        }
+        return PlacementResult(**joined)
     n_pos, n_ang, n_pts = len(pos), len(ang), len(pts)
     pairs = n_pos * n_ang
     value = np.empty(pairs)

@@ -25,6 +25,8 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.spatial.transform import Rotation
 
+from stiffmap.placement import Placement
+
 __all__ = ["CONVENTION", "ControllerFrame", "frame_from_matrix", "placement_frame"]
 
 CONVENTION = (
@@ -99,7 +101,4 @@ def frame_from_matrix(T: ArrayLike) -> ControllerFrame:
 def placement_frame(position: ArrayLike, angle_deg: float) -> ControllerFrame:
     """The part frame of a placement: origin ``position`` ``(3,)`` mm, turned by
     ``angle_deg`` about the vertical (counter-clockwise seen from above)."""
-    T = np.eye(4)
-    T[:3, :3] = Rotation.from_euler("z", angle_deg, degrees=True).as_matrix()
-    T[:3, 3] = np.asarray(position, dtype=float)
-    return frame_from_matrix(T)
+    return frame_from_matrix(Placement.from_degrees(np.asarray(position), angle_deg).T_base_path)

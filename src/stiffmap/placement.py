@@ -27,7 +27,7 @@ _MAX_CUBES = 10_000_000
 """Relative slack when checking that a range is a whole number of cubes."""
 
 
-def _rot_z(angle: np.ndarray) -> np.ndarray:
+def rotation_z(angle: np.ndarray) -> np.ndarray:
     """Rotations about z, shape (..., 3, 3), for angles (...) in radians."""
     c, s = np.cos(angle), np.sin(angle)
     rot = np.zeros((*np.shape(angle), 3, 3))
@@ -83,7 +83,7 @@ def place_points(points: np.ndarray, position: np.ndarray, angle: np.ndarray | f
             "angle",
             f"shape {ang.shape} does not broadcast with position's {pos.shape[:-1]}",
         ) from None
-    rot = _rot_z(np.broadcast_to(ang, batch))
+    rot = rotation_z(np.broadcast_to(ang, batch))
     return np.einsum("...ij,nj->...ni", rot, pts) + np.broadcast_to(pos, (*batch, 3))[..., None, :]
 
 
@@ -164,7 +164,7 @@ class Placement:
     def T_base_path(self) -> np.ndarray:
         """Homogeneous transform from the path's local frame to the base frame, shape (4, 4)."""
         T = np.eye(4)
-        T[:3, :3] = _rot_z(np.asarray(self.angle))
+        T[:3, :3] = rotation_z(np.asarray(self.angle))
         T[:3, 3] = self.position
         return T
 

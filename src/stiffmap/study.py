@@ -28,7 +28,6 @@ from stiffmap.readers import read_gcode, read_points_csv
 from stiffmap.robot import Robot
 from stiffmap.status import Status, status_labels
 from stiffmap.stiffness import INDICES
-from stiffmap.toolaxis import MAX_CANDIDATES as MAX_TOOL_ANGLES
 from stiffmap.toolaxis import MODES as TOOL_AXIS_MODES
 from stiffmap.toolaxis import (
     ToolAxis,
@@ -303,15 +302,9 @@ def _parse_tool_axis(tbl: Fields | None) -> ToolAxis:
     tbl.reject_unknown({"mode", "range", "step", "max_change"})
     mode = tbl.string("mode", "none", choices=TOOL_AXIS_MODES)
     lower, upper = tbl.numbers("range", [-180.0, 180.0], length=2)
-    if not lower <= upper <= lower + 360.0:
-        raise tbl.error("range", f"expected [lower, upper] with lower <= upper <= lower + 360, "
-                        f"got [{lower:g}, {upper:g}]")  # fmt: skip
     step = tbl.number("step", 10.0, positive=True)
-    if (upper - lower) / step + 1 > MAX_TOOL_ANGLES:
-        raise tbl.error("step", f"expected at most {MAX_TOOL_ANGLES} candidate angles over "
-                        f"'range', got a step of {step:g} degrees")  # fmt: skip
     max_change = tbl.number("max_change", 10.0, nonnegative=True)
-    try:
+    try:  # ToolAxis checks how the values go together
         return ToolAxis(mode=mode, lower=lower, upper=upper, step=step, max_change=max_change)
     except InputError as exc:  # name the file's key
         raise tbl.error(exc.location or "mode", exc.problem) from None
@@ -690,11 +683,16 @@ def _secondary_at(
         )
         here = pick[rows] == g
         for name, values in part.items():
-            full = out.setdefault(name, np.empty(pick.shape, dtype=values.dtype))
-            block = full[rows]
-            block[here] = values[here]
-            full[rows] = block
+            _put(out.setdefault(name, np.empty(pick.shape, dtype=values.dtype)), rows, here, values)
     return out
+
+
+def _put(full: np.ndarray, rows: np.ndarray, here: np.ndarray, part: np.ndarray) -> None:
+    """``full[rows][here] = part[here]``: the candidate's results where it was chosen (through
+    a copy of the rows, which fancy indexing makes)."""
+    block = full[rows]
+    block[here] = part[here]
+    full[rows] = block
 
 
 def _take(candidates: list[dict[str, np.ndarray]], pick: np.ndarray) -> dict[str, np.ndarray]:
@@ -796,10 +794,8 @@ def values_at(
             study.robot, points, positions[rows], angles, per_point=True, **options
         )
         here = choice[rows] == g
-        for full, part in ((value, res.point_value), (status, res.point_status)):
-            block = full[rows]
-            block[here] = part[here]
-            full[rows] = block
+        _put(value, rows, here, res.point_value)
+        _put(status, rows, here, res.point_status)
     return value, status
 
 
@@ -918,40 +914,42 @@ def _case_detail(study: Study, case: Case, frame: pd.DataFrame) -> CaseDetail | 
     worst_row = int(
         ok.index[np.argmin(values) if study.info.larger_is_better else np.argmax(values)]
     )
-    out = [placement_points(study, case, frame.loc[row]) for row in (best_row, worst_row)]
-    deflection = None
-    if study.load is not None:
-        deflection = placement_points(study, case, frame.loc[best_row], "deflection")[0]
+    extra = ("deflection",) if study.load is not None and study.index != "deflection" else ()
+    best, best_tools = placement_points(study, case, frame.loc[best_row], extra)
+    worst, _ = placement_points(study, case, frame.loc[worst_row])
     return CaseDetail(
         best_row,
         worst_row,
-        best_values=out[0][0],
-        worst_values=out[1][0],
-        best_status=out[0][1],
-        worst_status=out[1][1],
-        best_tool_angles=out[0][2],
-        best_deflection=deflection,
+        best_values=best[study.index][0],
+        worst_values=worst[study.index][0],
+        best_status=best[study.index][1],
+        worst_status=worst[study.index][1],
+        best_tool_angles=best_tools,
+        best_deflection=best["deflection"][0] if study.load is not None else None,
     )
 
 
 def placement_points(
-    study: Study, case: Case, row: pd.Series, index: str | None = None
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Per-point values, statuses and tool angles (degrees) ``(N,)`` of one placement, a row
-    of the results table, for ``index`` (default the study's) at the tool angles the main
-    index chose there."""
-    index = index or study.index
+    study: Study, case: Case, row: pd.Series, extra: tuple[str, ...] = ()
+) -> tuple[dict[str, tuple[np.ndarray, np.ndarray]], np.ndarray]:
+    """Per-point results of one placement, a row of the results table: ``{index: (values,
+    statuses)}`` ``(N,)`` each for the study's index and the ``extra`` ones, all at the tool
+    angles the study's index chose there, and those angles (degrees) ``(N,)``."""
     position = np.array([[row["x"], row["y"], row["z"]]])
     angle = np.radians([row["angle_deg"]])
+    out = {}
     if study.tool_axis.mode == "point":
         choice, value, status = choose_tool_angles(study, case, position, angle)
-        if index != study.index:
-            value, status = values_at(study, case, position, angle, index, choice)
-        return value[0, 0], status[0, 0], study.tool_axis.chosen_deg(choice[0, 0])
+        out[study.index] = value[0, 0], status[0, 0]
+        for index in extra:
+            v, s = values_at(study, case, position, angle, index, choice)
+            out[index] = v[0, 0], s[0, 0]
+        return out, study.tool_axis.chosen_deg(choice[0, 0])
     tool_deg = float(row["tool_angle_deg"]) if study.tool_axis.mode == "placement" else 0.0
-    options = engine_options(study, index, tool_angle=np.radians(tool_deg))
-    res = evaluate_placements(
-        study.robot, case.path.turning_points, position, angle, per_point=True, **options
-    )
-    tools = np.full(case.path.n_turning, tool_deg)
-    return res.point_value[0, 0], res.point_status[0, 0], tools
+    for index in (study.index, *extra):
+        options = engine_options(study, index, tool_angle=np.radians(tool_deg))
+        res = evaluate_placements(
+            study.robot, case.path.turning_points, position, angle, per_point=True, **options
+        )
+        out[index] = res.point_value[0, 0], res.point_status[0, 0]
+    return out, np.full(case.path.n_turning, tool_deg)

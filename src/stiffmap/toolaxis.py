@@ -38,7 +38,7 @@ from numba import njit
 from numpy.typing import ArrayLike, NDArray
 
 from stiffmap.errors import InputError
-from stiffmap.placement import TOOL_DOWN
+from stiffmap.placement import TOOL_DOWN, rotation_z
 from stiffmap.status import Status
 
 __all__ = [
@@ -85,13 +85,17 @@ class ToolAxis:
             if not math.isfinite(getattr(self, name)):
                 raise InputError("argument", name, "expected a finite number of degrees")
         if not self.lower <= self.upper <= self.lower + 360.0:
-            raise InputError("argument", "range", "expected lower <= upper <= lower + 360 degrees")
+            raise InputError(
+                "argument", "range", "expected [lower, upper] with lower <= upper <= lower + 360, "
+                f"got [{self.lower:g}, {self.upper:g}]"
+            )  # fmt: skip
         if self.step <= 0.0:
             raise InputError("argument", "step", "expected a positive number of degrees")
         if (self.upper - self.lower) / self.step + 1 > MAX_CANDIDATES:
             raise InputError(
-                "argument", "step", f"expected at most {MAX_CANDIDATES} candidate angles"
-            )
+                "argument", "step", f"expected at most {MAX_CANDIDATES} candidate angles over "
+                f"'range', got a step of {self.step:g} degrees"
+            )  # fmt: skip
         if self.mode != "none" and len(self.angles_deg) == 0:
             raise InputError(
                 "argument", "step", "no multiple of the step lies within the range: no candidate"
@@ -135,12 +139,7 @@ class ToolAxis:
 def tool_rotation(tool_angle: ArrayLike, orientation: ArrayLike = TOOL_DOWN) -> NDArray:
     """Tool orientations ``orientation · Rz(γ)`` ``(..., 3, 3)`` for tool angles ``γ`` ``(...)``,
     radians; ``orientation`` ``(3, 3)`` is the orientation at ``γ = 0``."""
-    g = np.asarray(tool_angle, dtype=float)
-    c, s = np.cos(g), np.sin(g)
-    rz = np.zeros((*g.shape, 3, 3))
-    rz[..., 0, 0], rz[..., 0, 1], rz[..., 1, 0], rz[..., 1, 1] = c, -s, s, c
-    rz[..., 2, 2] = 1.0
-    return np.asarray(orientation, dtype=float) @ rz
+    return np.asarray(orientation, dtype=float) @ rotation_z(np.asarray(tool_angle, dtype=float))
 
 
 def choose_per_placement(

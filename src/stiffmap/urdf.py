@@ -117,6 +117,16 @@ MAX_LIMIT_RAD = 4.0 * math.pi
 degrees."""
 
 
+def _only(candidates: set[str], source: str, key: str, kind: str, which: str) -> str:
+    """The one link of ``candidates`` (the file's root or end links), for a ``key`` not given."""
+    if len(candidates) != 1:
+        raise InputError(
+            source, key, f"missing: the file has {len(candidates)} {kind} links "
+            f"({_names(sorted(candidates))}); name the chain's {which} link"
+        )  # fmt: skip
+    return next(iter(candidates))
+
+
 def read_urdf_chain(
     path: str | Path, base_link: str | None = None, tip_link: str | None = None
 ) -> UrdfChain:
@@ -138,21 +148,9 @@ def read_urdf_chain(
         by_child[j.child] = j
     parents = {j.parent for j in model.joints}
     if base_link is None:
-        roots = sorted(links - set(by_child))
-        if len(roots) != 1:
-            raise InputError(
-                source, "base_link", f"missing: the file has {len(roots)} root links "
-                f"({_names(roots)}); name the chain's first link"
-            )  # fmt: skip
-        base_link = roots[0]
+        base_link = _only(links - set(by_child), source, "base_link", "root", "first")
     if tip_link is None:
-        leaves = sorted(links - parents)
-        if len(leaves) != 1:
-            raise InputError(
-                source, "tip_link", f"missing: the file has {len(leaves)} end links "
-                f"({_names(leaves)}); name the chain's last link"
-            )  # fmt: skip
-        tip_link = leaves[0]
+        tip_link = _only(links - parents, source, "tip_link", "end", "last")
     for key, link in (("base_link", base_link), ("tip_link", tip_link)):
         if link not in links:
             raise InputError(source, key, f"no link named {link!r} (links: {_names(links)})")

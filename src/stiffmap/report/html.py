@@ -11,6 +11,7 @@ import plotly.graph_objects as go
 from plotly.offline import get_plotlyjs
 
 import stiffmap
+from stiffmap.frames import CONVENTION, placement_frame
 from stiffmap.report.tables import paper_table
 
 if TYPE_CHECKING:
@@ -292,14 +293,13 @@ def _optimisation_section(result: StudyResult) -> list[str]:
         for label, p in (("optimum", opt.optimum), ("grid's best", opt.grid_best)):
             if p is None:
                 continue
-            part = p.to_dict()["part_frame"]
+            part = placement_frame((p.x, p.y, p.z), p.angle_deg)
             rows.append(
                 f"<tr><td>{html.escape(name)}</td><td>{label}</td>"
                 f"<td>{p.x:.2f}</td><td>{p.y:.2f}</td><td>{p.z:.2f}</td>"
                 f"<td>{p.angle_deg:.3f}</td><td>{p.tool_angle_deg:.3f}</td>"
-                f"<td>{p.value:.6g}</td><td>{part['a_deg']:.3f}, {part['b_deg']:.3f}, "
-                f"{part['c_deg']:.3f}</td><td>"
-                + ", ".join(f"{q:.6f}" for q in part["quaternion_wxyz"])
+                f"<td>{p.value:.6g}</td><td>{part.a:.3f}, {part.b:.3f}, {part.c:.3f}</td><td>"
+                + ", ".join(f"{q:.6f}" for q in part.quaternion)
                 + "</td></tr>"
             )
         rows.append(
@@ -313,7 +313,6 @@ def _optimisation_section(result: StudyResult) -> list[str]:
         yaxis_title=f"{info.label} [{info.unit}]",
         height=380,
     )
-    from stiffmap.frames import CONVENTION
 
     return [
         "<h2>Placement optimisation</h2>",
