@@ -4,7 +4,8 @@ The study: 100,000 positions on a grid x −400…400, y 1300…1700, z 900…13
 2 angles (0°, 60°), i.e. 200,000 placements of the paper's small zigzag (48 turning points),
 9.6 million pose evaluations, with the paper's index summed along the path.
 
-- in-process: :func:`stiffmap.evaluate.evaluate_placements`, the compiled kernel, parallel over
+- in-process: :func:`stiffmap.engine.evaluate.evaluate_placements`, the compiled kernel,
+  parallel over
   placements on every core (Numba);
 - N workers: :func:`stiffmap.distributed.evaluate_placements_distributed` on
   ``connect(workers=N)`` (N worker processes, 1 thread each, Numba on 1 thread per task).
@@ -27,7 +28,7 @@ import numpy as np
 
 import stiffmap
 from stiffmap.distributed import FIELDS, connect, evaluate_placements_distributed
-from stiffmap.evaluate import evaluate_placements
+from stiffmap.engine.evaluate import evaluate_placements
 
 
 def dense_inputs(nx: int, ny: int, nz: int, n_angles: int) -> dict:

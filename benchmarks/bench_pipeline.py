@@ -4,12 +4,12 @@ Run ``python benchmarks/bench_pipeline.py`` (``--quick`` skips the slow parts: t
 at 10⁵ poses, the cold-cache compile, the 10⁸-pose memory run). It prints, in one run:
 
 * forward kinematics, Jacobians and closed-form IK of 10⁶ poses, compiled and NumPy;
-* poses per second of :func:`stiffmap.evaluate.evaluate_poses` (index ``"paper"``) for
+* poses per second of :func:`stiffmap.engine.evaluate.evaluate_poses` (index ``"paper"``) for
   N = 10³ … 10⁶ random reachable poses of the Nachi SC300F-02, beside the NumPy reference
   and per-pose Python loops with roboticstoolbox-python and pinocchio (when installed; on a
   sample, extrapolated), as medians of several repeats;
 * the first-call compile time, in a subprocess with an empty ``NUMBA_CACHE_DIR``;
-* the dense study: :func:`~stiffmap.evaluate.evaluate_placements` of the paper's 48-point
+* the dense study: :func:`~stiffmap.engine.evaluate.evaluate_placements` of the paper's 48-point
   zigzag at 10⁶ positions, its time and peak RSS, and the peak RSS at ~10⁸ poses;
 * whether each target is met.
 """
@@ -30,20 +30,29 @@ from pathlib import Path
 
 import numba
 import numpy as np
+from numba import njit
 
-from stiffmap import stiffness
-from stiffmap.evaluate import (
+from stiffmap.engine.evaluate import (
+    branch_selection,
     evaluate_placements,
     evaluate_poses,
-    evaluate_poses_reference,
-    fk_compiled,
-    ik_compiled,
-    jacobian_compiled,
+    kernel_options,
 )
-from stiffmap.ik import ik
-from stiffmap.kinematics import fk, jacobian
-from stiffmap.paths import zigzag
-from stiffmap.robot import Robot
+from stiffmap.engine.kernels import drivers, layout, linalg
+from stiffmap.engine.kernels import ik as kernel_ik
+from stiffmap.engine.kernels import indices as kernel_indices
+from stiffmap.engine.kernels import kinematics as kernel_kinematics
+from stiffmap.engine.kinematics import fk as fk_compiled
+from stiffmap.engine.kinematics import ik as ik_compiled
+from stiffmap.engine.kinematics import jacobian as jacobian_compiled
+from stiffmap.model.robot import Robot
+from stiffmap.paths.toolpath import zigzag
+from stiffmap.reference import stiffness
+from stiffmap.reference.ik import branch_mask, ik
+from stiffmap.reference.kinematics import fk, jacobian
+from stiffmap.reference.pipeline import evaluate_poses_reference
+from stiffmap.report import save_study
+from stiffmap.study import paper_study, run_study
 
 ROBOT = "nachi-sc300f-02"
 BRANCH = "front-up"
@@ -273,14 +282,8 @@ def run_child(args: list[str], env: dict[str, str] | None = None) -> dict[str, f
 def profile(robot: Robot, T: np.ndarray) -> None:
     """Single-thread CPU time per pose of the pipeline's stages (cumulative), from the
     kernels' own helpers, beside the cost of the libm calls they make."""
-    from numba import njit
-
-    from stiffmap import _kernels as kern
-    from stiffmap.evaluate import _kernel_args, _selection
-    from stiffmap.ik import branch_mask
-
-    P = kern.pack_robot(robot)
-    mask, need, _ = _selection(robot, BRANCH)
+    P = layout.pack_robot(robot)
+    mask, need, _ = branch_selection(robot, BRANCH)
 
     @njit
     def stages(P, T, mask, need, upto):
@@ -292,20 +295,20 @@ def profile(robot: Robot, T: np.ndarray) -> None:
         Jinv = np.empty((6, 6))
         acc = 0.0
         for i in range(T.shape[0]):
-            valid = kern.valid_pose(T, i)
+            valid = kernel_ik.valid_pose(T, i)
             if upto >= 1:
-                kern.ik_solutions(P, T, i, valid, mask, need, qs, st, trig)
-                _, b = kern.choose_any(P, qs, st, mask, need)
+                kernel_ik.ik_solutions(P, T, i, valid, mask, need, qs, st, trig)
+                _, b = kernel_ik.choose_any(P, qs, st, mask, need)
                 acc += trig[b, 0]
             if upto >= 2:
-                kern.chain_frames(P, trig, b, F)
-                kern.jacobian_from_frames(F, J)
+                kernel_kinematics.chain_frames(P, trig, b, F)
+                kernel_kinematics.jacobian_from_frames(F, J)
             if upto >= 3:
-                kern.inverse_spherical(F, Jinv)
+                linalg.inverse_spherical(F, Jinv)
             if upto >= 4:
-                acc += kern.cond_bracket(J, Jinv, True, 1e-3, 1e6)
+                acc += linalg.cond_bracket(J, Jinv, True, 1e-3, 1e6)
             if upto >= 5:
-                acc += kern.paper_value(P, Jinv)
+                acc += kernel_indices.paper_value(P, Jinv)
             acc += valid + J[0, 0] + Jinv[0, 0]
         return acc
 
@@ -332,18 +335,16 @@ def profile(robot: Robot, T: np.ndarray) -> None:
         ns = min(cpu_seconds(lambda k=k: stages(P, Ts, mask, need, k)) for _ in range(7)) / n * 1e9
         print(f"  {name:40s} {ns:7.0f}  (+{ns - previous:.0f})")
         previous = ns
-    load, inv_length, max_cond = _kernel_args(None)
     v, s = np.empty(n), np.empty(n, dtype=np.int8)
     for label, branch in (
         (f"whole kernel, '{BRANCH}'", BRANCH),
         ("whole kernel, all branches", None),
     ):
-        m, nd, fast = _selection(robot, branch)
+        m, nd, fast = branch_selection(robot, branch)
+        opts = kernel_options("paper", None, False, fast=fast)
 
-        def run(m: np.ndarray = m, nd: np.ndarray = nd, fast: bool = fast) -> None:
-            kern.evaluate_stripe(
-                P, Ts, m, nd, fast, kern.PAPER, False, load, inv_length, max_cond, v, s, 0, 1
-            )
+        def run(m: np.ndarray = m, nd: np.ndarray = nd, opts: np.ndarray = opts) -> None:
+            drivers.evaluate_stripe(P, opts, Ts, m, nd, v, s, 0, 1)
 
         run()
         ns = min(cpu_seconds(run) for _ in range(7)) / n * 1e9
@@ -353,7 +354,7 @@ def profile(robot: Robot, T: np.ndarray) -> None:
     all8 = branch_mask(None)
 
     def ik8() -> None:
-        kern.ik_stripe(P, Ts, all8, home, q_out, st_out, br_out, 0, 1)
+        kernel_ik.ik_stripe(P, Ts, all8, home, q_out, st_out, br_out, 0, 1)
 
     ik8()
     ns = min(cpu_seconds(ik8) for _ in range(7)) / n * 1e9
@@ -368,10 +369,9 @@ def profile(robot: Robot, T: np.ndarray) -> None:
 def built_in_study() -> None:
     """The paper's study through the CLI's engine, results and report written to a temporary
     folder."""
-    from stiffmap.study import paper_study, run_study
 
     with tempfile.TemporaryDirectory() as out:
-        run_study(paper_study()).save(Path(out) / "out")
+        save_study(run_study(paper_study()), Path(out) / "out")
 
 
 # ---------------------------------------------------------------------- main

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from stiffmap.robot import Robot, presets
+from stiffmap.model.robot import Robot, presets
 
 
 @pytest.fixture(params=presets())

@@ -12,8 +12,9 @@ from pathlib import Path
 
 import numpy as np
 
-from stiffmap.chain import KinematicChain, rotation_about, rpy_from_rotation
-from stiffmap.robot import Robot
+from stiffmap.model.chain import KinematicChain
+from stiffmap.model.robot import Robot
+from stiffmap.model.rotations import matrix_from_axis_angle, rpy_from_matrix
 
 #: URDF joint value = FLIP · preset q (the axes of joints 3 and 5 point the other way).
 FLIP = np.array([1.0, 1.0, -1.0, 1.0, -1.0, 1.0])
@@ -21,7 +22,7 @@ FLIP = np.array([1.0, 1.0, -1.0, 1.0, -1.0, 1.0])
 
 def _xyz_rpy(T: np.ndarray) -> str:
     xyz = " ".join(repr(float(v) / 1000.0) for v in T[:3, 3])
-    rpy = " ".join(repr(float(v)) for v in rpy_from_rotation(T[:3, :3]))
+    rpy = " ".join(repr(float(v)) for v in rpy_from_matrix(T[:3, :3]))
     return f'<origin xyz="{xyz}" rpy="{rpy}"/>'
 
 
@@ -61,9 +62,11 @@ def dh_joints(robot: Robot, flip: np.ndarray, seed: int = 1, wrist_offset: float
     turns = []
     for _ in range(6):
         v = rng.normal(size=3)
-        turns.append(_turn(rotation_about(v / np.linalg.norm(v), rng.uniform(-np.pi, np.pi))))
+        turns.append(
+            _turn(matrix_from_axis_angle(v / np.linalg.norm(v), rng.uniform(-np.pi, np.pi)))
+        )
     mount = np.eye(4)
-    mount[:3, :3] = rotation_about([0.0, 0.0, 1.0], 0.7)
+    mount[:3, :3] = matrix_from_axis_angle([0.0, 0.0, 1.0], 0.7)
     mount[:3, 3] = [12.0, -30.0, 150.0]
     joints = [{"name": "mount", "type": "fixed", "origin": mount}]
     prev = mount

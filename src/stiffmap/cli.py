@@ -6,15 +6,33 @@ A user mistake exits with status 2 and one line on stderr; ``--debug`` shows the
 from __future__ import annotations
 
 import argparse
+import io
 import os
 import sys
 from collections.abc import Sequence
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
+import pandas as pd
+from tqdm import tqdm
 
-import stiffmap
+from stiffmap.distributed import connect
+from stiffmap.engine.evaluate import evaluate_placements
+from stiffmap.engine.kinematics import fk
 from stiffmap.errors import InputError, StiffmapError
+from stiffmap.model.robot import STIFFNESS_UNITS, Robot, presets
+from stiffmap.model.rotations import rpy_from_matrix
+from stiffmap.model.urdf import robot_from_urdf
+from stiffmap.optimise import optimise_study
+from stiffmap.paths.placement import place_points, tcp_poses
+from stiffmap.reference.ik import ik_path
+from stiffmap.report import atomic_write, output_folder, write_outputs
+from stiffmap.report.figures import robot_figure
+from stiffmap.status import status_labels
+from stiffmap.study import default_study_text, load_study, paper_study, run_study
+from stiffmap.study.toolaxis import tool_rotation
+from stiffmap.version import __version__
 
 __all__ = ["main"]
 
@@ -25,7 +43,7 @@ def _parser() -> argparse.ArgumentParser:
         description="Cartesian stiffness maps of industrial robots along toolpaths: "
         "where, and turned how, to place a part.",
     )
-    parser.add_argument("--version", action="version", version=f"stiffmap {stiffmap.__version__}")
+    parser.add_argument("--version", action="version", version=f"stiffmap {__version__}")
     parser.add_argument("--debug", action="store_true", help="show tracebacks of errors")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
 
@@ -125,13 +143,11 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 
 def _load(file: Path | None):
-    from stiffmap.study import load_study, paper_study
 
     return paper_study() if file is None else load_study(file)
 
 
 def _cmd_study(args: argparse.Namespace) -> int:
-    from stiffmap.study import default_study_text
 
     if args.print_default:
         sys.stdout.write(default_study_text())
@@ -150,12 +166,6 @@ def _cmd_optimise(args: argparse.Namespace) -> int:
 
 def _run(args: argparse.Namespace, study, optimise: list[str] | None) -> int:
     """Evaluate ``study`` (and optimise the named cases), then write every output."""
-    from dataclasses import replace
-
-    from tqdm import tqdm
-
-    from stiffmap.report import output_folder, write_outputs
-    from stiffmap.study import run_study
 
     total = study.n_evaluations * len(study.robots)
     written: list[Path] = []
@@ -169,8 +179,6 @@ def _run(args: argparse.Namespace, study, optimise: list[str] | None) -> int:
         try:
             with bar:
                 if scheduler or args.workers:
-                    from stiffmap.distributed import connect
-
                     with connect(scheduler, args.workers) as client:
                         result = run_study(study, progress=bar.update, client=client)
                 else:
@@ -193,9 +201,6 @@ def _run(args: argparse.Namespace, study, optimise: list[str] | None) -> int:
 
 def _optimise(study, result, names: list[str]):
     """:func:`stiffmap.optimise.optimise_study` with a progress bar per study."""
-    from tqdm import tqdm
-
-    from stiffmap.optimise import optimise_study
 
     bars: dict[str, tqdm] = {}
 
@@ -264,13 +269,6 @@ def _print_summary(result) -> None:
 
 
 def _cmd_evaluate(args: argparse.Namespace) -> int:
-    import pandas as pd
-
-    from stiffmap.evaluate import evaluate_placements
-    from stiffmap.ik import ik_path
-    from stiffmap.placement import place_points, tcp_poses
-    from stiffmap.status import status_labels
-    from stiffmap.toolaxis import tool_rotation
 
     study = _load(args.file)
     names = [c.name for c in study.cases]
@@ -307,14 +305,11 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
         f"({study.info.label} [{study.info.unit}]), status {status_labels(res.status)[0, 0]}"
     )
     if args.csv:
-        from stiffmap.report import atomic_write
-
         atomic_write(args.csv, table.to_csv(index=False, lineterminator="\n"))
     return 0
 
 
 def _cmd_robots(args: argparse.Namespace) -> int:
-    from stiffmap.robot import Robot, presets
 
     for name in presets():
         robot = Robot.preset(name)
@@ -327,11 +322,6 @@ def _cmd_robots(args: argparse.Namespace) -> int:
 
 
 def _cmd_robot_show(args: argparse.Namespace) -> int:
-    from stiffmap.chain import rpy_from_rotation
-    from stiffmap.errors import InputError
-    from stiffmap.report import atomic_write
-    from stiffmap.report.figures import robot_figure
-    from stiffmap.robot import Robot, presets
 
     is_urdf = Path(args.name).suffix.lower() == ".urdf"
     urdf_only = {"--base-link": args.base_link, "--tip-link": args.tip_link,
@@ -342,7 +332,7 @@ def _cmd_robot_show(args: argparse.Namespace) -> int:
     stiffness_given = not is_urdf or args.stiffness_file is not None
     if is_urdf:
         # Without a stiffness file the geometry is shown and the stiffness left blank.
-        robot = Robot.from_urdf(
+        robot = robot_from_urdf(
             args.name, args.base_link, args.tip_link,
             stiffness_file=args.stiffness_file,
             stiffness=None if stiffness_given else [1.0] * 6,
@@ -363,7 +353,7 @@ def _cmd_robot_show(args: argparse.Namespace) -> int:
     print("closed-form IK: " + ("yes (ortho-parallel with a spherical wrist)" if problem is None
           else f"no, numeric IK ({problem})"))  # fmt: skip
     xyz = np.round(robot.base[:3, 3], 6) + 0.0
-    rpy = np.round(np.degrees(rpy_from_rotation(robot.base[:3, :3])), 6) + 0.0
+    rpy = np.round(np.degrees(rpy_from_matrix(robot.base[:3, :3])), 6) + 0.0
     print(f"base (world -> DH frame 0): xyz {xyz.tolist()} mm, rpy {rpy.tolist()} deg")
     print(" joint      d [mm]      a [mm]  alpha [deg]  offset [deg]  sign"
           "   range [deg, controller]   stiffness [N·m/rad]")  # fmt: skip
@@ -371,7 +361,11 @@ def _cmd_robot_show(args: argparse.Namespace) -> int:
         np.degrees(robot.controller_sign[:, None] * robot.joint_limits
                    + robot.controller_offset[:, None]), axis=1).T  # fmt: skip
     for i in range(6):
-        k = f"{robot.joint_stiffness[i] / 1000:14.4g}" if stiffness_given else "     not given"
+        k = (
+            f"{robot.joint_stiffness[i] / STIFFNESS_UNITS['N*m/rad']:14.4g}"
+            if stiffness_given
+            else "     not given"
+        )
         print(
             f"{i + 1:6d} {robot.d[i]:11.1f} {robot.a[i]:11.1f} {np.degrees(robot.alpha[i]):12.1f}"
             f" {np.degrees(robot.theta_offset[i]):13.1f} {robot.controller_sign[i]:+5.0f}"
@@ -381,11 +375,10 @@ def _cmd_robot_show(args: argparse.Namespace) -> int:
         print(f"joint stiffness source: {robot.stiffness_source or 'not stated'}")
     else:
         print("joint stiffness: not given (--stiffness-file); needed to evaluate stiffness")
-    tcp = robot.fk(robot.home)
+    tcp = fk(robot, robot.home)
     print(f"tool (flange → TCP) translation: {(np.round(robot.tool[:3, 3], 6) + 0.0).tolist()} mm")
     print(f"home (controller deg): {np.round(robot.controller_from_joints(robot.home), 3).tolist()}"
           f"; TCP at {np.round(tcp[:3, 3], 3).tolist()} mm")  # fmt: skip
-    import io
 
     png = args.png or Path(f"{robot.name}.png")
     fig = robot_figure(robot, robot.home)

@@ -1,7 +1,7 @@
 """Evaluating placements on a Dask cluster (``pip install 'stiffmap[dask]'``).
 
 A placement search grows as positions × rotations × turning points. This module runs the
-compiled engine (:func:`stiffmap.evaluate.evaluate_placements`) on a `Dask distributed
+compiled engine (:func:`stiffmap.engine.evaluate.evaluate_placements`) on a `Dask distributed
 <https://distributed.dask.org>`_ cluster, a chunk of positions per task, and returns exactly
 what the local engine returns: the per-placement value, worst, status, n_failed and
 first_failed arrays, bit for bit, in the same order.
@@ -47,16 +47,17 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from stiffmap.engine.evaluate import FIELDS, evaluate_placements
 from stiffmap.errors import InputError, StiffmapError
-from stiffmap.evaluate import evaluate_placements
-from stiffmap.placement import TOOL_DOWN
+from stiffmap.paths.placement import TOOL_DOWN
+from stiffmap.version import __version__
 
 if TYPE_CHECKING:
     from distributed import Client
     from numpy.typing import ArrayLike, NDArray
 
-    from stiffmap.loads import ToolLoad
-    from stiffmap.robot import Robot
+    from stiffmap.model.robot import Robot
+    from stiffmap.reference.loads import ToolLoad
 
 __all__ = [
     "FIELDS",
@@ -68,8 +69,6 @@ __all__ = [
     "evaluate_placements_distributed",
 ]
 
-#: The arrays returned, in order (those of :class:`stiffmap.evaluate.PlacementResult`).
-FIELDS = ("value", "worst", "status", "n_failed", "first_failed")
 #: Tasks per worker thread, at least (while there are enough positions).
 TASKS_PER_THREAD = 4
 #: Positions per task, at most (the local engine's ``study.CHUNK_PLACEMENTS``).
@@ -207,9 +206,7 @@ def _check_workers(client: Client, scheduler: str, timeout: float) -> None:
 
 
 def _local_version() -> str:
-    import stiffmap
-
-    return stiffmap.__version__
+    return __version__
 
 
 # ---------------------------------------------------------------------------- evaluation
@@ -258,14 +255,14 @@ def evaluate_placements_distributed(
     retries: int = 2,
     numba_threads: int = 1,
 ) -> dict[str, NDArray]:
-    """:func:`stiffmap.evaluate.evaluate_placements` on a Dask cluster, chunk by chunk.
+    """:func:`stiffmap.engine.evaluate.evaluate_placements` on a Dask cluster, chunk by chunk.
 
     Parameters
     ----------
     client
         A connected client (:func:`connect`).
     robot, points, positions, angles, index, branch, load, rotation, aggregate, geometric
-        As :func:`stiffmap.evaluate.evaluate_placements`: ``points`` ``(N, 3)``,
+        As :func:`stiffmap.engine.evaluate.evaluate_placements`: ``points`` ``(N, 3)``,
         ``positions`` ``(P, 3)``, ``angles`` ``(A,)`` radians.
     chunk
         Positions per task; default :func:`chunk_size` for the client's worker threads.

@@ -23,11 +23,13 @@ import pandas as pd
 from numpy.typing import NDArray
 from scipy.optimize import NonlinearConstraint, differential_evolution
 
-from stiffmap.evaluate import evaluate_placements
-from stiffmap.frames import frame_from_matrix, placement_frame
+from stiffmap.engine.evaluate import evaluate_placements
+from stiffmap.paths.frames import frame_from_matrix, placement_frame
 from stiffmap.status import status_labels
-from stiffmap.study import Bounds, Case, Study, StudyResult, choose_tool_angles, engine_options
-from stiffmap.toolaxis import fold_points, tool_rotation
+from stiffmap.study.results import StudyResult
+from stiffmap.study.run import choose_tool_angles, engine_options
+from stiffmap.study.spec import Bounds, Case, Study
+from stiffmap.study.toolaxis import fold_points, tool_rotation
 
 __all__ = [
     "Optimum",
@@ -79,7 +81,7 @@ class PlacementValue:
 
     def to_dict(self) -> dict[str, Any]:
         """Plain numbers for JSON; the part frame and the tool orientation as a controller
-        takes them (:mod:`stiffmap.frames`)."""
+        takes them (:mod:`stiffmap.paths.frames`)."""
         part = placement_frame((self.x, self.y, self.z), self.angle_deg)
         tool = np.eye(4)
         tool[:3, :3] = tool_rotation(math.radians(self.tool_angle_deg))

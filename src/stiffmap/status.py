@@ -6,7 +6,7 @@ from enum import IntEnum
 
 import numpy as np
 
-__all__ = ["Status", "status_labels", "worst"]
+__all__ = ["Status", "status_labels"]
 
 
 class Status(IntEnum):
@@ -38,8 +38,3 @@ STATUS_LABELS = np.array([s.label for s in Status])
 def status_labels(status: np.ndarray) -> np.ndarray:
     """String labels ``(...)`` of integer status codes ``(...)``."""
     return STATUS_LABELS[np.asarray(status, dtype=np.intp)]
-
-
-def worst(status: np.ndarray, axis: int = -1) -> np.ndarray:
-    """The most severe status along ``axis``."""
-    return np.max(np.asarray(status), axis=axis)

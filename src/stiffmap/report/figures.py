@@ -14,10 +14,12 @@ from matplotlib import colormaps
 from matplotlib.colors import Normalize
 from matplotlib.figure import Figure
 
+from stiffmap.engine.kinematics import fk
+
 if TYPE_CHECKING:
     import pandas as pd
 
-    from stiffmap.robot import Robot
+    from stiffmap.model.robot import Robot
     from stiffmap.study import Case, StudyResult
 
 __all__ = [
@@ -85,7 +87,7 @@ def cube_map(result: StudyResult, case: Case, rows: pd.DataFrame) -> Figure:
     nrows = int(np.ceil(len(angles) / ncols))
     fig = Figure(figsize=(4.6 * ncols, 4.2 * nrows + 0.6))
     norm = _norm(rows)
-    edge = case.cube or _spacing(case.positions)
+    edge = case.cube or position_spacing(case.positions)
     for k, angle in enumerate(angles):
         ax = fig.add_subplot(nrows, ncols, k + 1, projection="3d")
         sub, step = every_kth(rows[rows["angle_deg"] == angle], MAX_POINTS_DRAWN)
@@ -125,7 +127,7 @@ def _scalar_mappable(norm: Normalize):
     return sm
 
 
-def _spacing(positions: np.ndarray) -> float:
+def position_spacing(positions: np.ndarray) -> float:
     """A marker size for listed positions: the smallest distance between two, or 100 mm."""
     if len(positions) < 2:
         return 100.0
@@ -302,7 +304,7 @@ def convergence_chart(result: StudyResult) -> Figure:
 
 def robot_figure(robot: Robot, q: np.ndarray) -> Figure:
     """The robot as a stick figure through its joint frames at ``q`` (radians), with the TCP."""
-    frames = robot.fk(q, frames=True)
+    frames = fk(robot, q, frames=True)
     pts = frames[:, :3, 3]
     fig = Figure(figsize=(6.0, 6.0))
     ax = fig.add_subplot(projection="3d")

@@ -10,9 +10,10 @@ import numpy as np
 import plotly.graph_objects as go
 from plotly.offline import get_plotlyjs
 
-import stiffmap
-from stiffmap.frames import CONVENTION, placement_frame
+from stiffmap.paths.frames import CONVENTION, placement_frame
+from stiffmap.report.figures import MAX_POINTS_DRAWN, every_kth, position_spacing
 from stiffmap.report.tables import paper_table
+from stiffmap.version import __version__
 
 if TYPE_CHECKING:
     import pandas as pd
@@ -56,9 +57,7 @@ def _cube_mesh(centres: np.ndarray, edge: float) -> tuple[np.ndarray, np.ndarray
 def cube_map_figure(result: StudyResult, case: Case, rows: pd.DataFrame) -> go.Figure:
     """An interactive 3-D map of one study: a cube per position coloured by normalised value,
     a button per angle; hover shows position, value and rank."""
-    from stiffmap.report.figures import MAX_POINTS_DRAWN, _spacing, every_kth
-
-    edge = 0.9 * (case.cube or _spacing(case.positions))
+    edge = 0.9 * (case.cube or position_spacing(case.positions))
     angles = list(dict.fromkeys(rows["angle_deg"]))
     info = result.study.info
     finite = rows["normalized"].to_numpy(dtype=float)
@@ -233,7 +232,7 @@ def report_html(result: StudyResult) -> str:
         f"<p>Study source: {html.escape(study.source)}. Robot source: "
         f"{html.escape(study.robot.source)}</p>",
         f"<pre>{html.escape(study.text)}</pre>",
-        f"<p>stiffmap {html.escape(stiffmap.__version__)}</p>",
+        f"<p>stiffmap {html.escape(__version__)}</p>",
         "</body></html>",
     ]
     return "\n".join(parts)

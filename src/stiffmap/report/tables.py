@@ -7,6 +7,9 @@ from typing import TYPE_CHECKING
 import numpy as np
 import pandas as pd
 
+from stiffmap.paths.placement import place_points
+from stiffmap.status import status_labels
+
 if TYPE_CHECKING:
     from stiffmap.study import Case, StudyResult
 
@@ -111,9 +114,6 @@ def comparison_markdown(result: StudyResult) -> str:
 def path_points_csv(result: StudyResult, case: Case) -> str:
     """Per turning point of the best placement: base-frame position, the tool angle chosen
     there, the value and status, and the TCP deflection when the study has a load."""
-    from stiffmap.placement import place_points
-    from stiffmap.status import status_labels
-
     detail = result.details[case.name]
     row = result.table.loc[detail.best_row]
     xyz = place_points(

@@ -1,0 +1,364 @@
+"""The evaluation pipeline pose → IK → J → K → index, compiled.
+
+:func:`evaluate_poses` and :func:`evaluate_placements` run Numba kernels
+(:mod:`stiffmap.engine.kernels`) in parallel over the poses, in chunks so that memory beyond
+the inputs and outputs stays bounded. Their twins in :mod:`stiffmap.reference.pipeline` build
+the same results from the NumPy reference alone; the tests hold the two to the same statuses
+and to 1e-9 relative in every value. Robots without the closed form solve their joints with
+the reference's numeric IK and evaluate the stiffness in the kernels.
+
+Indices: the catalogue :data:`stiffmap.indices.INDICES` (name, formula, unit, direction);
+the engine evaluates :data:`stiffmap.indices.STUDY_INDICES`, all in the base frame, in mm–N–rad
+units.
+
+With ``geometric=True`` (needs a load) the load's geometric stiffness ``K_g``
+(:func:`stiffmap.reference.stiffness.geometric_stiffness`) enters as ``K = J⁻ᵀ (Kq − K_g) J⁻¹`` and
+``C = J (Kq − K_g)⁻¹ Jᵀ``.
+
+Status of a pose: the IK status, raised to SINGULAR where the scaled Jacobian's condition
+number exceeds :data:`stiffmap.reference.stiffness.SINGULAR_COND` (the rule of
+:func:`stiffmap.reference.stiffness.cartesian_stiffness`, with its default length
+:data:`~stiffmap.reference.stiffness.DEFAULT_LENGTH_MM`).
+Values are NaN where the status is worse than SINGULAR; at SINGULAR the paper index is NaN
+(``K`` is unbounded) while the compliance-based indices are finite.
+
+When the branch allows one shoulder and one elbow (``"front-up"``, the study's default) the
+compiled pipeline skips what cannot change a result: the choice between the two wrists (same
+status, and the same ``K`` and ``C``, the flip negating one Jacobian column) and the angles of
+joints whose range spans a full turn (they always fit their limits). Whether a joint fits does
+not depend on the reference configuration within the limits, so along a path no point then
+depends on the previous one; values and statuses are those of the reference.
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from stiffmap.engine.kernels.drivers import (
+    evaluate_batch,
+    evaluate_q_batch,
+    evaluate_q_stripe,
+    evaluate_stripe,
+    placements_batch,
+    placements_stripe,
+)
+from stiffmap.engine.kernels.layout import (
+    AGG_MAX,
+    AGG_MEAN,
+    AGG_MIN,
+    AGG_SUM,
+    FULL_TURN,
+    O_LARGER,
+    pack_options,
+)
+from stiffmap.engine.launch import CHUNK_POSES, as_poses, chunks, kernel_array, launch, packed
+from stiffmap.indices import INDICES
+from stiffmap.paths.placement import TOOL_DOWN, place_points, tcp_poses
+from stiffmap.reference import stiffness
+from stiffmap.reference.ik import LIMIT_SLACK, branch_mask, ik, ik_path
+from stiffmap.reference.loads import ToolLoad
+from stiffmap.reference.pipeline import (
+    AGGREGATES,
+    PlacementResult,
+    check_index,
+    check_placement_inputs,
+)
+from stiffmap.status import Status
+
+if TYPE_CHECKING:
+    from numpy.typing import ArrayLike, NDArray
+
+    from stiffmap.model.robot import Robot
+
+__all__ = [
+    "AGGREGATES",
+    "FIELDS",
+    "PlacementResult",
+    "branch_selection",
+    "evaluate_placements",
+    "evaluate_poses",
+    "kernel_options",
+]
+
+_AGGREGATE_CODES = {"sum": AGG_SUM, "mean": AGG_MEAN, "min": AGG_MIN, "max": AGG_MAX}
+
+#: The ``(P, A)`` arrays of a :class:`PlacementResult`, in order.
+FIELDS = ("value", "worst", "status", "n_failed", "first_failed")
+
+CHUNK_PLACEMENTS = 1 << 14
+"""Placements per kernel call of :func:`evaluate_placements` (each runs the whole path)."""
+
+
+def branch_selection(
+    robot: Robot, branch: str | None
+) -> tuple[NDArray[np.bool_], NDArray[np.bool_], bool]:
+    """Branch mask, the joints whose angles the stiffness pipeline needs, and whether its
+    shortcut applies (one shoulder and one elbow allowed, home within the limits: then only
+    joints whose range is under a full turn need their angle; see ``kernels.ik.choose_any``)."""
+    mask = branch_mask(branch)
+    one_config = int(mask.reshape(4, 2).any(axis=1).sum()) == 1
+    fast = one_config and bool(robot.within_limits(robot.home))
+    if not fast:
+        return mask, np.ones(6, dtype=bool), False
+    span = robot.joint_limits[:, 1] - robot.joint_limits[:, 0] + 2.0 * LIMIT_SLACK
+    return mask, span < FULL_TURN, True
+
+
+def kernel_options(
+    index: str,
+    load: ToolLoad | None,
+    geometric: bool,
+    *,
+    aggregate: str = "sum",
+    fast: bool = False,
+    rotation: NDArray[np.float64] | None = None,
+) -> NDArray[np.float64]:
+    """The packed options of a kernel call: the index's code and direction, the load, the
+    condition-number rule of :func:`stiffmap.reference.stiffness.cartesian_stiffness`."""
+    spec = INDICES[index]
+    return pack_options(
+        spec.code,
+        geometric=geometric,
+        load=load,
+        inv_length=1.0 / stiffness.DEFAULT_LENGTH_MM,
+        max_cond=float(stiffness.SINGULAR_COND),
+        aggregate=_AGGREGATE_CODES[aggregate],
+        larger_is_better=spec.larger_is_better,
+        fast=fast,
+        rotation=rotation,
+    )
+
+
+def _values_at_joints(
+    robot: Robot, opts: NDArray[np.float64], q: NDArray[np.float64], ik_status: NDArray[np.int8]
+) -> tuple[NDArray[np.float64], NDArray[np.int8]]:
+    """The index of the options ``opts`` and the status at solved joints ``q (n, 6)``, compiled."""
+    n = q.shape[0]
+    values = np.empty(n)
+    status = np.empty(n, dtype=np.int8)
+    P = packed(robot)
+    for lo in chunks(n, CHUNK_POSES):
+        hi = min(n, lo + CHUNK_POSES)
+        q_c = kernel_array(np.ascontiguousarray(q[lo:hi]))
+        out = (values[lo:hi], status[lo:hi])
+        launch(evaluate_q_stripe, evaluate_q_batch, hi - lo, P, opts, q_c, ik_status[lo:hi], *out)
+    return values, status
+
+
+def evaluate_poses(
+    robot: Robot,
+    T: ArrayLike,
+    *,
+    index: str = "paper",
+    branch: str | None = None,
+    load: ToolLoad | None = None,
+    geometric: bool = False,
+) -> tuple[NDArray[np.float64], NDArray[np.int8]]:
+    """A stiffness index at TCP poses: IK, Jacobian, stiffness and index in one compiled pass.
+
+    Parameters
+    ----------
+    robot
+        The robot.
+    T
+        ``(..., 4, 4)`` TCP poses ``T_base_tcp`` (mm).
+    index
+        One of :data:`stiffmap.indices.STUDY_INDICES` (the catalogue gives units and direction).
+    branch
+        IK branch (:func:`stiffmap.reference.ik.branch_mask`); the allowed solution nearest the
+        robot's home is taken. ``None`` allows all eight. Robots without the closed form take
+        the numeric IK from home and need ``branch=None``.
+    load
+        The tool load; needed by ``"deflection"`` and by ``geometric=True``, ignored otherwise.
+    geometric
+        Include the load's geometric stiffness ``K_g``.
+
+    Returns
+    -------
+    values
+        ``(...)`` the index (unit of the index); NaN where ``status`` is worse than SINGULAR,
+        and for ``"paper"`` also at SINGULAR.
+    status
+        ``(...)`` int8 :class:`~stiffmap.status.Status`: the IK status, raised to SINGULAR by
+        the condition-number rule of :func:`stiffmap.reference.stiffness.cartesian_stiffness`.
+    """
+    check_index(index, load, geometric)
+    T = as_poses(T)
+    batch = T.shape[:-2]
+    flat = T.reshape(-1, 4, 4)
+    n = flat.shape[0]
+    if not robot.closed_form:
+        res = ik(robot, flat, branch=branch)
+        opts = kernel_options(index, load, geometric)
+        values, status = _values_at_joints(robot, opts, res.q, res.status)
+        return values.reshape(batch), status.reshape(batch)
+    mask, need, fast = branch_selection(robot, branch)
+    opts = kernel_options(index, load, geometric, fast=fast)
+    P = packed(robot)
+    values = np.empty(n)
+    status = np.empty(n, dtype=np.int8)
+    for lo in chunks(n, CHUNK_POSES):
+        hi = min(n, lo + CHUNK_POSES)
+        T_c = kernel_array(flat[lo:hi])
+        out = (values[lo:hi], status[lo:hi])
+        launch(evaluate_stripe, evaluate_batch, hi - lo, P, opts, T_c, mask, need, *out)
+    return values.reshape(batch), status.reshape(batch)
+
+
+def _placements_general(
+    robot: Robot,
+    pts: NDArray[np.float64],
+    pos: NDArray[np.float64],
+    ang: NDArray[np.float64],
+    rot: NDArray[np.float64],
+    opts: NDArray[np.float64],
+    branch: str | None,
+    aggregate: str,
+    per_point: bool,
+) -> PlacementResult:
+    """:func:`evaluate_placements` of a robot without the closed form: joints along the path by
+    the numeric IK (:func:`stiffmap.reference.ik.ik_path`), the index in the kernels, a chunk
+    of positions at a time (the ``(P, A, N, 4, 4)`` poses of a chunk are held)."""
+    larger = opts[O_LARGER] != 0.0
+    parts: list[dict[str, NDArray]] = []
+    n_pts = len(pts)
+    for lo in range(0, max(len(pos), 1), max(1, CHUNK_PLACEMENTS // max(n_pts, 1))):
+        chunk = pos[lo : lo + max(1, CHUNK_PLACEMENTS // max(n_pts, 1))]
+        base = place_points(pts, chunk[:, None, :], ang[None, :])  # (p, A, N, 3)
+        res = ik_path(robot, tcp_poses(base, rot), branch=branch)
+        v, s = _values_at_joints(robot, opts, res.q.reshape(-1, 6), res.status.reshape(-1))
+        parts.append(
+            _fold(
+                v.reshape(res.status.shape),
+                s.reshape(res.status.shape),
+                aggregate,
+                larger,
+                per_point,
+            )
+        )
+    return PlacementResult(**{k: np.concatenate([p[k] for p in parts], axis=0) for k in parts[0]})
+
+
+def _fold(
+    values: NDArray[np.float64],
+    status: NDArray[np.int8],
+    aggregate: str,
+    larger: bool,
+    per_point: bool,
+) -> dict[str, NDArray]:
+    """Per-point values and statuses ``(P, A, N)`` folded along the path, as the kernels fold."""
+    fold = {"sum": np.sum, "mean": np.mean, "min": np.min, "max": np.max}[aggregate]
+    all_ok = np.all(status == Status.OK, axis=-1)
+    failed = status != Status.OK
+    n_failed = failed.sum(axis=-1).astype(np.int32)
+    with np.errstate(invalid="ignore"):
+        value = np.where(all_ok, fold(values, axis=-1), np.nan)
+        worst = np.where(all_ok, (np.min if larger else np.max)(values, axis=-1), np.nan)
+    out = dict(
+        value=value,
+        worst=worst,
+        status=status.max(axis=-1, initial=Status.OK).astype(np.int8),
+        n_failed=n_failed,
+        first_failed=np.where(n_failed > 0, np.argmax(failed, axis=-1), -1).astype(np.int32),
+    )
+    if per_point:
+        out |= dict(point_value=values, point_status=status.astype(np.int8))
+    return out
+
+
+def evaluate_placements(
+    robot: Robot,
+    points: ArrayLike,
+    positions: ArrayLike,
+    angles: ArrayLike,
+    *,
+    index: str = "paper",
+    branch: str | None = "front-up",
+    load: ToolLoad | None = None,
+    rotation: ArrayLike = TOOL_DOWN,
+    aggregate: str = "sum",
+    per_point: bool = False,
+    geometric: bool = False,
+) -> PlacementResult:
+    """The index of a path at every placement, compiled: the study's core.
+
+    Placement ``(p, a)`` puts the path at ``positions[p]`` turned by ``angles[a]`` about the
+    vertical axis through it, ``x_base = position + Rz(angle) · x_local``
+    (:func:`stiffmap.paths.placement.place_points`), with the tool orientation ``rotation`` at every
+    point. IK follows the path as :func:`stiffmap.reference.ik.ik_path`: the first point takes the
+    allowed solution nearest home, each later one the allowed solution nearest the previous
+    usable one, each joint modulo 2π. Then the index at every point, as
+    :func:`evaluate_poses`. Poses are generated inside the kernel, parallel over placements and
+    sequential along the path, so memory is the outputs only. Robots without the closed form
+    solve the path with the numeric IK, a chunk of positions at a time, and evaluate the
+    index in the kernels.
+
+    Parameters
+    ----------
+    robot
+        The robot.
+    points
+        ``(N, 3)`` the path's turning points in its local frame, mm.
+    positions
+        ``(P, 3)`` where the path's origin goes, base frame, mm.
+    angles
+        ``(A,)`` turns about the vertical, radians, counter-clockwise seen from above.
+    index
+        One of :data:`stiffmap.indices.STUDY_INDICES`.
+    branch
+        IK branch kept along the path (default shoulder front, elbow up, either wrist).
+    load
+        Tool load; needed by ``"deflection"`` and ``geometric=True``.
+    rotation
+        ``(3, 3)`` tool orientation in the base frame (default
+        :data:`stiffmap.paths.placement.TOOL_DOWN`).
+    aggregate
+        How the values along the path are folded: ``"sum"``, ``"mean"``, ``"min"``, ``"max"``.
+    per_point
+        Also return every point's value and status.
+    geometric
+        Include the load's geometric stiffness ``K_g``.
+
+    Returns
+    -------
+    PlacementResult
+        Arrays of shape ``(P, A)`` (and ``(P, A, N)`` per point).
+    """
+    check_index(index, load, geometric)
+    pts, pos, ang, rot = check_placement_inputs(points, positions, angles, rotation, aggregate)
+    if not robot.closed_form:
+        opts = kernel_options(index, load, geometric, aggregate=aggregate)
+        return _placements_general(robot, pts, pos, ang, rot, opts, branch, aggregate, per_point)
+    n_pos, n_ang, n_pts = len(pos), len(ang), len(pts)
+    pairs = n_pos * n_ang
+    cols = n_pts if per_point else 0
+    out = (
+        np.empty(pairs),  # value
+        np.empty(pairs),  # worst
+        np.empty(pairs, dtype=np.int8),  # status
+        np.empty(pairs, dtype=np.int32),  # n_failed
+        np.empty(pairs, dtype=np.int32),  # first_failed
+        np.empty((pairs if per_point else 1, cols)),  # point_value
+        np.empty((pairs if per_point else 1, cols), dtype=np.int8),  # point_status
+    )
+    mask, need, fast = branch_selection(robot, branch)
+    opts = kernel_options(index, load, geometric, aggregate=aggregate, fast=fast, rotation=rot)
+    P = packed(robot)
+    angles_cs = np.ascontiguousarray(np.stack([np.cos(ang), np.sin(ang)], axis=-1))
+    geometry = (P, opts, kernel_array(pts), kernel_array(pos), angles_cs, mask, need)
+    for lo in chunks(pairs, CHUNK_PLACEMENTS):
+        hi = min(pairs, lo + CHUNK_PLACEMENTS)
+        launch(placements_stripe, placements_batch, (hi - lo) * n_pts, *geometry, lo, hi, out)
+    value, worst, status, n_failed, first_failed, point_value, point_status = out
+    shape = (n_pos, n_ang)
+    return PlacementResult(
+        value=value.reshape(shape),
+        worst=worst.reshape(shape),
+        status=status.reshape(shape),
+        n_failed=n_failed.reshape(shape),
+        first_failed=first_failed.reshape(shape),
+        point_value=point_value.reshape(*shape, n_pts) if per_point else None,
+        point_status=point_status.reshape(*shape, n_pts) if per_point else None,
+    )

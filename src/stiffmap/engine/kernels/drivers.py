@@ -1,0 +1,256 @@
+"""The parallel batch drivers: the fused pipeline pose → IK → J → K → index over a batch of
+poses or of solved joints, and over placements of a path (poses built in the kernel).
+
+Each ``*_stripe`` runs blocks ``first, first + step, …`` of :data:`~.layout.BLOCK` items
+serially; its ``*_batch`` twin runs the stripes in parallel.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit, prange
+
+from stiffmap.engine.kernels.ik import choose, choose_any, ik_solutions, valid_pose
+from stiffmap.engine.kernels.indices import finish_status, pose_value, work_arrays
+from stiffmap.engine.kernels.kinematics import chain_frames, joint_trig
+from stiffmap.engine.kernels.layout import (
+    AGG_MAX,
+    AGG_MEAN,
+    AGG_MIN,
+    BLOCK,
+    O_AGGREGATE,
+    O_FAST,
+    O_KIND,
+    O_LARGER,
+    O_ROT,
+    OK,
+    P_HOME,
+    PARALLEL,
+    SINGULAR,
+    STRIPE,
+    STRIPES,
+)
+
+
+@njit(**STRIPE)
+def evaluate_stripe(P, opts, T, mask, need, values, status, first, step):
+    """The fused pipeline on ``T (n, 4, 4)``: IK nearest home on ``mask``'s branches, frames,
+    Jacobian, stiffness, the index of the options ``opts`` (:func:`~.layout.pack_options`).
+    Writes ``values (n,)`` and ``status (n,)``.
+
+    With ``opts[O_FAST]`` (a mask of one shoulder and one elbow, home within the limits)
+    ``ik.choose_any`` replaces the selection: same status and value, and only the angles of
+    joints with ``need (6,)`` (those whose range is under a full turn) are computed.
+    """
+    n = T.shape[0]
+    nblocks = (n + BLOCK - 1) // BLOCK
+    P = P.copy()  # stripe-local copies: see the package docstring
+    opts = opts.copy()
+    mask = mask.copy()
+    need = need.copy()
+    kind = int(opts[O_KIND])
+    fast = opts[O_FAST] != 0.0
+    Tl = np.empty((1, 4, 4))
+    qs = np.empty((8, 6))
+    st = np.empty(8, dtype=np.int64)
+    trig = np.empty((8, 12))
+    q = np.empty((1, 6))
+    home = np.empty((1, 6))
+    F = np.empty((8, 4, 4))
+    W = work_arrays()
+    for j in range(6):
+        home[0, j] = P[P_HOME + j]
+    for blk in range(first, nblocks, step):
+        for i in range(blk * BLOCK, min(n, (blk + 1) * BLOCK)):
+            for j in range(4):
+                for k in range(4):
+                    Tl[0, j, k] = T[i, j, k]
+            ik_solutions(P, Tl, 0, valid_pose(Tl, 0), mask, need, qs, st, trig)
+            if fast:
+                code, branch = choose_any(P, qs, st, mask, need)
+            else:
+                code, branch = choose(P, qs, st, mask, home, 0, q, 0)
+            value = np.nan
+            if code <= SINGULAR:
+                chain_frames(P, trig, branch, F)
+                v, singular = pose_value(P, opts, F, True, W)
+                code, keep = finish_status(code, singular, kind)
+                if keep:
+                    value = v
+            values[i] = value
+            status[i] = code
+
+
+@njit(**PARALLEL)
+def evaluate_batch(P, opts, T, mask, need, values, status):
+    """:func:`evaluate_stripe` over the whole batch, its stripes in parallel."""
+    nblocks = (T.shape[0] + BLOCK - 1) // BLOCK
+    nstripes = min(nblocks, STRIPES)
+    for t in prange(nstripes):
+        evaluate_stripe(P, opts, T, mask, need, values, status, t, nstripes)
+
+
+@njit(**STRIPE)
+def evaluate_q_stripe(P, opts, q, ik_status, values, status, first, step):
+    """The stiffness half of :func:`evaluate_stripe` for solved joints ``q (n, 6)`` with their
+    IK status ``ik_status (n,)`` (robots without the closed form): writes ``values (n,)`` and
+    ``status (n,)``."""
+    n = q.shape[0]
+    nblocks = (n + BLOCK - 1) // BLOCK
+    P = P.copy()  # stripe-local copies: see the package docstring
+    opts = opts.copy()
+    kind = int(opts[O_KIND])
+    cs = np.empty((1, 12))
+    ql = np.empty((1, 6))
+    F = np.empty((8, 4, 4))
+    W = work_arrays()
+    for blk in range(first, nblocks, step):
+        for i in range(blk * BLOCK, min(n, (blk + 1) * BLOCK)):
+            code = ik_status[i]
+            value = np.nan
+            if code <= SINGULAR:
+                for j in range(6):
+                    ql[0, j] = q[i, j]
+                joint_trig(P, ql, 0, cs)
+                chain_frames(P, cs, 0, F)
+                v, singular = pose_value(P, opts, F, False, W)
+                code, keep = finish_status(code, singular, kind)
+                if keep:
+                    value = v
+            values[i] = value
+            status[i] = code
+
+
+@njit(**PARALLEL)
+def evaluate_q_batch(P, opts, q, ik_status, values, status):
+    """:func:`evaluate_q_stripe` over the whole batch, its stripes in parallel."""
+    nblocks = (q.shape[0] + BLOCK - 1) // BLOCK
+    nstripes = min(nblocks, STRIPES)
+    for t in prange(nstripes):
+        evaluate_q_stripe(P, opts, q, ik_status, values, status, t, nstripes)
+
+
+@njit(**STRIPE)
+def placements_stripe(
+    P, opts, points, positions, angles_cs, mask, need, start, stop, out, first, step
+):
+    """Placements ``g = p · A + a`` for ``g`` in ``[start, stop)``, every pose built here.
+
+    Placement ``(p, a)`` puts ``points (N, 3)`` (mm, path frame) at ``positions[p]`` turned by
+    the angle with cosine and sine ``angles_cs[a] (A, 2)`` about the vertical, with the tool
+    rotation ``opts[O_ROT:]``; IK runs along the path as ``ik.ik_path`` (first point nearest home,
+    then nearest the previous usable solution). ``out`` is the tuple ``(value, worst, status,
+    n_failed, first_failed, point_value, point_status)``; at ``g`` it gets the aggregate and the
+    worst point (NaN unless every point is OK), the worst status, the number of failed points,
+    the first failed one, and, when ``point_value`` has ``N`` columns, the per-point values and
+    statuses. ``need`` and ``opts[O_FAST]`` as in :func:`evaluate_stripe`; with the shortcut no
+    point depends on the previous one (statuses do not depend on the reference, values not on
+    the wrist), so the path is not followed.
+    """
+    value, worst, status, n_failed, first_failed, point_value, point_status = out
+    n_pts = points.shape[0]
+    n_ang = angles_cs.shape[0]
+    per_point = point_value.shape[1] == n_pts
+    count = stop - start
+    nblocks = (count + BLOCK - 1) // BLOCK
+    P = P.copy()  # stripe-local copies: see the package docstring
+    opts = opts.copy()
+    mask = mask.copy()
+    need = need.copy()
+    kind = int(opts[O_KIND])
+    fast = opts[O_FAST] != 0.0
+    aggregate = int(opts[O_AGGREGATE])
+    larger_is_better = opts[O_LARGER] != 0.0
+    qs = np.empty((8, 6))
+    st = np.empty(8, dtype=np.int64)
+    trig = np.empty((8, 12))
+    prev = np.empty((1, 6))
+    q = np.empty((1, 6))
+    T = np.zeros((1, 4, 4))
+    F = np.empty((8, 4, 4))
+    W = work_arrays()
+    for r in range(3):
+        for c in range(3):
+            T[0, r, c] = opts[O_ROT + 3 * r + c]
+    T[0, 3, 3] = 1.0
+    for blk in range(first, nblocks, step):
+        for g in range(start + blk * BLOCK, min(stop, start + (blk + 1) * BLOCK)):
+            p = g // n_ang
+            a = g - p * n_ang
+            ca = angles_cs[a, 0]
+            sa = angles_cs[a, 1]
+            for j in range(6):
+                prev[0, j] = P[P_HOME + j]
+            acc = 0.0
+            extreme = np.nan
+            worst_code = OK
+            failed = 0
+            first_bad = -1
+            for n in range(n_pts):
+                x = points[n, 0]
+                y = points[n, 1]
+                z = points[n, 2]
+                T[0, 0, 3] = ca * x + -sa * y + 0.0 * z + positions[p, 0]
+                T[0, 1, 3] = sa * x + ca * y + 0.0 * z + positions[p, 1]
+                T[0, 2, 3] = 0.0 * x + 0.0 * y + z + positions[p, 2]
+                # The rotation is a checked rotation: the pose is valid when finite.
+                valid = (
+                    np.isfinite(T[0, 0, 3]) and np.isfinite(T[0, 1, 3]) and np.isfinite(T[0, 2, 3])
+                )
+                ik_solutions(P, T, 0, valid, mask, need, qs, st, trig)
+                if fast:  # statuses do not depend on the reference: no continuity
+                    code, branch = choose_any(P, qs, st, mask, need)
+                else:
+                    code, branch = choose(P, qs, st, mask, prev, 0, q, 0)
+                v = np.nan
+                if code <= SINGULAR:
+                    if not fast:
+                        for j in range(6):
+                            prev[0, j] = q[0, j]
+                    chain_frames(P, trig, branch, F)
+                    pv, singular = pose_value(P, opts, F, True, W)
+                    code, keep = finish_status(code, singular, kind)
+                    if keep:
+                        v = pv
+                if per_point:
+                    point_value[g, n] = v
+                    point_status[g, n] = code
+                if code != OK:
+                    failed += 1
+                    if first_bad < 0:
+                        first_bad = n
+                    if code > worst_code:
+                        worst_code = code
+                elif failed == 0:
+                    if aggregate == AGG_MIN:
+                        acc = v if n == 0 else min(acc, v)
+                    elif aggregate == AGG_MAX:
+                        acc = v if n == 0 else max(acc, v)
+                    else:
+                        acc += v
+                    if n == 0:
+                        extreme = v
+                    elif larger_is_better:
+                        extreme = min(extreme, v)
+                    else:
+                        extreme = max(extreme, v)
+            if failed == 0:
+                value[g] = acc / n_pts if aggregate == AGG_MEAN else acc
+                worst[g] = extreme
+            else:
+                value[g] = np.nan
+                worst[g] = np.nan
+            status[g] = worst_code
+            n_failed[g] = failed
+            first_failed[g] = first_bad
+
+
+@njit(**PARALLEL)
+def placements_batch(P, opts, points, positions, angles_cs, mask, need, start, stop, out):
+    """:func:`placements_stripe` over the whole batch, its stripes in parallel."""
+    nblocks = (stop - start + BLOCK - 1) // BLOCK
+    nstripes = min(nblocks, STRIPES)
+    for t in prange(nstripes):
+        placements_stripe(
+            P, opts, points, positions, angles_cs, mask, need, start, stop, out, t, nstripes
+        )

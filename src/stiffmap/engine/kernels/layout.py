@@ -1,0 +1,162 @@
+"""The kernels' data layout: the packed robot (offsets ``P_*``), the packed options (``O_*``),
+status and aggregate codes, compilation options and the blocking of parallel loops.
+
+A robot enters the kernels as one ``float64`` vector (:func:`pack_robot`); the scalar options of
+a call and its load as another (:func:`pack_options`).
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from stiffmap.indices import DEFLECTION, DISPLACEMENT, MIN_STIFFNESS, PAPER
+from stiffmap.reference.ik import LIMIT_SLACK, TWO_PI
+from stiffmap.status import Status
+
+if TYPE_CHECKING:
+    from numpy.typing import NDArray
+
+    from stiffmap.model.robot import Robot
+    from stiffmap.reference.loads import ToolLoad
+
+__all__ = [
+    "DEFLECTION",
+    "DISPLACEMENT",
+    "MIN_STIFFNESS",
+    "PAPER",
+    "pack_load",
+    "pack_options",
+    "pack_robot",
+]
+
+
+# ---------------------------------------------------------------------- packed robot layout
+P_D = 0  # (6,) DH d, mm
+P_A = 6  # (6,) DH a, mm
+P_CA = 12  # (6,) cos α
+P_SA = 18  # (6,) sin α
+P_OFF = 24  # (6,) θ offset, rad
+P_LO = 30  # (6,) lower joint limit, rad
+P_HI = 36  # (6,) upper joint limit, rad
+P_LOS = 42  # (6,) lower limit less LIMIT_SLACK
+P_HIS = 48  # (6,) upper limit plus LIMIT_SLACK
+P_HOME = 54  # (6,) home configuration, rad
+P_KQ = 60  # (6,) joint stiffness, N·mm/rad
+P_ISQKQ = 66  # (6,) 1 / √kq
+P_TOOL = 72  # (16,) T_flange_tcp, row-major
+P_TINV = 88  # (16,) its inverse, row-major
+P_OPW = 104  # (13,) s1, s3, σ5, b, d1, a1, a2, l3, ψ, d6, w (3,)
+P_RX = 117  # (9,) Rx(−α6), row-major
+P_PSI = 126  # (2,) cos ψ, sin ψ
+P_BASE = 128  # (16,) T_world_dh0, row-major (identity by default)
+P_BINV = 144  # (16,) its inverse, row-major
+P_HAS_BASE = 160  # 1.0 when the base is not the identity (the IK then applies its inverse)
+P_SIZE = 161
+
+OK = int(Status.OK)
+SINGULAR = int(Status.SINGULAR)
+JOINT_LIMIT = int(Status.JOINT_LIMIT)
+UNREACHABLE = int(Status.UNREACHABLE)
+INVALID = int(Status.INVALID)
+#: A joint whose limits (widened by LIMIT_SLACK) span more than this always fits.
+FULL_TURN = TWO_PI + 1e-12
+#: Status of a branch the mask excludes (never selected).
+EXCLUDED = 127
+
+# ---------------------------------------------------------------------- packed options
+O_KIND = 0  # index code (stiffmap.indices: PAPER …)
+O_GEOMETRIC = 1  # 1.0: the load's geometric stiffness enters K and C
+O_INV_LENGTH = 2  # 1 / length of the condition-number rule, 1/mm
+O_MAX_COND = 3  # condition-number threshold of the singular status
+O_AGGREGATE = 4  # aggregate code along a path (AGG_SUM …)
+O_LARGER = 5  # 1.0: a larger value is stiffer (the worst point is the minimum)
+O_FAST = 6  # 1.0: the shortcut of ik.choose_any applies
+O_LOAD = 7  # (10,) the load: w_z (N), cog in the TCP frame (mm), force (N), moment (N·mm)
+O_ROT = 17  # (9,) the tool rotation in the base frame, row-major (placements)
+O_SIZE = 26
+
+#: Aggregate codes of ``drivers.placements_batch``.
+AGG_SUM, AGG_MEAN, AGG_MIN, AGG_MAX = 0, 1, 2, 3
+
+#: Compilation options. Per-pose helpers allocate nothing and are compiled without Numba's
+#: reference counting (``_nrt=False``, an option of Numba's CPU target): with it every array a
+#: function receives is counted up and down atomically on each call, which cost a third of the
+#: pipeline's time. Stripes allocate their work arrays, so they keep it. NumPy's error model:
+#: a division by zero gives ``inf``/NaN, as in the reference, instead of raising.
+HELPER = dict(cache=True, nogil=True, error_model="numpy", _nrt=False)
+STRIPE = dict(cache=True, nogil=True, error_model="numpy")
+PARALLEL = dict(cache=True, parallel=True, error_model="numpy")
+
+#: Poses per block; a stripe (one parallel task) takes every ``STRIPES``-th block, which
+#: balances the threads when the cost varies along the batch (e.g. unreachable regions).
+BLOCK = 256
+STRIPES = 64
+
+
+def pack_robot(robot: Robot) -> NDArray[np.float64]:
+    """The robot's numbers as one ``(P_SIZE,)`` vector for the kernels.
+
+    Derived values (``cos α``, the tool's inverse, the widened limits) are computed with NumPy
+    exactly as the reference computes them.
+    """
+    p = np.zeros(P_SIZE)
+    p[P_D : P_D + 6] = robot.d
+    p[P_A : P_A + 6] = robot.a
+    p[P_CA : P_CA + 6] = np.cos(robot.alpha)
+    p[P_SA : P_SA + 6] = np.sin(robot.alpha)
+    p[P_OFF : P_OFF + 6] = robot.theta_offset
+    p[P_LO : P_LO + 6] = robot.joint_limits[:, 0]
+    p[P_HI : P_HI + 6] = robot.joint_limits[:, 1]
+    p[P_LOS : P_LOS + 6] = robot.joint_limits[:, 0] - LIMIT_SLACK
+    p[P_HIS : P_HIS + 6] = robot.joint_limits[:, 1] + LIMIT_SLACK
+    p[P_HOME : P_HOME + 6] = robot.home
+    p[P_KQ : P_KQ + 6] = robot.joint_stiffness
+    p[P_ISQKQ : P_ISQKQ + 6] = 1.0 / np.sqrt(robot.joint_stiffness)
+    p[P_TOOL : P_TOOL + 16] = robot.tool.ravel()
+    p[P_TINV : P_TINV + 16] = np.linalg.inv(robot.tool).ravel()
+    p[P_BASE : P_BASE + 16] = robot.base.ravel()
+    p[P_BINV : P_BINV + 16] = robot.base_inv.ravel()
+    p[P_HAS_BASE] = 0.0 if robot.base_is_identity else 1.0
+    g = robot.opw
+    if g is not None:
+        opw = (g.s1, g.s3, g.sigma5, g.b, g.d1, g.a1, g.a2, g.l3, g.psi, g.d6, *g.w)
+        p[P_OPW : P_OPW + 13] = opw
+        p[P_RX : P_RX + 9] = np.asarray(g.rx_alpha6_t).ravel()
+        p[P_PSI : P_PSI + 2] = (np.cos(g.psi), np.sin(g.psi))
+    return p
+
+
+def pack_options(
+    kind: int,
+    *,
+    geometric: bool = False,
+    load: ToolLoad | None = None,
+    inv_length: float = 1.0,
+    max_cond: float = np.inf,
+    aggregate: int = AGG_SUM,
+    larger_is_better: bool = True,
+    fast: bool = False,
+    rotation: NDArray[np.float64] | None = None,
+) -> NDArray[np.float64]:
+    """The scalar options of a kernel call as one ``(O_SIZE,)`` vector (offsets ``O_*``)."""
+    o = np.zeros(O_SIZE)
+    o[O_KIND] = kind
+    o[O_GEOMETRIC] = float(geometric)
+    o[O_INV_LENGTH] = inv_length
+    o[O_MAX_COND] = max_cond
+    o[O_AGGREGATE] = aggregate
+    o[O_LARGER] = float(larger_is_better)
+    o[O_FAST] = float(fast)
+    o[O_LOAD : O_LOAD + 10] = pack_load(load)
+    o[O_ROT : O_ROT + 9] = np.eye(3).ravel() if rotation is None else np.asarray(rotation).ravel()
+    return o
+
+
+def pack_load(load: ToolLoad | None) -> NDArray[np.float64]:
+    """A tool load as ``(10,)``: weight ``w_z`` (N), centre of gravity in the TCP frame (mm),
+    process force (N) and moment (N·mm) in the base frame; zeros for ``None``."""
+    if load is None:
+        return np.zeros(10)
+    return np.array([load.gravity_force[2], *load.cog, *load.process_force, *load.process_moment])

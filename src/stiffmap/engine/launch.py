@@ -1,0 +1,77 @@
+"""How the Python side calls the kernels: the packed robot (cached per robot), contiguous
+inputs, chunks that bound temporary memory, and serial or parallel launch."""
+
+from __future__ import annotations
+
+import weakref
+from collections.abc import Callable
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from stiffmap.engine.kernels.layout import pack_robot
+
+if TYPE_CHECKING:
+    from numpy.typing import ArrayLike, NDArray
+
+    from stiffmap.model.robot import Robot
+
+__all__ = ["CHUNK_POSES", "PARALLEL_MIN", "as_poses", "as_q", "chunks", "kernel_array", "launch"]
+
+CHUNK_POSES = 1 << 16
+"""Poses per kernel call: bounds the temporary copies of non-contiguous inputs (8 MB)."""
+
+PARALLEL_MIN = 2048
+"""Below this many pose evaluations per call a kernel runs on the calling thread: starting the
+worker threads costs more than it saves (and much more on a busy machine)."""
+
+_PACKED: weakref.WeakKeyDictionary[Robot, NDArray[np.float64]] = weakref.WeakKeyDictionary()
+
+
+def packed(robot: Robot) -> NDArray[np.float64]:
+    """The robot packed for the kernels (:func:`~.kernels.layout.pack_robot`), cached per
+    (immutable) robot."""
+    p = _PACKED.get(robot)
+    if p is None:
+        p = pack_robot(robot)
+        _PACKED[robot] = p
+    return p
+
+
+def as_q(q: ArrayLike) -> NDArray[np.float64]:
+    """Joint vectors ``(..., 6)`` as floats, or a ValueError naming the shape."""
+    q = np.asarray(q, dtype=float)
+    if q.shape[-1:] != (6,):
+        raise ValueError(f"q must have shape (..., 6), got {q.shape}")
+    return q
+
+
+def as_poses(T: ArrayLike) -> NDArray[np.float64]:
+    """Poses ``(..., 4, 4)`` as floats, or a ValueError naming the shape."""
+    T = np.asarray(T, dtype=float)
+    if T.shape[-2:] != (4, 4):
+        raise ValueError(f"T must have shape (..., 4, 4), got {T.shape}")
+    return T
+
+
+def kernel_array(a: NDArray[np.float64]) -> NDArray[np.float64]:
+    """``a`` as a C-contiguous, writable float64 array (a copy only when needed), so that every
+    call meets the kernels' one compiled signature."""
+    if a.flags.c_contiguous and a.flags.writeable and a.dtype == np.float64:
+        return a
+    return np.array(a, dtype=np.float64, order="C")
+
+
+def chunks(n: int, size: int) -> range:
+    """Start indices of chunks of ``size`` in ``range(n)``."""
+    return range(0, n, size)
+
+
+def launch(
+    stripe: Callable[..., None], batch: Callable[..., None], work: int, *args: object
+) -> None:
+    """Run a kernel serially (its one stripe ``(0, 1)``) or its parallel driver."""
+    if work < PARALLEL_MIN:
+        stripe(*args, 0, 1)
+    else:
+        batch(*args)

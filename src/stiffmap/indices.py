@@ -1,0 +1,100 @@
+"""The stiffness indices: one catalogue that the reference, the engine, the study parser and
+the report all read.
+
+Every index is evaluated in the base frame, in mm–N–rad units, from the compliance
+``C = J Kq⁻¹ Jᵀ`` or the stiffness ``K = J⁻ᵀ Kq J⁻¹`` at a solved pose (with the load's
+geometric stiffness ``K_g`` when asked: ``Kq − K_g`` in place of ``Kq``). The NumPy formula of
+each is in :mod:`stiffmap.reference.stiffness` (:func:`~stiffmap.reference.stiffness.index_values`),
+the compiled one in :mod:`stiffmap.engine.indices`; ``code`` ties the two.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+__all__ = ["INDICES", "STUDY_INDICES", "IndexSpec"]
+
+#: Kernel codes of the indices the compiled engine evaluates.
+PAPER, DISPLACEMENT, MIN_STIFFNESS, DEFLECTION = 0, 1, 2, 3
+
+
+@dataclass(frozen=True)
+class IndexSpec:
+    """One stiffness index.
+
+    Attributes
+    ----------
+    name
+        Its key in study files and the API, e.g. ``"paper"``.
+    label
+        A short phrase for tables and figures.
+    formula
+        How it is computed, in one line.
+    unit
+        Unit of the value at one pose.
+    larger_is_better
+        True when a larger value means a stiffer pose.
+    needs_load
+        True when it needs a tool load (a wrench at the TCP).
+    code
+        The engine's code for it (:data:`PAPER` …), ``None`` for an index only the reference
+        evaluates.
+    """
+
+    name: str
+    label: str
+    formula: str
+    unit: str
+    larger_is_better: bool
+    needs_load: bool = False
+    code: int | None = None
+
+
+INDICES: dict[str, IndexSpec] = {
+    spec.name: spec
+    for spec in (
+        IndexSpec(
+            "paper",
+            "E (paper)",
+            "Wang et al.'s E = Σ kᵢᵢ + Σ_{i≠j} |kᵢⱼ| of K (NaN where K is singular)",
+            "mixed (N/mm + N + N·mm/rad)",
+            larger_is_better=True,
+            code=PAPER,
+        ),
+        IndexSpec(
+            "displacement",
+            "largest deflection per newton",
+            "√λ_max(C_ttᵀ C_tt): the largest TCP translation per newton of force",
+            "mm/N",
+            larger_is_better=False,
+            code=DISPLACEMENT,
+        ),
+        IndexSpec(
+            "min_stiffness",
+            "smallest translational stiffness",
+            "1 / λ_max(C_tt): the smallest translational stiffness over all force directions",
+            "N/mm",
+            larger_is_better=True,
+            code=MIN_STIFFNESS,
+        ),
+        IndexSpec(
+            "deflection",
+            "TCP deflection under the load",
+            "|translation of C F| under the load's wrench F at the pose",
+            "mm",
+            larger_is_better=False,
+            needs_load=True,
+            code=DEFLECTION,
+        ),
+        IndexSpec(
+            "directional_z",
+            "stiffness along the base z axis",
+            "1 / (zᵀ C_tt z): the translational stiffness along the base z axis (the weight)",
+            "N/mm",
+            larger_is_better=True,
+        ),
+    )
+}
+
+#: The indices a study (and the engine) can evaluate: those with a kernel code.
+STUDY_INDICES: tuple[str, ...] = tuple(n for n, s in INDICES.items() if s.code is not None)

@@ -1,0 +1,408 @@
+"""The robot description: standard DH rows, base, tool, joint limits, joint stiffness, controller
+mapping; robot files, URDF files, presets.
+
+A :class:`Robot` is immutable data: it holds no work arrays and runs no algorithm. The
+algorithms are free functions of it: :func:`stiffmap.fk`, :func:`stiffmap.jacobian` and
+:func:`stiffmap.ik` (compiled, :mod:`stiffmap.engine.kinematics`) and their NumPy references
+in :mod:`stiffmap.reference`.
+
+Conventions
+-----------
+* Standard Denavit–Hartenberg: ``A_i = Rz(θ_i) · Tz(d_i) · Tx(a_i) · Rx(α_i)`` with the joint
+  variable ``θ_i = q_i + theta_offset_i``. The Python API's joint vector ``q`` is in radians.
+* The TCP pose is ``base · A_1 ⋯ A_6 · tool`` where ``base`` is ``T_world_dh0`` (identity unless
+  given: a robot file's ``[base]``, or the conversion of a URDF chain) and ``tool`` is
+  ``T_flange_tcp``. "Base frame" everywhere means the world frame the base maps from.
+* The robot controller shows joint ``i`` as ``controller_i = sign_i · q_i + offset_i``
+  (degrees in files). Joint limits and the home configuration are given in controller degrees
+  in robot files, as datasheets give them.
+* Lengths in mm; joint stiffness in N·mm/rad (files may give N·m/rad, the literature's unit).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from importlib import resources
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+import tomli_w
+
+from stiffmap.errors import InputError
+from stiffmap.model.chain import KinematicChain
+from stiffmap.model.opw import OPWGeometry, opw_geometry
+from stiffmap.model.rotations import is_rigid, matrix_from_zyx, zyx_from_matrix
+from stiffmap.validate import Fields, display_name, load_toml
+
+if TYPE_CHECKING:
+    from numpy.typing import ArrayLike, NDArray
+
+
+__all__ = ["Robot", "presets"]
+
+N_JOINTS = 6
+LENGTH_UNITS = {"mm": 1.0, "m": 1000.0}
+ANGLE_UNITS = {"deg": np.pi / 180.0, "rad": 1.0}
+# Joint stiffness units, as factor to N·mm/rad.
+STIFFNESS_UNITS = {"N*m/rad": 1000.0, "N·m/rad": 1000.0, "N*mm/rad": 1.0, "N·mm/rad": 1.0}
+
+_TOP_KEYS = {
+    "name",
+    "description",
+    "source",
+    "stiffness_source",
+    "units",
+    "base",
+    "tool",
+    "joint",
+    "notes",
+}
+_JOINT_KEYS = {
+    "d",
+    "a",
+    "alpha",
+    "theta_offset",
+    "lower",
+    "upper",
+    "stiffness",
+    "sign",
+    "offset",
+    "home",
+}
+
+
+def _frozen(values: ArrayLike, shape: tuple[int, ...]) -> NDArray[np.float64]:
+    arr = np.array(values, dtype=float).reshape(shape)
+    arr.setflags(write=False)
+    return arr
+
+
+@dataclass(frozen=True, eq=False)
+class Robot:
+    """An immutable 6R serial robot.
+
+    Attributes
+    ----------
+    name
+        Identifier, e.g. ``"nachi-sc300f-02"``.
+    d, a, alpha, theta_offset
+        DH rows, each ``(6,)``: ``d`` and ``a`` in mm, ``alpha`` and ``theta_offset`` in radians.
+    tool
+        ``(4, 4)`` transform flange → TCP (``T_flange_tcp``), translation in mm.
+    joint_limits
+        ``(6, 2)`` lower and upper bound of ``q`` in radians (DH joint variables).
+    joint_stiffness
+        ``(6,)`` joint stiffness in N·mm/rad.
+    controller_sign, controller_offset
+        ``(6,)`` each: the controller displays ``sign · q + offset`` (offset in radians).
+    home
+        ``(6,)`` home configuration ``q`` in radians.
+    base
+        ``(4, 4)`` world → DH frame 0 (``T_world_dh0``), translation in mm; default identity.
+    description, source, notes
+        Free text: what the robot is, where its numbers come from, which are placeholders.
+    stiffness_source
+        Where the joint stiffness comes from; by convention it starts with ``"placeholder"``
+        when the values are not identified (see :attr:`stiffness_is_placeholder`).
+    chain
+        The general chain the DH rows were converted from (a URDF robot), else ``None``.
+    """
+
+    name: str
+    d: NDArray[np.float64]
+    a: NDArray[np.float64]
+    alpha: NDArray[np.float64]
+    theta_offset: NDArray[np.float64]
+    tool: NDArray[np.float64]
+    joint_limits: NDArray[np.float64]
+    joint_stiffness: NDArray[np.float64]
+    controller_sign: NDArray[np.float64]
+    controller_offset: NDArray[np.float64]
+    home: NDArray[np.float64]
+    base: NDArray[np.float64] = field(default_factory=lambda: np.eye(4))
+    description: str = ""
+    source: str = ""
+    notes: str = ""
+    stiffness_source: str = ""
+    chain: KinematicChain | None = None
+    opw: OPWGeometry | None = field(init=False, repr=False)
+    _base_inv: NDArray[np.float64] = field(init=False, repr=False)
+
+    def __post_init__(self) -> None:
+        set_ = object.__setattr__
+        for attr in ("d", "a", "alpha", "theta_offset", "joint_stiffness", "home"):
+            set_(self, attr, _frozen(getattr(self, attr), (N_JOINTS,)))
+        set_(self, "tool", _frozen(self.tool, (4, 4)))
+        base = _frozen(self.base, (4, 4))
+        if not is_rigid(base):
+            raise ValueError("base must be a rigid transform (orthonormal rotation, det +1)")
+        set_(self, "base", base)
+        set_(self, "_base_inv", _frozen(np.linalg.inv(base), (4, 4)))
+        set_(self, "joint_limits", _frozen(self.joint_limits, (N_JOINTS, 2)))
+        sign = _frozen(self.controller_sign, (N_JOINTS,))
+        if not np.all(np.abs(sign) == 1.0):
+            raise ValueError("controller_sign must be +1 or -1 for every joint")
+        set_(self, "controller_sign", sign)
+        set_(self, "controller_offset", _frozen(self.controller_offset, (N_JOINTS,)))
+        if np.any(self.joint_limits[:, 0] >= self.joint_limits[:, 1]):
+            raise ValueError("every joint's lower limit must be below its upper limit")
+        if np.any(self.joint_stiffness <= 0):
+            raise ValueError("joint stiffness must be positive")
+        set_(self, "opw", opw_geometry(self.d, self.a, self.alpha))
+
+    # ------------------------------------------------------------------ construction
+    @classmethod
+    def preset(cls, name: str) -> Robot:
+        """A robot shipped with stiffmap (see :func:`presets`)."""
+        if name not in presets():
+            raise InputError(
+                "robot",
+                "preset",
+                f"unknown preset {name!r}; expected one of {', '.join(presets())}",
+            )
+        with resources.as_file(
+            resources.files("stiffmap.model") / "presets" / f"{name}.toml"
+        ) as path:
+            return cls.from_file(path)
+
+    @classmethod
+    def from_file(cls, path: str | Path) -> Robot:
+        """Read a robot file (TOML). Every unit is named in its ``[units]`` table."""
+        data = load_toml(path, "robot")
+        top = Fields(data, display_name(path))
+        top.reject_unknown(_TOP_KEYS)
+        units = top.subtable("units", required=True)
+        assert units is not None
+        units.reject_unknown({"length", "angle", "joint_stiffness"})
+        length = LENGTH_UNITS[units.string("length", required=True, choices=LENGTH_UNITS)]
+        angle = ANGLE_UNITS[units.string("angle", required=True, choices=ANGLE_UNITS)]
+        stiff = STIFFNESS_UNITS[
+            units.string("joint_stiffness", required=True, choices=STIFFNESS_UNITS)
+        ]
+
+        joints = top.tables("joint", required=True)
+        if len(joints) != N_JOINTS:
+            raise top.error("joint", f"expected {N_JOINTS} [[joint]] tables, got {len(joints)}")
+        cols: dict[str, list[float]] = {k: [] for k in _JOINT_KEYS}
+        for j in joints:
+            j.reject_unknown(_JOINT_KEYS)
+            cols["d"].append(_scaled(j, "d", j.number("d", required=True), length))
+            cols["a"].append(_scaled(j, "a", j.number("a", required=True), length))
+            cols["alpha"].append(j.number("alpha", required=True) * angle)
+            cols["theta_offset"].append(j.number("theta_offset", 0.0) * angle)
+            k = j.number("stiffness", required=True, positive=True)
+            cols["stiffness"].append(_scaled(j, "stiffness", k, stiff))
+            sign = j.number("sign", 1.0)
+            if sign not in (1.0, -1.0):
+                raise j.error("sign", f"expected 1 or -1, got {sign:g}")
+            cols["sign"].append(sign)
+            offset = j.number("offset", 0.0) * angle
+            cols["offset"].append(offset)
+            lower, upper = j.number("lower", required=True), j.number("upper", required=True)
+            if lower >= upper:
+                raise j.error("upper", f"expected a value above lower ({lower:g}), got {upper:g}")
+            # Controller values -> DH joint variables q = sign * (controller - offset): the
+            # range must stay finite and non-empty once the offset is taken off.
+            q_lower, q_upper = lower * angle - offset, upper * angle - offset
+            if not (math.isfinite(q_lower) and math.isfinite(q_upper) and q_lower < q_upper):
+                raise j.error(
+                    "offset",
+                    f"expected an offset that leaves a finite, non-empty range [lower, upper], "
+                    f"got {offset / angle:g}",
+                )
+            cols["lower"].append(lower * angle)
+            cols["upper"].append(upper * angle)
+            home = j.number("home", 0.0) * angle
+            if not lower * angle <= home <= upper * angle:
+                raise j.error("home", "expected a value within [lower, upper]")
+            cols["home"].append(home)
+
+        sign = np.array(cols["sign"])
+        offset = np.array(cols["offset"])
+        # Controller values -> DH joint variables q = sign * (controller - offset).
+        lo = sign * (np.array(cols["lower"]) - offset)
+        hi = sign * (np.array(cols["upper"]) - offset)
+        limits = np.stack([np.minimum(lo, hi), np.maximum(lo, hi)], axis=1)
+        home_q = sign * (np.array(cols["home"]) - offset)
+
+        tool_tbl = top.subtable("tool", required=True)
+        assert tool_tbl is not None
+        tool_tbl.reject_unknown({"xyz", "zyx"})
+        xyz = np.array(
+            [
+                _scaled(tool_tbl, f"xyz[{i}]", v, length)
+                for i, v in enumerate(tool_tbl.numbers("xyz", required=True, length=3))
+            ]
+        )
+        zyx = np.array(tool_tbl.numbers("zyx", [0.0, 0.0, 0.0], length=3)) * angle
+        tool = np.eye(4)
+        tool[:3, :3] = matrix_from_zyx(zyx)
+        tool[:3, 3] = xyz
+
+        base = np.eye(4)
+        base_tbl = top.subtable("base")
+        if base_tbl is not None:
+            base_tbl.reject_unknown({"xyz", "rpy", "zyx"})
+            if base_tbl.has("rpy") and base_tbl.has("zyx"):
+                raise base_tbl.error("zyx", "expected one of 'rpy' or 'zyx', not both")
+            base[:3, 3] = [
+                _scaled(base_tbl, f"xyz[{i}]", v, length)
+                for i, v in enumerate(base_tbl.numbers("xyz", [0.0, 0.0, 0.0], length=3))
+            ]
+            if base_tbl.has("rpy"):  # URDF order: roll, pitch, yaw = Rz(yaw) Ry(pitch) Rx(roll)
+                rpy = np.array(base_tbl.numbers("rpy", length=3)) * angle
+                base[:3, :3] = matrix_from_zyx(rpy[::-1])
+            else:
+                base[:3, :3] = matrix_from_zyx(
+                    np.array(base_tbl.numbers("zyx", [0.0, 0.0, 0.0], length=3)) * angle
+                )
+
+        return cls(
+            name=top.string("name", required=True),
+            d=cols["d"],
+            a=cols["a"],
+            alpha=cols["alpha"],
+            theta_offset=cols["theta_offset"],
+            tool=tool,
+            joint_limits=limits,
+            joint_stiffness=cols["stiffness"],
+            controller_sign=sign,
+            controller_offset=offset,
+            home=home_q,
+            base=base,
+            description=top.string("description", ""),
+            source=top.string("source", ""),
+            notes=top.string("notes", ""),
+            stiffness_source=top.string("stiffness_source", ""),
+        )
+
+    def to_file(self, path: str | Path) -> None:
+        """Write this robot as a TOML robot file (mm, degrees, N·m/rad)."""
+        deg = np.degrees
+        ctrl_lo, ctrl_hi = (
+            deg(self.controller_sign[:, None] * self.joint_limits + self.controller_offset[:, None])
+            .T.copy()
+            .reshape(2, N_JOINTS)
+        )
+        ctrl_home = deg(self.controller_from_joints_rad(self.home))
+        joints = []
+        for i in range(N_JOINTS):
+            joints.append(
+                {
+                    "d": float(self.d[i]),
+                    "a": float(self.a[i]),
+                    "alpha": float(deg(self.alpha[i])),
+                    "theta_offset": float(deg(self.theta_offset[i])),
+                    "lower": float(min(ctrl_lo[i], ctrl_hi[i])),
+                    "upper": float(max(ctrl_lo[i], ctrl_hi[i])),
+                    "stiffness": float(self.joint_stiffness[i] / STIFFNESS_UNITS["N*m/rad"]),
+                    "sign": int(self.controller_sign[i]),
+                    "offset": float(deg(self.controller_offset[i])),
+                    "home": float(ctrl_home[i]),
+                }
+            )
+        doc: dict[str, Any] = {
+            "name": self.name,
+            "description": self.description,
+            "source": self.source,
+            "stiffness_source": self.stiffness_source,
+            "notes": self.notes,
+            "units": {"length": "mm", "angle": "deg", "joint_stiffness": "N*m/rad"},
+        }
+        if not self.base_is_identity:
+            doc["base"] = {
+                "xyz": [float(v) for v in self.base[:3, 3]],
+                "rpy": [float(v) for v in deg(zyx_from_matrix(self.base[:3, :3]))[::-1]],
+            }
+        doc |= {
+            "tool": {
+                "xyz": [float(v) for v in self.tool[:3, 3]],
+                "zyx": [float(v) for v in deg(zyx_from_matrix(self.tool[:3, :3]))],
+            },
+            "joint": joints,
+        }
+        Path(path).write_text(tomli_w.dumps(doc), encoding="utf-8")
+
+    # ------------------------------------------------------------------ joint conventions
+    def controller_from_joints_rad(self, q: ArrayLike) -> NDArray[np.float64]:
+        """Controller joint values (radians) ``(..., 6)`` of DH joint variables ``q``."""
+        return self.controller_sign * np.asarray(q, dtype=float) + self.controller_offset
+
+    def controller_from_joints(self, q: ArrayLike) -> NDArray[np.float64]:
+        """The joint values the controller displays, in degrees ``(..., 6)``, for ``q`` (rad)."""
+        return np.degrees(self.controller_from_joints_rad(q))
+
+    def joints_from_controller(self, degrees: ArrayLike) -> NDArray[np.float64]:
+        """DH joint variables ``q`` (radians) ``(..., 6)`` for controller values in degrees."""
+        ctrl = np.radians(np.asarray(degrees, dtype=float))
+        return self.controller_sign * (ctrl - self.controller_offset)
+
+    def within_limits(self, q: ArrayLike) -> NDArray[np.bool_]:
+        """``(...)`` True where every joint of ``q`` ``(..., 6)`` is within its limits."""
+        q = np.asarray(q, dtype=float)
+        return np.all((q >= self.joint_limits[:, 0]) & (q <= self.joint_limits[:, 1]), axis=-1)
+
+    @property
+    def reach(self) -> float:
+        """An upper bound of the TCP's distance from the joint-2 axis, mm (for scaling)."""
+        return float(
+            np.hypot(self.a[1], 0.0)
+            + np.hypot(self.a[2], self.d[3])
+            + abs(self.d[5])
+            + np.linalg.norm(self.tool[:3, 3])
+        )
+
+    @property
+    def closed_form(self) -> bool:
+        """True when the arm is ortho-parallel with a spherical wrist (closed-form IK applies)."""
+        return self.opw is not None
+
+    @property
+    def closed_form_problem(self) -> str | None:
+        """Why the closed form does not apply (``None`` when it does), as a phrase."""
+        if self.closed_form:
+            return None
+        chain = self.chain or KinematicChain.from_dh(
+            self.d, self.a, self.alpha, self.theta_offset, base=self.base, tool=self.tool
+        )
+        problem = chain.ortho_parallel_problem()
+        if problem is None:
+            return (
+                "the geometry is ortho-parallel with a spherical wrist, but the DH rows do not "
+                "follow the closed form's convention (alpha2 = 0, alpha5 = -alpha4)"
+            )
+        return problem
+
+    @property
+    def base_inv(self) -> NDArray[np.float64]:
+        """``(4, 4)`` inverse of :attr:`base` (DH frame 0 → world)."""
+        return self._base_inv
+
+    @property
+    def base_is_identity(self) -> bool:
+        """True when :attr:`base` is exactly the identity (DH frame 0 is the world frame)."""
+        return bool(np.array_equal(self.base, np.eye(4)))
+
+    @property
+    def stiffness_is_placeholder(self) -> bool:
+        """True when :attr:`stiffness_source` says the joint stiffness is a placeholder."""
+        return self.stiffness_source.lower().startswith("placeholder")
+
+    def __repr__(self) -> str:
+        return f"Robot({self.name!r})"
+
+
+def _scaled(fields: Fields, name: str, value: float, factor: float) -> float:
+    """``value * factor`` (a unit conversion), failing where it overflows to infinity."""
+    out = value * factor
+    if not math.isfinite(out):
+        raise fields.error(name, f"expected a finite number once converted, got {value:g}")
+    return out
+
+
+def presets() -> list[str]:
+    """Names of the robots shipped with stiffmap, sorted."""
+    folder = resources.files("stiffmap.model") / "presets"
+    return sorted(p.name[: -len(".toml")] for p in folder.iterdir() if p.name.endswith(".toml"))

@@ -1,0 +1,411 @@
+"""Robots from URDF files: the serial chain between two links, and joint stiffness side files.
+
+URDF describes a robot by links and joints; a joint's ``<origin xyz rpy>`` places its frame in
+its parent link's frame, it turns about its ``<axis>`` (given in its own frame) and its
+``<limit lower upper>`` bounds its value. Lengths are metres there and millimetres here. URDF
+has no joint stiffness: it comes from a side file (:func:`read_stiffness_file`) or is given.
+
+Errors are :class:`~stiffmap.errors.InputError` naming the file, the joint or link, and what was
+expected.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from stiffmap.errors import InputError
+from stiffmap.model.chain import KinematicChain
+from stiffmap.model.robot import STIFFNESS_UNITS, Robot
+from stiffmap.model.rotations import is_rigid
+from stiffmap.validate import Fields, display_name, load_toml
+
+if TYPE_CHECKING:
+    from numpy.typing import ArrayLike, NDArray
+
+__all__ = [
+    "UrdfChain",
+    "joint_stiffness",
+    "read_stiffness_file",
+    "read_urdf_chain",
+    "robot_from_urdf",
+]
+
+#: URDF lengths (m) → mm.
+M_TO_MM = 1000.0
+_MAX_NAMES = 8
+
+
+@dataclass(frozen=True)
+class UrdfChain:
+    """The six-revolute-joint chain of a URDF file between two links.
+
+    Attributes
+    ----------
+    chain
+        The kinematics; joint values are the URDF's (radians).
+    limits
+        ``(6, 2)`` lower and upper limit of each joint value, radians.
+    robot_name, base_link, tip_link
+        The URDF robot's name and the chain's end links.
+    """
+
+    chain: KinematicChain
+    limits: NDArray[np.float64]
+    robot_name: str
+    base_link: str
+    tip_link: str
+
+
+def _names(names: Sequence[str]) -> str:
+    shown = ", ".join(sorted(names)[:_MAX_NAMES])
+    return shown + (", ..." if len(names) > _MAX_NAMES else "")
+
+
+def _load(path: Path, source: str):  # -> yourdfpy.URDF
+    """Parse the file with yourdfpy, after checking it is well-formed XML with a named
+    ``<robot>`` root (yourdfpy's own messages for those are obscure)."""
+    import yourdfpy
+    from lxml import etree
+
+    if not path.exists():
+        raise InputError(source, None, "no such URDF file")
+    if path.is_dir():
+        raise InputError(source, None, "is a directory, expected a URDF file")
+    try:
+        root = etree.parse(str(path)).getroot()
+    except etree.XMLSyntaxError as exc:
+        raise InputError(source, None, f"not well-formed XML ({exc.msg}), expected URDF") from None
+    except OSError as exc:
+        raise InputError(source, None, f"cannot read the URDF file: {exc}") from None
+    if root.tag != "robot":
+        raise InputError(source, None, f"root element <{root.tag}>, expected <robot>")
+    if not root.get("name"):
+        raise InputError(source, "robot", "missing the name attribute")
+    for joint in root.findall("joint"):
+        if not joint.get("name"):
+            raise InputError(source, "joint", "a <joint> without a name attribute")
+    logger = logging.getLogger("yourdfpy")
+    level = logger.level
+    logger.setLevel(logging.CRITICAL)
+    try:
+        return yourdfpy.URDF.load(
+            str(path),
+            build_scene_graph=False,
+            build_collision_scene_graph=False,
+            load_meshes=False,
+            load_collision_meshes=False,
+        )
+    except (KeyError, ValueError, TypeError, AttributeError, IndexError) as exc:
+        raise InputError(source, None, f"cannot read as URDF: {type(exc).__name__} {exc}") from None
+    finally:
+        logger.setLevel(level)
+
+
+MAX_DEVIATION_MM = 1e-3
+MAX_DEVIATION_RAD = 1e-6
+"""Largest difference between a converted DH model and its URDF chain that is taken (frames
+and TCP at eight configurations); more, and the file is refused rather than mis-modelled."""
+MAX_LIMIT_RAD = 4.0 * math.pi
+"""Largest joint limit taken, radians (two turns): beyond it the file most likely gives
+degrees."""
+
+
+def _only(candidates: set[str], source: str, key: str, kind: str, which: str) -> str:
+    """The one link of ``candidates`` (the file's root or end links), for a ``key`` not given."""
+    if len(candidates) != 1:
+        raise InputError(
+            source, key, f"missing: the file has {len(candidates)} {kind} links "
+            f"({_names(sorted(candidates))}); name the chain's {which} link"
+        )  # fmt: skip
+    return next(iter(candidates))
+
+
+def read_urdf_chain(
+    path: str | Path, base_link: str | None = None, tip_link: str | None = None
+) -> UrdfChain:
+    """The chain of six revolute joints from ``base_link`` to ``tip_link`` (default: the root
+    link and the only end link). Fixed joints fold into the neighbouring transforms; a
+    prismatic, continuous, floating or planar joint, a revolute joint without limits, or a
+    number of revolute joints other than six is an InputError naming the file and the joint."""
+    path = Path(path)
+    source = display_name(path)
+    model = _load(path, source).robot
+    links = {link.name for link in model.links}
+    by_child: dict[str, Any] = {}
+    for j in model.joints:
+        if j.child in by_child:  # a tree has one parent joint per link
+            raise InputError(
+                source, f"joint {j.name!r}", f"link {j.child!r} is already the child of joint "
+                f"{by_child[j.child].name!r}: expected a tree of links"
+            )  # fmt: skip
+        by_child[j.child] = j
+    parents = {j.parent for j in model.joints}
+    if base_link is None:
+        base_link = _only(links - set(by_child), source, "base_link", "root", "first")
+    if tip_link is None:
+        tip_link = _only(links - parents, source, "tip_link", "end", "last")
+    for key, link in (("base_link", base_link), ("tip_link", tip_link)):
+        if link not in links:
+            raise InputError(source, key, f"no link named {link!r} (links: {_names(links)})")
+    path_joints = []
+    link = tip_link
+    seen = {link}
+    while link != base_link:
+        joint = by_child.get(link)
+        if joint is not None and joint.parent in seen:
+            raise InputError(source, f"joint {joint.name!r}", "closes a loop of links: "
+                             "expected a tree of links")  # fmt: skip
+        if joint is None:
+            raise InputError(
+                source, "tip_link", f"link {tip_link!r} is not below base_link {base_link!r}"
+            )
+        path_joints.append(joint)
+        link = joint.parent
+        seen.add(link)
+    path_joints.reverse()
+
+    origins, axes, names, limits = [], [], [], []
+    pending = np.eye(4)  # fixed transforms since the last revolute joint
+    for joint in path_joints:
+        where = f"joint {joint.name!r}"
+        for end in (joint.parent, joint.child):
+            if end not in links:
+                raise InputError(source, where, f"names link {end!r}, which the file does not have")
+        origin = np.eye(4) if joint.origin is None else np.array(joint.origin, dtype=float)
+        origin[:3, 3] *= M_TO_MM
+        if not np.all(np.isfinite(origin)):
+            raise InputError(source, where, "expected a finite <origin xyz rpy>")
+        if joint.type == "fixed":
+            pending = pending @ origin
+            continue
+        if joint.type != "revolute":
+            raise InputError(
+                source, where, f"type {joint.type!r}, expected revolute or fixed "
+                "(a 6R arm; a continuous joint needs a <limit> and type revolute)"
+            )  # fmt: skip
+        if joint.mimic is not None:
+            raise InputError(source, where, "a mimic joint, expected an independent joint")
+        axis = np.array(joint.axis, dtype=float).ravel()
+        if not (axis.shape == (3,) and np.all(np.isfinite(axis)) and np.linalg.norm(axis) > 0):
+            raise InputError(source, where, "expected a non-zero, finite <axis xyz> of 3 numbers")
+        lim = joint.limit
+        if lim is None or lim.lower is None or lim.upper is None:
+            raise InputError(source, where, "missing <limit lower upper> (radians)")
+        lo, hi = float(lim.lower), float(lim.upper)
+        if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
+            raise InputError(
+                source, where, f"expected finite limits with lower < upper, got {lo:g}, {hi:g}"
+            )
+        if max(abs(lo), abs(hi)) > MAX_LIMIT_RAD:
+            raise InputError(
+                source, where, f"limits {lo:g}, {hi:g} are more than two turns: URDF limits are "
+                "radians (degrees written by mistake?)"
+            )  # fmt: skip
+        origins.append(pending @ origin)
+        pending = np.eye(4)
+        axes.append(axis)
+        names.append(joint.name)
+        limits.append((lo, hi))
+    if len(names) != 6:
+        listed = f" ({', '.join(names)})" if names else ""
+        raise InputError(
+            source, f"chain {base_link!r} -> {tip_link!r}",
+            f"has {len(names)} revolute joints{listed}, expected 6",
+        )  # fmt: skip
+    chain = KinematicChain(
+        origins=np.array(origins), axes=np.array(axes), tool=pending, joint_names=tuple(names)
+    )
+    return UrdfChain(chain, np.array(limits), model.name, base_link, tip_link)
+
+
+def joint_stiffness(
+    values: Sequence[float] | Mapping[str, float],
+    units: str,
+    joint_names: Sequence[str],
+    source: str,
+    location: str = "stiffness",
+) -> NDArray[np.float64]:
+    """Joint stiffness ``(6,)`` in N·mm/rad from ``values`` in ``units`` (``"N*m/rad"`` or
+    ``"N*mm/rad"``): six numbers in chain order, or a mapping joint name → value that covers
+    every joint. ``source``/``location`` name the input in errors."""
+    if units not in STIFFNESS_UNITS:
+        raise InputError(
+            source, "units", f"expected one of {', '.join(STIFFNESS_UNITS)}, got {units!r}"
+        )
+    fields = Fields({location: values}, source)
+    if isinstance(values, Mapping):
+        table = fields.subtable(location)
+        assert table is not None
+        table.reject_unknown(joint_names)
+        missing = [n for n in joint_names if not table.has(n)]
+        if missing:
+            raise fields.error(
+                location, f"no value for joint {missing[0]!r}; expected one for each of "
+                f"{', '.join(joint_names)}"
+            )  # fmt: skip
+        out = [table.number(n, positive=True) for n in joint_names]
+    else:
+        out = fields.numbers(location, required=True, length=6, positive=True)
+    k = np.array(out) * STIFFNESS_UNITS[units]
+    if not np.all(np.isfinite(k)):
+        raise fields.error(location, "expected finite numbers once converted")
+    return k
+
+
+def read_stiffness_file(
+    path: str | Path, joint_names: Sequence[str]
+) -> tuple[NDArray[np.float64], str]:
+    """Joint stiffness ``(6,)`` N·mm/rad and its provenance from a TOML side file::
+
+    units = "N*m/rad"                    # or "N*mm/rad"
+    source = "identified by ..."         # optional; "placeholder ..." if not identified
+    stiffness = [1.2e6, 1.1e6, 4.0e5, 9.0e4, 8.0e4, 5.0e4]   # chain order
+    # or, by joint name:
+    # [stiffness]
+    # joint_a1 = 1.2e6 ...
+    """
+    data = load_toml(path, "joint stiffness")
+    source = display_name(path)
+    top = Fields(data, source)
+    top.reject_unknown({"units", "source", "stiffness"})
+    units = top.string("units", required=True)
+    if not top.has("stiffness"):
+        raise top.error("stiffness", f"missing: one value per joint ({', '.join(joint_names)})")
+    values = top.table["stiffness"]
+    if not isinstance(values, Mapping | list):
+        raise top.error("stiffness", "expected a list of six numbers or a table by joint name")
+    k = joint_stiffness(values, units, joint_names, source)
+    return k, top.string("source", f"given in {source}")
+
+
+def robot_from_urdf(
+    path: str | Path,
+    base_link: str | None = None,
+    tip_link: str | None = None,
+    *,
+    stiffness: Sequence[float] | Mapping[str, float] | None = None,
+    stiffness_units: str = "N*m/rad",
+    stiffness_file: str | Path | None = None,
+    tool: ArrayLike | None = None,
+    home: ArrayLike | None = None,
+    name: str | None = None,
+) -> Robot:
+    """A robot from the serial chain of a URDF file between two links.
+
+    Parameters
+    ----------
+    path
+        The URDF file (read with yourdfpy; meshes are neither needed nor loaded).
+    base_link, tip_link
+        The chain's first and last link; default the file's root link and its only end
+        link. Six revolute joints must lie between them; fixed joints are folded into the
+        neighbouring transforms, and what follows the last joint up to ``tip_link`` is the
+        tool.
+    stiffness
+        Joint stiffness, one value per joint in chain order or a mapping joint name →
+        value, in ``stiffness_units`` (``"N*m/rad"`` or ``"N*mm/rad"``). URDF has none:
+        give this or ``stiffness_file``.
+    stiffness_file
+        A TOML side file: ``units = "N*m/rad"``, ``stiffness = [...]`` (per joint) or a
+        ``[stiffness]`` table by joint name, optional ``source`` (the provenance).
+    tool
+        ``(4, 4)`` extra transform ``tip_link`` → TCP, translation in mm (default identity).
+    home
+        ``(6,)`` home configuration as URDF joint values, radians (default 0, clipped to
+        the limits).
+    name
+        The robot's name (default the URDF's).
+
+    The URDF joint values are the controller's: ``controller_sign`` is −1 where the DH
+    joint turns against the URDF axis, ``controller_offset`` is 0, and the limits and home
+    are the URDF's. See :mod:`stiffmap.model.chain` for the DH conversion and the closed-form
+    test.
+    """
+    source = display_name(Path(path))
+    loaded = read_urdf_chain(path, base_link, tip_link)
+    chain = loaded.chain
+    if tool is not None:
+        extra = np.asarray(tool, dtype=float)
+        if extra.shape != (4, 4) or not is_rigid(extra):
+            raise InputError(
+                "argument", "tool", "expected a (4, 4) rigid transform (orthonormal rotation, "
+                f"det +1, bottom row 0 0 0 1), got shape {extra.shape}"
+            )  # fmt: skip
+        chain = KinematicChain(chain.origins, chain.axes, chain.tool @ extra, chain.joint_names)
+    names = chain.joint_names
+    if stiffness is not None and stiffness_file is not None:
+        raise InputError("argument", "stiffness", "expected stiffness or stiffness_file, not both")
+    if stiffness_file is not None:
+        k, k_source = read_stiffness_file(stiffness_file, names)
+    elif stiffness is not None:
+        k = _stiffness_argument(stiffness, stiffness_units, names)
+        k_source = "given with the robot"
+    else:
+        raise InputError(
+            source, "stiffness", "missing: URDF has no joint stiffness; give a stiffness file "
+            "or the values (N*m/rad), one per joint"
+        )  # fmt: skip
+    form = chain.to_dh()
+    sign = form.sign
+    lo, hi = sign * loaded.limits[:, 0], sign * loaded.limits[:, 1]
+    limits = np.stack([np.minimum(lo, hi), np.maximum(lo, hi)], axis=1)
+    if home is None:
+        u_home = np.clip(0.0, loaded.limits[:, 0], loaded.limits[:, 1])
+    else:
+        u_home = np.asarray(home, dtype=float).ravel()
+        if u_home.shape != (6,) or not np.all(np.isfinite(u_home)):
+            raise InputError("argument", "home", "expected 6 finite URDF joint values (radians)")
+        if np.any((u_home < loaded.limits[:, 0]) | (u_home > loaded.limits[:, 1])):
+            raise InputError("argument", "home", "expected URDF joint values within the limits")
+    model = "ortho-parallel with a spherical wrist" if form.closed_form else "general 6R"
+    notes = (
+        f"DH rows, base and tool converted from the URDF chain ({model}); the URDF joint values "
+        "are the controller values."
+    )
+    if not (form.deviation_mm <= MAX_DEVIATION_MM and form.deviation_rad <= MAX_DEVIATION_RAD):
+        raise InputError(
+            source, f"chain {loaded.base_link!r} -> {loaded.tip_link!r}",
+            f"no DH model within {MAX_DEVIATION_MM:g} mm of the chain (off by "
+            f"{form.deviation_mm:.3g} mm, {form.deviation_rad:.3g} rad): axes nearly but not "
+            "quite parallel? write them exactly parallel",
+        )  # fmt: skip
+    if form.deviation_mm > 1e-9 or form.deviation_rad > 1e-9:
+        what = "Idealised to exact ortho-parallel geometry" if form.closed_form else "Converted"
+        notes += (
+            f" {what}: frames move by up to {form.deviation_mm:.3g} mm, "
+            f"{form.deviation_rad:.3g} rad."
+        )
+    return Robot(
+        name=name or loaded.robot_name,
+        d=form.d,
+        a=form.a,
+        alpha=form.alpha,
+        theta_offset=form.theta_offset,
+        tool=form.tool,
+        joint_limits=limits,
+        joint_stiffness=k,
+        controller_sign=sign,
+        controller_offset=np.zeros(6),
+        home=sign * u_home,
+        base=form.base,
+        description=f"URDF {source}: {loaded.base_link} -> {loaded.tip_link}",
+        source=source,
+        notes=notes,
+        stiffness_source=k_source,
+        chain=chain,
+    )
+
+
+def _stiffness_argument(
+    values: Sequence[float] | Mapping[str, float], units: str, names: Sequence[str]
+) -> NDArray[np.float64]:
+    if not isinstance(values, Mapping):
+        values = list(values)  # Fields.numbers checks each entry, with a one-line error
+    return joint_stiffness(values, units, names, "argument")

@@ -1,0 +1,231 @@
+"""Points CSV files: one continuous feed polyline, optionally with the tool axis per point.
+
+The file has a header line naming its columns, in any order: ``x, y, z`` (mm), and optionally
+``i, j, k``, the unit tool axis at each point. Names are case-insensitive; spaces around
+names and values are ignored; blank lines are skipped.
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+from array import array
+from collections.abc import Iterator
+from os import PathLike
+from typing import BinaryIO
+
+import numpy as np
+
+from stiffmap.errors import InputError
+from stiffmap.paths.toolpath import DEFAULT_THRESHOLD_DEG, MAX_COORDINATE_MM, Toolpath
+from stiffmap.validate import display_name
+
+__all__ = ["read_points_csv", "write_points_csv"]
+
+_POINT = ("x", "y", "z")
+_AXIS = ("i", "j", "k")
+_UNIT_TOL = 1e-6
+"""Largest allowed | |(i, j, k)| - 1 |."""
+_WRITE_CHUNK = 1 << 14
+_MAX_LINE = 1 << 20
+"""Longest line, bytes: a longer one means the file is not a points CSV file."""
+_UTF16_32_BOMS = (b"\xff\xfe", b"\xfe\xff", b"\x00\x00\xfe\xff")
+
+
+def read_points_csv(
+    path: str | PathLike[str], *, threshold_deg: float = DEFAULT_THRESHOLD_DEG
+) -> Toolpath:
+    """Read a points CSV file as a one-run toolpath.
+
+    Parameters
+    ----------
+    path : str or PathLike
+        CSV file with a header ``x,y,z`` or ``x,y,z,i,j,k`` (any order).
+    threshold_deg : float
+        Turning threshold in degrees (see :func:`stiffmap.paths.turning_points`).
+
+    Returns
+    -------
+    Toolpath
+        One run of the N points (mm), with ``tool_axis`` (N, 3) when the file has i, j, k.
+
+    Raises
+    ------
+    InputError
+        The file cannot be opened or is not text; the header is missing, lacks a column or
+        names an unknown one; a value is not a finite number; a tool axis is not a unit vector;
+        fewer than two distinct points. Errors name the line and the column.
+    """
+    source = display_name(path)
+    try:
+        handle = open(path, "rb")
+    except OSError as exc:
+        raise InputError(source, None, f"cannot open the file: {exc.strerror or exc}") from None
+    except ValueError:  # a NUL character in the name
+        raise InputError(source, None, "cannot open the file: its name holds a NUL") from None
+    with handle:
+        reader = csv.reader(_text_lines(handle, source), strict=True)
+        try:
+            columns = _read_header(reader, source)
+            values = _read_rows(reader, columns, source)
+        except csv.Error as exc:
+            raise InputError(source, f"line {reader.line_num}", f"not a CSV line: {exc}") from None
+    table = np.frombuffer(values, dtype=np.float64).reshape(-1, len(columns))
+    if len(table) == 0:
+        raise InputError(source, None, "no data rows after the header")
+    order = [columns.index(name) for name in _POINT]
+    tool_axis = None
+    if len(columns) == 6:
+        tool_axis = table[:, [columns.index(name) for name in _AXIS]]
+    return Toolpath.from_polyline(
+        table[:, order], threshold_deg=threshold_deg, tool_axis=tool_axis, source=source
+    )
+
+
+def _text_lines(handle: BinaryIO, source: str) -> Iterator[str]:
+    """Lines of a binary file as text, failing on the first line that is not UTF-8 text."""
+    number = 0
+    while raw := handle.readline(_MAX_LINE + 1):
+        number += 1
+        if len(raw) > _MAX_LINE:
+            raise InputError(
+                source, f"line {number}", f"longer than {_MAX_LINE} bytes: not a points CSV file"
+            )
+        if number == 1 and raw.startswith(_UTF16_32_BOMS):
+            raise InputError(
+                source, "line 1", "UTF-16 or UTF-32 text (byte-order mark), expected UTF-8"
+            )
+        if b"\0" in raw:
+            raise InputError(source, f"line {number}", "not a text file: it holds NUL bytes")
+        if b"\r" in raw.rstrip(b"\r\n"):
+            raise InputError(
+                source,
+                f"line {number}",
+                "a carriage return inside a line: expected LF or CRLF line ends",
+            )
+        try:
+            yield raw.decode("utf-8-sig" if number == 1 else "utf-8")
+        except UnicodeDecodeError:
+            raise InputError(
+                source, f"line {number}", "not a text file: bytes that are not UTF-8"
+            ) from None
+
+
+def _read_header(reader: Iterator[list[str]], source: str) -> list[str]:
+    """Column names of the header line, checked."""
+    header = next(reader, None)
+    while header is not None and not any(cell.strip() for cell in header):
+        header = next(reader, None)
+    expected = "expected a header naming the columns x,y,z (and optionally i,j,k)"
+    if header is None:
+        raise InputError(source, None, f"the file is empty: {expected}")
+    where = f"line {reader.line_num}"
+    names = [cell.strip().lower() for cell in header]
+    if all(_is_number(name) for name in names):
+        raise InputError(source, where, f"no header: {expected}, got {_shown(','.join(header))}")
+    for position, name in enumerate(names, 1):
+        if name not in _POINT + _AXIS:
+            raise InputError(
+                source,
+                where,
+                f"unknown column {_shown(header[position - 1])} (column {position}): {expected}",
+            )
+        if names.index(name) != position - 1:
+            raise InputError(source, where, f"column {name!r} is named twice")
+    missing = [name for name in _POINT if name not in names]
+    axis = [name for name in _AXIS if name in names]
+    if missing:
+        raise InputError(source, where, f"missing column {', '.join(missing)}: {expected}")
+    if axis and len(axis) != 3:
+        raise InputError(source, where, "the tool-axis columns i, j, k must be given together")
+    return names
+
+
+def _shown(text: str) -> str:
+    """``repr(text)`` for a message, shortened."""
+    return repr(text) if len(text) <= 40 else repr(text[:40]) + "..."
+
+
+def _is_number(text: str) -> bool:
+    """Whether ``text`` reads as a float."""
+    try:
+        float(text)
+    except ValueError:
+        return False
+    return True
+
+
+def _read_rows(reader: Iterator[list[str]], columns: list[str], source: str) -> array:
+    """Values of every data row, row after row, checked; flat, in header order."""
+    values = array("d")
+    width = len(columns)
+    axis = [columns.index(name) for name in _AXIS] if width == 6 else None
+    limits = [MAX_COORDINATE_MM if name in _POINT else math.inf for name in columns]
+    for row in reader:
+        if len(row) != width:
+            if not any(cell.strip() for cell in row):
+                continue
+            raise InputError(
+                source,
+                f"line {reader.line_num}",
+                f"expected {width} values ({','.join(columns)}), got {len(row)}",
+            )
+        numbers = []
+        for name, limit, cell in zip(columns, limits, row, strict=True):
+            try:
+                value = float(cell)
+            except ValueError:
+                value = math.nan
+            if not (math.isfinite(value) and abs(value) <= limit):
+                what = "a finite number" if not math.isfinite(value) else "a number within ±1e9 mm"
+                raise InputError(
+                    source,
+                    f"line {reader.line_num}, column {name}",
+                    f"expected {what}, got {_shown(cell.strip())}",
+                )
+            numbers.append(value)
+        if axis is not None:
+            norm = math.hypot(*(numbers[c] for c in axis))  # no overflow, unlike squares
+            if abs(norm - 1.0) > _UNIT_TOL:
+                raise InputError(
+                    source,
+                    f"line {reader.line_num}, columns i,j,k",
+                    f"expected a unit tool axis (length 1 within {_UNIT_TOL:g}), got length "
+                    f"{norm:.9g}",
+                )
+        values.extend(numbers)
+    return values
+
+
+def write_points_csv(path: str | PathLike[str], toolpath: Toolpath) -> None:
+    """Write a one-run toolpath as a points CSV file that :func:`read_points_csv` reads back.
+
+    Values are written in the shortest form that reads back to the same float. The columns are
+    ``x,y,z``, plus ``i,j,k`` when the toolpath has a tool axis.
+
+    Parameters
+    ----------
+    path : str or PathLike
+        File to write (overwritten).
+    toolpath : Toolpath
+        Path with one run; a points CSV cannot hold several.
+    """
+    if toolpath.n_runs != 1:
+        raise InputError(
+            "argument",
+            "toolpath",
+            f"a points CSV holds one continuous run, this toolpath has {toolpath.n_runs}",
+        )
+    table = toolpath.points
+    header = list(_POINT)
+    if toolpath.tool_axis is not None:
+        table = np.hstack([table, toolpath.tool_axis])
+        header += _AXIS
+    try:
+        with open(path, "w", encoding="utf-8", newline="") as handle:
+            writer = csv.writer(handle, lineterminator="\n")
+            writer.writerow(header)
+            for begin in range(0, len(table), _WRITE_CHUNK):
+                writer.writerows(table[begin : begin + _WRITE_CHUNK].tolist())
+    except OSError as exc:
+        raise InputError(str(path), None, f"cannot write the file: {exc.strerror or exc}") from None

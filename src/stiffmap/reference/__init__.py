@@ -1,0 +1,1 @@
+"""NumPy reference of the algorithms: kinematics, IK, stiffness, loads. Imports nothing compiled."""

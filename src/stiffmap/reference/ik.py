@@ -1,0 +1,430 @@
+"""Inverse kinematics: closed form for ortho-parallel arms with a spherical wrist, else numeric.
+
+The closed form follows the geometry of Brandstötter, Angerer & Hofbaur (2014), "An analytical
+solution of the inverse kinematics problem of industrial serial manipulators with an
+ortho-parallel basis and a spherical wrist", written directly in terms of the DH rows: it
+applies when ``α1, α3 = ±90°``, ``α2 = 0``, ``α4 = −α5 = ±90°``, ``a4 = a5 = a6 = 0`` and
+``d5 = 0`` (``d2 + d3`` is the lateral offset). It returns all eight solutions. A robot loaded
+from URDF is tested for this geometry on its axis lines and converted to DH rows of this form
+(:mod:`stiffmap.model.chain`); poses are solved in DH frame 0, ``base⁻¹ · T · tool⁻¹``.
+
+Branches are named by three words, any of which may be left out:
+
+* shoulder ``front`` / ``back``: the arm's first link points towards / away from the wrist
+  centre (seen from above);
+* elbow ``up`` / ``down``: the elbow lies above / below the line from the shoulder (joint 2)
+  to the wrist centre, in the arm's plane;
+* wrist ``noflip`` / ``flip``: ``sin θ5 ≥ 0`` / ``< 0`` (DH angle of joint 5).
+
+For example ``"front-up"`` allows both wrists and takes the one nearest the reference.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from stiffmap.errors import InputError
+from stiffmap.model.opw import OPWGeometry
+from stiffmap.model.rotations import transform_from_dh
+from stiffmap.reference.kinematics import fk, jacobian
+from stiffmap.status import Status
+
+if TYPE_CHECKING:
+    from numpy.typing import ArrayLike, NDArray
+
+    from stiffmap.model.robot import Robot
+
+__all__ = [
+    "BRANCHES",
+    "IKResult",
+    "branch_mask",
+    "ik",
+    "ik_all",
+    "ik_numeric",
+    "ik_path",
+]
+
+#: The eight closed-form branches, in the order of :func:`ik_all`'s solution axis.
+BRANCHES = tuple(
+    f"{s}-{e}-{w}" for s in ("front", "back") for e in ("up", "down") for w in ("noflip", "flip")
+)
+_WORDS = ({"front": 0, "back": 1}, {"up": 0, "down": 1}, {"noflip": 0, "flip": 1})
+
+#: Geometric singularity tolerances (see :func:`ik_all`).
+SHOULDER_TOL_MM = 1e-6
+ELBOW_TOL = 1e-7
+WRIST_TOL = 1e-9
+#: Slack on joint limits, rad, so a pose exactly at a limit is not lost to rounding.
+LIMIT_SLACK = 1e-10
+TWO_PI = 2.0 * np.pi
+
+
+def branch_mask(branch: str | None) -> NDArray[np.bool_]:
+    """``(8,)`` True for the branches a name such as ``"front-up"`` allows (``None``: all)."""
+    mask = np.ones(8, dtype=bool)
+    if branch is None:
+        return mask
+    words = branch.replace("/", "-").replace(" ", "-").replace(",", "-").lower().split("-")
+    words = [w for w in words if w]
+    seen: set[int] = set()
+    for word in words:
+        group = next((g for g, names in enumerate(_WORDS) if word in names), None)
+        if group is None or group in seen:
+            raise InputError(
+                "branch",
+                None,
+                f"cannot read {branch!r}: expected up to one each of front|back, up|down, "
+                "noflip|flip (e.g. 'front-up-noflip')",
+            )
+        seen.add(group)
+        value = _WORDS[group][word]
+        for k, name in enumerate(BRANCHES):
+            if name.split("-")[group] != list(_WORDS[group])[value]:
+                mask[k] = False
+    return mask
+
+
+@dataclass(frozen=True, eq=False)
+class IKResult:
+    """Joint solutions of a batch of poses.
+
+    Attributes
+    ----------
+    q
+        ``(..., 6)`` DH joint variables, radians; NaN where no usable solution exists
+        (status unreachable, joint limit, not converged or invalid). At a singular pose
+        ``q`` is an exact solution and ``status`` says ``SINGULAR``.
+    status
+        ``(...)`` :class:`~stiffmap.status.Status` codes (int8).
+    branch
+        ``(...)`` index into :data:`BRANCHES` of the chosen solution, −1 for none or for the
+        numeric solver.
+    """
+
+    q: NDArray[np.float64]
+    status: NDArray[np.int8]
+    branch: NDArray[np.int8]
+
+    @property
+    def ok(self) -> NDArray[np.bool_]:
+        """``(...)`` True where the pose was solved within limits and away from singularities."""
+        return self.status == Status.OK
+
+
+def wrap_angle(x: NDArray) -> NDArray:
+    """Angles wrapped to (−π, π]."""
+    return np.pi - np.mod(np.pi - x, TWO_PI)
+
+
+def _valid_poses(T: NDArray) -> NDArray[np.bool_]:
+    """``(...)`` True where ``T`` is a finite rigid transform (orthonormal, det +1)."""
+    finite = np.all(np.isfinite(T), axis=(-1, -2))
+    Tc = np.where(finite[..., None, None], T, np.eye(4))
+    R = Tc[..., :3, :3]
+    orth = np.max(np.abs(np.swapaxes(R, -1, -2) @ R - np.eye(3)), axis=(-1, -2)) < 1e-6
+    bottom = np.max(np.abs(Tc[..., 3, :] - [0.0, 0.0, 0.0, 1.0]), axis=-1) < 1e-12
+    return finite & orth & bottom & (np.linalg.det(R) > 0)
+
+
+def _principal_solutions(robot: Robot, T: NDArray) -> tuple[NDArray, NDArray]:
+    """All eight closed-form solutions, wrapped to (−π, π], without joint limits.
+
+    Returns ``q (..., 8, 6)`` and a geometric status ``(..., 8)`` (OK, SINGULAR,
+    UNREACHABLE or INVALID).
+    """
+    g: OPWGeometry = robot.opw
+    valid = _valid_poses(T)
+    T = np.where(valid[..., None, None], T, np.eye(4))
+    # T06 = base⁻¹ · T · tool⁻¹, the flange in DH frame 0 (base⁻¹ only for a non-identity base).
+    T06 = T @ np.linalg.inv(robot.tool)
+    if not robot.base_is_identity:
+        T06 = robot.base_inv @ T06
+    R = T06[..., :3, :3]
+    p = T06[..., :3, 3]
+    pw = p - g.d6 * (R @ np.asarray(g.w))
+    px, py, pz = pw[..., 0], pw[..., 1], pw[..., 2]
+
+    # Joint 1: the wrist centre's distance from the joint-1 axis, less the lateral offset.
+    rho2 = px * px + py * py - g.b * g.b
+    unreach = rho2 < -1e-12
+    rho = np.sqrt(np.maximum(rho2, 0.0))
+    shoulder_sing = rho < SHOULDER_TOL_MM
+    phi = np.arctan2(py, px)
+    beta = np.arctan2(g.s1 * g.b, rho)
+    th1 = np.stack([phi + beta, phi + np.pi - beta], axis=-1)  # (..., 2): front, back
+
+    # Joints 2, 3: a planar two-link problem in frame 1.
+    c1, s1 = np.cos(th1), np.sin(th1)
+    X = px[..., None] * c1 + py[..., None] * s1 - g.a1
+    Y = np.broadcast_to((g.s1 * (pz - g.d1))[..., None], X.shape)
+    D = (X * X + Y * Y - g.a2**2 - g.l3**2) / (2.0 * g.a2 * g.l3)
+    unreach_el = np.abs(D) > 1.0 + 1e-12
+    Dc = np.clip(D, -1.0, 1.0)
+    elbow_sing = np.sqrt(1.0 - Dc * Dc) < ELBOW_TOL
+    gam = np.arccos(Dc)
+    th2p = np.arctan2(Y, X) - np.arctan2(g.l3 * np.sin(gam), g.a2 + g.l3 * np.cos(gam))
+    # Elbow point E = a2 (cos θ2, sin θ2); "up" when E is above the shoulder-wrist line.
+    side = np.where(g.s1 * X >= 0, 1.0, -1.0)
+    up_plus = side * (-Y * np.cos(th2p) + X * np.sin(th2p)) * g.a2 >= 0
+    th2m = np.arctan2(Y, X) - np.arctan2(-g.l3 * np.sin(gam), g.a2 + g.l3 * np.cos(gam))
+    gam_up = np.where(up_plus, gam, -gam)
+    th2 = np.stack([np.where(up_plus, th2p, th2m), np.where(up_plus, th2m, th2p)], axis=-1)
+    th3 = np.stack([gam_up, -gam_up], axis=-1) - g.psi  # (..., 2 shoulders, 2 elbows)
+    th1 = np.broadcast_to(th1[..., None], th2.shape)
+
+    # Joints 4-6: ZYZ decomposition of R03ᵀ R06 Rx(−α6) = Rz(θ4) Ry(σ5 θ5) Rz(θ6).
+    R03 = (
+        transform_from_dh(th1, robot.d[0], robot.a[0], robot.alpha[0])
+        @ transform_from_dh(th2, robot.d[1], robot.a[1], robot.alpha[1])
+        @ transform_from_dh(th3, robot.d[2], robot.a[2], robot.alpha[2])
+    )[..., :3, :3]
+    M = np.swapaxes(R03, -1, -2) @ (R @ np.asarray(g.rx_alpha6_t))[..., None, None, :, :]
+    sb = np.hypot(M[..., 0, 2], M[..., 1, 2])
+    bet = np.arctan2(sb, M[..., 2, 2])
+    wrist_sing = sb < WRIST_TOL
+    th4 = np.where(wrist_sing, 0.0, np.arctan2(M[..., 1, 2], M[..., 0, 2]))
+    # θ6 from N = Ry(−β) Rz(−θ4) M = Rz(θ6), so that θ4, β, θ6 reproduce M to rounding even
+    # near the singularity, where θ4 alone is ill-conditioned.
+    c4, s4, cb = np.cos(th4), np.sin(th4), np.cos(bet)
+    n00 = cb * (c4 * M[..., 0, 0] + s4 * M[..., 1, 0]) - sb * M[..., 2, 0]
+    n10 = -s4 * M[..., 0, 0] + c4 * M[..., 1, 0]
+    th6 = np.arctan2(n10, n00)
+    sol_a = (th4, g.sigma5 * bet, th6)
+    sol_b = (th4 + np.pi, -g.sigma5 * bet, th6 + np.pi)
+    noflip, flip = (sol_a, sol_b) if g.sigma5 > 0 else (sol_b, sol_a)
+    wrist = [np.stack([noflip[k], flip[k]], axis=-1) for k in range(3)]  # (..., 2, 2, 2)
+    shape = wrist[0].shape
+    theta = np.stack(
+        [np.broadcast_to(x[..., None], shape) for x in (th1, th2, th3)] + wrist, axis=-1
+    )
+    q = wrap_angle(theta.reshape(*shape[:-3], 8, 6) - robot.theta_offset)
+
+    status = np.full(q.shape[:-1], Status.OK, dtype=np.int8)
+    sing = (
+        shoulder_sing[..., None, None, None]
+        | elbow_sing[..., :, None, None]
+        | wrist_sing[..., :, :, None]
+    )
+    status[np.broadcast_to(sing, shape).reshape(status.shape)] = Status.SINGULAR
+    bad = unreach[..., None] | unreach_el
+    status[np.broadcast_to(bad[..., None, None], shape).reshape(status.shape)] = Status.UNREACHABLE
+    status[~valid] = Status.INVALID
+    return q, status
+
+
+def _apply_limits(
+    robot: Robot, q: NDArray, status: NDArray, reference: NDArray
+) -> tuple[NDArray, NDArray]:
+    """For each joint take ``q + 2πk`` within limits nearest ``reference``; mark the rest.
+
+    ``q (..., n, 6)``, ``status (..., n)``, ``reference (..., 6)``. Returns new arrays with
+    NaN joints and JOINT_LIMIT (or worse) status where no representative fits.
+    """
+    lo, hi = robot.joint_limits[:, 0] - LIMIT_SLACK, robot.joint_limits[:, 1] + LIMIT_SLACK
+    ref = reference[..., None, :]
+    k = np.round((ref - q) / TWO_PI)
+    cand = q[..., None] + TWO_PI * (k[..., None] + np.array([-1.0, 0.0, 1.0]))
+    inside = (cand >= lo[:, None]) & (cand <= hi[:, None])
+    dist = np.where(inside, np.abs(cand - ref[..., None]), np.inf)
+    pick = np.argmin(dist, axis=-1)
+    chosen = np.take_along_axis(cand, pick[..., None], axis=-1)[..., 0]
+    chosen = np.clip(chosen, robot.joint_limits[:, 0], robot.joint_limits[:, 1])
+    fits = np.all(np.isfinite(np.min(dist, axis=-1)), axis=-1)
+    status = status.copy()
+    status[~fits & (status < Status.JOINT_LIMIT)] = Status.JOINT_LIMIT
+    usable = status <= Status.SINGULAR
+    return np.where(usable[..., None], chosen, np.nan), status
+
+
+def ik_all(
+    robot: Robot, T: ArrayLike, reference: ArrayLike | None = None
+) -> tuple[NDArray[np.float64], NDArray[np.int8]]:
+    """All eight closed-form solutions of TCP poses ``T (..., 4, 4)``.
+
+    Each joint is taken modulo 2π within its limits, nearest ``reference`` (``(..., 6)``,
+    default the robot's home). A geometric singularity is reported when the wrist centre is
+    within ``SHOULDER_TOL_MM`` of the joint-1 axis, when ``|sin|`` of the elbow's bend is below
+    ``ELBOW_TOL`` (stretched or folded arm) or when ``|sin θ5| < WRIST_TOL``.
+
+    Returns
+    -------
+    q
+        ``(..., 8, 6)`` radians, solutions in the order of :data:`BRANCHES`; NaN where unusable.
+    status
+        ``(..., 8)`` :class:`~stiffmap.status.Status` codes.
+    """
+    if not robot.closed_form:
+        raise InputError(
+            "robot", robot.name, "not ortho-parallel with a spherical wrist: no closed-form IK"
+        )
+    T = np.asarray(T, dtype=float)
+    if T.shape[-2:] != (4, 4):
+        raise ValueError(f"T must have shape (..., 4, 4), got {T.shape}")
+    q, status = _principal_solutions(robot, T)
+    ref = robot.home if reference is None else np.asarray(reference, dtype=float)
+    ref = np.where(np.isfinite(ref), ref, robot.home)
+    return _apply_limits(robot, q, status, np.broadcast_to(ref, (*T.shape[:-2], 6)))
+
+
+def _select(
+    q: NDArray, status: NDArray, mask: NDArray, reference: NDArray
+) -> tuple[NDArray, NDArray, NDArray]:
+    """Among allowed solutions, the usable one nearest ``reference``; else the mildest failure."""
+    usable = (status <= Status.SINGULAR) & mask
+    dist = np.sum((q - reference[..., None, :]) ** 2, axis=-1)
+    # Prefer OK over SINGULAR, then the nearest.
+    key = np.where(usable, dist + np.where(status == Status.OK, 0.0, 1e6), np.inf)
+    pick = np.argmin(key, axis=-1)
+    any_usable = np.any(usable, axis=-1)
+    fail = np.argmin(np.where(mask, status, 127), axis=-1)
+    pick = np.where(any_usable, pick, fail)
+    q_sel = np.take_along_axis(q, pick[..., None, None], axis=-2)[..., 0, :]
+    st_sel = np.take_along_axis(status, pick[..., None], axis=-1)[..., 0]
+    return q_sel, st_sel, np.where(any_usable, pick, -1).astype(np.int8)
+
+
+def ik(
+    robot: Robot, T: ArrayLike, branch: str | None = None, q_prev: ArrayLike | None = None
+) -> IKResult:
+    """Inverse kinematics of TCP poses ``T (..., 4, 4)`` (mm).
+
+    Parameters
+    ----------
+    robot
+        The robot; its closed form is used when its geometry allows, else :func:`ik_numeric`.
+    T
+        ``(..., 4, 4)`` TCP poses in the base (world) frame; the closed form solves
+        ``base⁻¹ · T · tool⁻¹`` in DH frame 0.
+    branch
+        Branch name (see the module docstring); ``None`` allows all eight.
+    q_prev
+        ``(..., 6)`` reference configuration, radians: among the allowed valid solutions the
+        one nearest it is taken, each joint modulo 2π nearest it. Default: the robot's home.
+
+    Returns
+    -------
+    IKResult
+    """
+    if not robot.closed_form:
+        if branch is not None:
+            raise InputError(
+                "branch",
+                None,
+                f"robot {robot.name!r} has no closed-form IK, so branches cannot be chosen; "
+                "pass q_prev to pick the solution",
+            )
+        return ik_numeric(robot, T, q0=q_prev)
+    T = np.asarray(T, dtype=float)
+    ref = robot.home if q_prev is None else np.asarray(q_prev, dtype=float)
+    ref = np.broadcast_to(np.where(np.isfinite(ref), ref, robot.home), (*T.shape[:-2], 6))
+    q, status = ik_all(robot, T, reference=ref)
+    q_sel, st_sel, idx = _select(q, status, branch_mask(branch), ref)
+    return IKResult(q=q_sel, status=st_sel, branch=idx)
+
+
+def ik_path(
+    robot: Robot, T: ArrayLike, branch: str | None = None, q_start: ArrayLike | None = None
+) -> IKResult:
+    """IK along paths: ``T (..., N, 4, 4)`` with the path on axis −3.
+
+    The first point takes the allowed solution nearest ``q_start`` (default home); every later
+    point stays on the allowed branches (as a controller's linear motion keeps its
+    configuration) and takes the valid solution nearest the previous solved point, each joint
+    modulo 2π, so joints with a range beyond ±180° do not jump.
+
+    Returns an :class:`IKResult` with arrays of shape ``(..., N, 6)`` and ``(..., N)``.
+    """
+    T = np.asarray(T, dtype=float)
+    if T.ndim < 3:
+        raise ValueError(f"T must have shape (..., N, 4, 4), got {T.shape}")
+    batch, n = T.shape[:-3], T.shape[-3]
+    prev = np.broadcast_to(robot.home if q_start is None else q_start, (*batch, 6)).astype(float)
+    q_out = np.empty((*batch, n, 6))
+    st_out = np.empty((*batch, n), dtype=np.int8)
+    br_out = np.empty((*batch, n), dtype=np.int8)
+    if not robot.closed_form:
+        for i in range(n):
+            res = ik_numeric(robot, T[..., i, :, :], q0=prev)
+            q_out[..., i, :], st_out[..., i], br_out[..., i] = res.q, res.status, res.branch
+            prev = np.where((res.status <= Status.SINGULAR)[..., None], res.q, prev)
+        return IKResult(q=q_out, status=st_out, branch=br_out)
+    q_raw, st_raw = _principal_solutions(robot, T)
+    mask = branch_mask(branch)
+    for i in range(n):
+        q_i, st_i = _apply_limits(robot, q_raw[..., i, :, :], st_raw[..., i, :], prev)
+        q_sel, st_sel, idx = _select(q_i, st_i, mask, prev)
+        q_out[..., i, :], st_out[..., i], br_out[..., i] = q_sel, st_sel, idx
+        prev = np.where((st_sel <= Status.SINGULAR)[..., None], q_sel, prev)
+    return IKResult(q=q_out, status=st_out, branch=br_out)
+
+
+def _pose_error(T_target: NDArray, T: NDArray) -> NDArray:
+    """``(..., 6)`` error (mm, rad) of ``T`` towards ``T_target``, in the base frame."""
+    dp = T_target[..., :3, 3] - T[..., :3, 3]
+    Re = T_target[..., :3, :3] @ np.swapaxes(T[..., :3, :3], -1, -2)
+    # Rotation vector of Re (log map), robust near zero and near π.
+    cos = np.clip((np.trace(Re, axis1=-2, axis2=-1) - 1.0) / 2.0, -1.0, 1.0)
+    angle = np.arccos(cos)
+    axis = np.stack(
+        [
+            Re[..., 2, 1] - Re[..., 1, 2],
+            Re[..., 0, 2] - Re[..., 2, 0],
+            Re[..., 1, 0] - Re[..., 0, 1],
+        ],
+        axis=-1,
+    )
+    s = np.sin(angle)
+    scale = np.where(s > 1e-9, angle / (2.0 * np.where(s > 1e-9, s, 1.0)), 0.5)
+    return np.concatenate([dp, axis * scale[..., None]], axis=-1)
+
+
+def ik_numeric(
+    robot: Robot,
+    T: ArrayLike,
+    q0: ArrayLike | None = None,
+    *,
+    tol_mm: float = 1e-7,
+    tol_rad: float = 1e-10,
+    max_iter: int = 200,
+    damping: float = 1e-3,
+) -> IKResult:
+    """Batched damped-least-squares IK for any 6R DH arm.
+
+    Starting from ``q0`` (``(..., 6)``, default home) it iterates
+    ``Δq = Jᵀ (J Jᵀ + λ² I)⁻¹ e`` with the position error scaled by the robot's reach, and
+    reports ``NOT_CONVERGED`` per pose when the error stays above ``tol_mm`` / ``tol_rad``
+    after ``max_iter`` steps. Converged solutions outside the joint limits get ``JOINT_LIMIT``.
+    """
+    T = np.asarray(T, dtype=float)
+    batch = T.shape[:-2]
+    valid = _valid_poses(T)
+    Tt = np.where(valid[..., None, None], T, np.eye(4))
+    start = np.broadcast_to(robot.home if q0 is None else q0, (*batch, 6)).astype(float)
+    start = np.where(np.isfinite(start), start, robot.home)
+    q = start.copy()
+    scale = np.array([1.0 / robot.reach] * 3 + [1.0] * 3)
+    lam2 = damping**2
+    done = np.zeros(batch, dtype=bool)
+    for _ in range(max_iter):
+        e = _pose_error(Tt, fk(robot, q))
+        done = (np.max(np.abs(e[..., :3]), axis=-1) < tol_mm) & (
+            np.max(np.abs(e[..., 3:]), axis=-1) < tol_rad
+        )
+        if np.all(done | ~valid):
+            break
+        J = jacobian(robot, q) * scale[:, None]
+        es = e * scale
+        JJt = J @ np.swapaxes(J, -1, -2) + lam2 * np.eye(6)
+        dq = (np.swapaxes(J, -1, -2) @ np.linalg.solve(JJt, es[..., None]))[..., 0]
+        q = np.where(done[..., None], q, q + dq)
+    q = wrap_angle(q)
+    status = np.full(batch, Status.OK, dtype=np.int8)
+    status[~done] = Status.NOT_CONVERGED
+    q, st8 = _apply_limits(robot, q[..., None, :], status[..., None], start)
+    status = st8[..., 0]
+    status[~valid] = Status.INVALID
+    q = np.where((status <= Status.SINGULAR)[..., None], q[..., 0, :], np.nan)
+    return IKResult(q=q, status=status, branch=np.full(batch, -1, dtype=np.int8))

@@ -1,0 +1,227 @@
+"""The evaluation pipeline pose → IK → J → K → index, in NumPy: the reference the compiled
+engine (:mod:`stiffmap.engine.evaluate`) is tested against.
+
+Built from :mod:`stiffmap.reference.ik`, :mod:`stiffmap.reference.kinematics` and
+:mod:`stiffmap.reference.stiffness` only; it imports nothing compiled. It materialises every
+pose, so keep inputs small. The indices, their units and directions are those of the catalogue
+:data:`stiffmap.indices.INDICES`; the input checks and :class:`PlacementResult` are shared
+with the engine, so that both accept and return the same things.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from stiffmap.errors import InputError
+from stiffmap.indices import INDICES, STUDY_INDICES
+from stiffmap.paths.placement import TOOL_DOWN, place_points, tcp_poses
+from stiffmap.reference import stiffness
+from stiffmap.reference.ik import ik, ik_path
+from stiffmap.reference.kinematics import fk, jacobian
+from stiffmap.reference.loads import ToolLoad
+from stiffmap.status import Status
+
+if TYPE_CHECKING:
+    from numpy.typing import ArrayLike, NDArray
+
+    from stiffmap.model.robot import Robot
+
+__all__ = [
+    "AGGREGATES",
+    "PlacementResult",
+    "check_index",
+    "check_placement_inputs",
+    "evaluate_placements_reference",
+    "evaluate_poses_reference",
+    "values_at_joints",
+]
+
+#: How the values along a path can be folded.
+AGGREGATES = ("sum", "mean", "min", "max")
+
+
+def check_index(index: str, load: ToolLoad | None, geometric: bool) -> None:
+    """Refuse an index the engine does not evaluate, a load that is not a
+    :class:`~stiffmap.reference.loads.ToolLoad`, and an index or ``geometric`` that needs a
+    load without one."""
+    if index not in STUDY_INDICES:
+        raise InputError(
+            "argument", "index", f"expected one of {', '.join(STUDY_INDICES)}, got {index!r}"
+        )
+    if load is not None and not isinstance(load, ToolLoad):
+        raise InputError("argument", "load", f"expected a ToolLoad or None, got {load!r}")
+    if load is None and INDICES[index].needs_load:
+        raise InputError("argument", "load", f"the {index!r} index needs a load (ToolLoad)")
+    if load is None and geometric:
+        raise InputError("argument", "load", "geometric=True needs a load (ToolLoad)")
+
+
+def _as_poses(T: ArrayLike) -> NDArray[np.float64]:
+    T = np.asarray(T, dtype=float)
+    if T.shape[-2:] != (4, 4):
+        raise ValueError(f"T must have shape (..., 4, 4), got {T.shape}")
+    return T
+
+
+def values_at_joints(
+    robot: Robot,
+    q: NDArray[np.float64],
+    ik_status: NDArray[np.int8],
+    index: str,
+    load: ToolLoad | None,
+    geometric: bool,
+) -> tuple[NDArray[np.float64], NDArray[np.int8]]:
+    """Index and status at solved joints ``q (..., 6)`` (rad) with their IK status
+    ``ik_status (...)``: values ``(...)`` in the index's unit, NaN where the status is worse
+    than SINGULAR (and for ``"paper"`` at SINGULAR); statuses raised to SINGULAR by the
+    condition-number rule of :func:`~stiffmap.reference.stiffness.cartesian_stiffness`."""
+    usable = ik_status <= Status.SINGULAR
+    qu = q[usable]
+    kq = robot.joint_stiffness
+    J = jacobian(robot, qu, frame="base")
+    Kg = stiffness.geometric_stiffness(robot, qu, load) if geometric else None
+    stiff = stiffness.cartesian_stiffness(J, kq, Kg)
+    wrench = load.wrench(fk(robot, qu)) if load is not None else None
+    v = stiffness.index_values(index, stiff, stiffness.compliance(J, kq, Kg), wrench)
+    status = ik_status.astype(np.int8)
+    status[usable] = np.maximum(status[usable], stiff.status)
+    values = np.full(q.shape[:-1], np.nan)
+    values[usable] = v
+    bad = status >= Status.SINGULAR if index == "paper" else status > Status.SINGULAR
+    values[bad] = np.nan
+    return values, status
+
+
+def evaluate_poses_reference(
+    robot: Robot,
+    T: ArrayLike,
+    *,
+    index: str = "paper",
+    branch: str | None = None,
+    load: ToolLoad | None = None,
+    geometric: bool = False,
+) -> tuple[NDArray[np.float64], NDArray[np.int8]]:
+    """:func:`stiffmap.engine.evaluate.evaluate_poses` built from the NumPy modules
+    (``ik.ik``, ``kinematics.jacobian``, ``stiffness.*``); same parameters and results: values
+    and statuses ``(...)`` of poses ``T (..., 4, 4)``. For tests and benchmarks."""
+    check_index(index, load, geometric)
+    T = _as_poses(T)
+    res = ik(robot, T, branch=branch)
+    return values_at_joints(robot, res.q, res.status, index, load, geometric)
+
+
+@dataclass(frozen=True, eq=False)
+class PlacementResult:
+    """The index of a path at every placement ``(position p, angle a)``.
+
+    Attributes
+    ----------
+    value
+        ``(P, A)`` the points' values folded by the aggregate (unit of the index; the sum of a
+        per-point unit for ``"sum"``); NaN unless every point is OK.
+    worst
+        ``(P, A)`` the worst point's value (the minimum for larger-is-better indices, else the
+        maximum); NaN unless every point is OK.
+    status
+        ``(P, A)`` int8, the worst status along the path.
+    n_failed
+        ``(P, A)`` int32, number of points whose status is not OK.
+    first_failed
+        ``(P, A)`` int32, index of the first such point, −1 if none.
+    point_value, point_status
+        ``(P, A, N)`` per-point values and int8 statuses when asked for (``per_point=True``),
+        else ``None``.
+    """
+
+    value: NDArray[np.float64]
+    worst: NDArray[np.float64]
+    status: NDArray[np.int8]
+    n_failed: NDArray[np.int32]
+    first_failed: NDArray[np.int32]
+    point_value: NDArray[np.float64] | None = None
+    point_status: NDArray[np.int8] | None = None
+
+
+def _finite(value: ArrayLike, name: str, ndim: int) -> NDArray[np.float64]:
+    try:
+        arr = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise InputError("argument", name, f"expected numbers, got {value!r}") from None
+    if arr.ndim != ndim:
+        raise InputError("argument", name, f"expected {ndim} dimension(s), got shape {arr.shape}")
+    if not np.all(np.isfinite(arr)):
+        raise InputError("argument", name, "expected finite numbers, got NaN or inf")
+    return arr
+
+
+def check_placement_inputs(
+    points: ArrayLike,
+    positions: ArrayLike,
+    angles: ArrayLike,
+    rotation: ArrayLike,
+    aggregate: str,
+) -> tuple[NDArray, NDArray, NDArray, NDArray]:
+    """Points ``(N, 3)``, positions ``(P, 3)``, angles ``(A,)`` and the rotation ``(3, 3)`` as
+    finite float arrays, or a one-line :class:`~stiffmap.errors.InputError`."""
+    pts = _finite(points, "points", 2)
+    pos = _finite(positions, "positions", 2)
+    ang = _finite(angles, "angles", 1)
+    rot = _finite(rotation, "rotation", 2)
+    if pts.shape[1] != 3 or pts.shape[0] == 0:
+        raise InputError("argument", "points", f"expected shape (N, 3), N ≥ 1, got {pts.shape}")
+    if pos.shape[1] != 3:
+        raise InputError("argument", "positions", f"expected shape (P, 3), got {pos.shape}")
+    if rot.shape != (3, 3):
+        raise InputError("argument", "rotation", f"expected shape (3, 3), got {rot.shape}")
+    if not (np.allclose(rot.T @ rot, np.eye(3), atol=1e-9) and np.linalg.det(rot) > 0.0):
+        raise InputError("argument", "rotation", "expected a rotation matrix (orthonormal, det +1)")
+    if aggregate not in AGGREGATES:
+        raise InputError(
+            "argument", "aggregate", f"expected one of {', '.join(AGGREGATES)}, got {aggregate!r}"
+        )
+    return pts, pos, ang, rot
+
+
+def evaluate_placements_reference(
+    robot: Robot,
+    points: ArrayLike,
+    positions: ArrayLike,
+    angles: ArrayLike,
+    *,
+    index: str = "paper",
+    branch: str | None = "front-up",
+    load: ToolLoad | None = None,
+    rotation: ArrayLike = TOOL_DOWN,
+    aggregate: str = "sum",
+    per_point: bool = False,
+    geometric: bool = False,
+) -> PlacementResult:
+    """:func:`stiffmap.engine.evaluate.evaluate_placements` from the NumPy modules
+    (``placement.place_points``, ``placement.tcp_poses``, ``ik.ik_path``, ``stiffness.*``); it
+    materialises the
+    ``(P, A, N, 4, 4)`` poses, so keep inputs small. Same parameters and results."""
+    check_index(index, load, geometric)
+    larger = INDICES[index].larger_is_better
+    pts, pos, ang, rot = check_placement_inputs(points, positions, angles, rotation, aggregate)
+    base = place_points(pts, pos[:, None, :], ang[None, :])  # (P, A, N, 3)
+    res = ik_path(robot, tcp_poses(base, rot), branch=branch)
+    values, status = values_at_joints(robot, res.q, res.status, index, load, geometric)
+    fold = {"sum": np.sum, "mean": np.mean, "min": np.min, "max": np.max}[aggregate]
+    all_ok = np.all(status == Status.OK, axis=-1)
+    failed = status != Status.OK
+    n_failed = failed.sum(axis=-1).astype(np.int32)
+    with np.errstate(invalid="ignore"):
+        value = np.where(all_ok, fold(values, axis=-1), np.nan)
+        worst = np.where(all_ok, (np.min if larger else np.max)(values, axis=-1), np.nan)
+    return PlacementResult(
+        value=value,
+        worst=worst,
+        status=status.max(axis=-1).astype(np.int8),
+        n_failed=n_failed,
+        first_failed=np.where(n_failed > 0, np.argmax(failed, axis=-1), -1).astype(np.int32),
+        point_value=values if per_point else None,
+        point_status=status if per_point else None,
+    )

@@ -1,0 +1,321 @@
+"""Study files (TOML) → :class:`~stiffmap.study.spec.Study`, and the paper's built-in study.
+
+Every error names the file, the key and what was expected. See ``stiffmap study
+--print-default`` for an annotated example.
+"""
+
+from __future__ import annotations
+
+import tomllib
+from importlib import resources
+from pathlib import Path
+
+import numpy as np
+
+from stiffmap.engine.evaluate import AGGREGATES
+from stiffmap.errors import InputError
+from stiffmap.indices import STUDY_INDICES
+from stiffmap.model.robot import Robot
+from stiffmap.model.rotations import matrix_from_zyx
+from stiffmap.model.urdf import robot_from_urdf
+from stiffmap.paths import read_gcode, read_points_csv
+from stiffmap.paths.placement import workspace_grid
+from stiffmap.paths.toolpath import zigzag
+from stiffmap.reference.ik import branch_mask
+from stiffmap.reference.loads import ToolLoad
+from stiffmap.study.spec import Bounds, Case, OptimiserSettings, RobotChoice, Study
+from stiffmap.study.toolaxis import MODES as TOOL_AXIS_MODES
+from stiffmap.study.toolaxis import ToolAxis
+from stiffmap.validate import Fields, kind_of, load_toml
+
+__all__ = ["default_study_text", "load_study", "paper_study", "parse_robot_table", "parse_study"]
+
+
+def default_study_text() -> str:
+    """The built-in study (the paper's two studies) as an annotated TOML file."""
+    return (resources.files("stiffmap.study") / "paper.toml").read_text(encoding="utf-8")
+
+
+def paper_study() -> Study:
+    """The paper's study: the small path on the 45-cube grid and the large path, six angles."""
+    return parse_study(default_study_text(), source="<built-in paper study>", base=None)
+
+
+def load_study(path: str | Path) -> Study:
+    """Read and validate a study file; every error names the file, the key and the expectation."""
+    path = Path(path)
+    load_toml(path, "study")  # existence, encoding and syntax errors, with the file's name
+    text = path.read_text(encoding="utf-8-sig")  # a byte-order mark is not part of the TOML
+    return parse_study(text, source=str(path), base=path.parent)
+
+
+def parse_study(text: str, *, source: str, base: Path | None) -> Study:
+    """Validate the text of a study file; relative file names are taken from ``base``."""
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise InputError(source, None, f"not valid TOML: {exc}") from None
+    top = Fields(data, source)
+    top.reject_unknown({"robot", "robots", "evaluation", "load", "tool_axis", "optimise", "study"})
+
+    choices = _parse_robots(top, base)
+    robot, branch = choices[0].robot, choices[0].branch
+
+    ev = top.subtable("evaluation") or Fields({}, source, "evaluation")
+    ev.reject_unknown({"index", "aggregate", "secondary_index", "scheduler"})
+    index = ev.string("index", "paper", choices=STUDY_INDICES)
+    aggregate = ev.string("aggregate", "sum", choices=AGGREGATES)
+    secondary = ev.string("secondary_index", "displacement", choices=[*STUDY_INDICES, "none"])
+    scheduler = ev.string("scheduler") if ev.has("scheduler") else None
+
+    load = None
+    geometric = False
+    load_tbl = top.subtable("load")
+    if load_tbl is not None:
+        load_tbl.reject_unknown({"mass_kg", "cog", "process_force", "process_moment", "geometric"})
+        load = ToolLoad(
+            mass_kg=load_tbl.number("mass_kg", 0.0, nonnegative=True),
+            cog=tuple(load_tbl.numbers("cog", [0.0, 0.0, 0.0], length=3)),
+            process_force=tuple(load_tbl.numbers("process_force", [0.0, 0.0, 0.0], length=3)),
+            process_moment=tuple(load_tbl.numbers("process_moment", [0.0, 0.0, 0.0], length=3)),
+        )
+        geometric = load_tbl.boolean("geometric", False)
+    for name, where in ((index, "index"), (secondary, "secondary_index")):
+        if name == "deflection" and load is None:
+            raise ev.error(where, "the 'deflection' index needs a [load] table")
+
+    tool_axis = _parse_tool_axis(top.subtable("tool_axis"))
+    optimiser = _parse_optimiser(top.subtable("optimise"))
+    cases = tuple(_parse_case(t, base) for t in top.tables("study", required=True))
+    if not cases:
+        raise top.error("study", "expected at least one [[study]] table")
+    names = [c.name for c in cases]
+    if len(set(names)) != len(names):
+        raise top.error("study", f"study names must be unique, got {names}")
+    return Study(
+        robot=robot,
+        branch=branch,
+        index=index,
+        aggregate=aggregate,
+        secondary_index=None if secondary == "none" else secondary,
+        load=load,
+        geometric=geometric,
+        cases=cases,
+        source=source,
+        text=text,
+        scheduler=scheduler,
+        tool_axis=tool_axis,
+        others=choices[1:],
+        optimiser=optimiser,
+    )
+
+
+def _parse_robots(top: Fields, base: Path | None) -> tuple[RobotChoice, ...]:
+    """The ``[robot]`` table, or the ``robots = [...]`` list of a robot comparison (preset
+    names, or inline tables with the keys of ``[robot]``)."""
+    if not top.has("robots"):
+        top.subtable("robot", required=True)  # missing: the error of a required table
+    elif top.has("robot"):
+        raise top.error("robot", "expected exactly one of a [robot] table or a 'robots' list")
+    if top.has("robot"):
+        tbl = top.subtable("robot")
+        assert tbl is not None
+        return (RobotChoice(*parse_robot_table(tbl, base)),)
+    raw = top._get("robots", None, True)
+    if not isinstance(raw, list) or not raw:
+        raise top.error("robots", "expected a non-empty list of preset names or robot tables")
+    out = []
+    for i, item in enumerate(raw):
+        where = f"robots[{i}]"
+        if not isinstance(item, str | dict):
+            problem = f"expected a preset name or a robot table, got {kind_of(item)}"
+            raise InputError(top.source, where, problem)
+        tbl = Fields({"preset": item} if isinstance(item, str) else item, top.source, where)
+        out.append(RobotChoice(*parse_robot_table(tbl, base)))
+    names = [c.robot.name for c in out]
+    if len(set(names)) != len(names):
+        raise top.error("robots", f"robot names must be unique, got {names}")
+    return tuple(out)
+
+
+def _parse_tool_axis(tbl: Fields | None) -> ToolAxis:
+    if tbl is None:
+        return ToolAxis()
+    tbl.reject_unknown({"mode", "range", "step", "max_change"})
+    mode = tbl.string("mode", "none", choices=TOOL_AXIS_MODES)
+    lower, upper = tbl.numbers("range", [-180.0, 180.0], length=2)
+    step = tbl.number("step", 10.0, positive=True)
+    max_change = tbl.number("max_change", 10.0, nonnegative=True)
+    try:  # ToolAxis checks how the values go together
+        return ToolAxis(mode=mode, lower=lower, upper=upper, step=step, max_change=max_change)
+    except InputError as exc:  # name the file's key
+        raise tbl.error(exc.location or "mode", exc.problem) from None
+
+
+def _parse_optimiser(tbl: Fields | None) -> OptimiserSettings:
+    if tbl is None:
+        return OptimiserSettings()
+    tbl.reject_unknown({"maxiter", "popsize", "tol", "seed", "margin"})
+    default = OptimiserSettings()
+    sizes = {}
+    for key, low, high in (("maxiter", 1, 100_000), ("popsize", 5, 1000)):
+        sizes[key] = tbl.integer(key, getattr(default, key), minimum=low)
+        if sizes[key] > high:
+            raise tbl.error(key, f"expected an integer <= {high}, got {sizes[key]}")
+    return OptimiserSettings(
+        maxiter=sizes["maxiter"],
+        popsize=sizes["popsize"],
+        tol=tbl.number("tol", default.tol, positive=True),
+        seed=tbl.integer("seed", default.seed),
+        margin=tbl.number("margin", default.margin, nonnegative=True),
+    )
+
+
+def _parse_bounds(tbl: Fields | None, grid: list[tuple[float, float]] | None) -> Bounds:
+    """``[study.optimise]`` bounds; a missing ``x``, ``y`` or ``z`` is the grid's extent, or
+    ``None`` for a list of positions (the optimiser then takes the positions' box widened by
+    its ``margin``)."""
+    tbl = tbl or Fields({}, "", "")
+    tbl.reject_unknown({"x", "y", "z", "angle"})
+    pairs: dict[str, tuple[float, float] | None] = {}
+    for k, key in enumerate("xyz"):
+        if tbl.has(key):
+            pairs[key] = tuple(tbl.numbers(key, length=2))
+        else:
+            pairs[key] = None if grid is None else tuple(grid[k])
+    pairs["angle"] = tuple(tbl.numbers("angle", [-180.0, 180.0], length=2))
+    for key, pair in pairs.items():
+        if pair is not None and not pair[0] <= pair[1]:
+            problem = f"expected [lower, upper] with lower <= upper, got [{pair[0]:g}, {pair[1]:g}]"
+            raise tbl.error(key, problem)
+    return Bounds(**pairs)
+
+
+def parse_robot_table(tbl: Fields, base: Path | None) -> tuple[Robot, str | None]:
+    """The robot of a ``[robot]`` table and its IK branch (``None``: nearest the previous
+    point, for robots without the closed form); file names are taken from ``base``.
+
+    A URDF robot: ``urdf = "arm.urdf"``, optional ``base_link``, ``tip_link``, ``tool`` (a
+    table: ``xyz`` mm, ``zyx`` degrees, after ``tip_link``) and ``home`` (URDF joint values,
+    degrees), and its joint stiffness as ``stiffness_file`` or ``stiffness`` (N*m/rad: six
+    numbers in chain order, or a table by joint name).
+    """
+    urdf_keys = {"base_link", "tip_link", "stiffness", "stiffness_file", "tool", "home"}
+    tbl.reject_unknown({"preset", "file", "urdf", "branch", *urdf_keys})
+    given = [k for k in ("preset", "file", "urdf") if tbl.has(k)]
+    if len(given) != 1:
+        raise tbl.error("preset", "expected exactly one of 'preset', 'file' or 'urdf'")
+    if not tbl.has("urdf"):
+        extra = next((k for k in sorted(urdf_keys) if tbl.has(k)), None)
+        if extra is not None:
+            raise tbl.error(extra, "only for a URDF robot (urdf = ...)")
+    if tbl.has("preset"):
+        name = tbl.string("preset")
+        try:
+            robot = Robot.preset(name)
+        except InputError:
+            raise tbl.error("preset", f"unknown preset {name!r}") from None
+    elif tbl.has("file"):
+        robot = Robot.from_file(_resolve(tbl.string("file"), base))
+    else:
+        if tbl.has("stiffness") == tbl.has("stiffness_file"):
+            raise tbl.error(
+                "stiffness",
+                "missing: a URDF robot needs its joint stiffness, as 'stiffness' (N*m/rad, six "
+                "numbers or a table by joint name) or 'stiffness_file'"
+                if not tbl.has("stiffness")
+                else "expected one of 'stiffness' or 'stiffness_file', not both",
+            )
+        values = tbl.table.get("stiffness")
+        if values is not None and not isinstance(values, list | dict):
+            raise tbl.error("stiffness", "expected six numbers or a table by joint name")
+        tool = None
+        tool_tbl = tbl.subtable("tool")
+        if tool_tbl is not None:
+            tool_tbl.reject_unknown({"xyz", "zyx"})
+            tool = np.eye(4)
+            tool[:3, 3] = tool_tbl.numbers("xyz", [0.0, 0.0, 0.0], length=3)
+            tool[:3, :3] = matrix_from_zyx(np.radians(tool_tbl.numbers("zyx", [0.0] * 3, length=3)))
+        home = np.radians(tbl.numbers("home", length=6)) if tbl.has("home") else None
+        stiffness_file = tbl.string("stiffness_file") if tbl.has("stiffness_file") else None
+        try:
+            robot = robot_from_urdf(
+                _resolve(tbl.string("urdf"), base),
+                tbl.string("base_link") if tbl.has("base_link") else None,
+                tbl.string("tip_link") if tbl.has("tip_link") else None,
+                stiffness=values,
+                stiffness_file=None if stiffness_file is None else _resolve(stiffness_file, base),
+                tool=tool,
+                home=home,
+            )
+        except InputError as exc:
+            if exc.source != "argument":
+                raise
+            raise tbl.error(exc.location or "urdf", exc.problem) from None
+    branch: str | None = "front-up" if robot.closed_form else None
+    if tbl.has("branch"):
+        branch = tbl.string("branch")
+        if not robot.closed_form:
+            raise tbl.error(
+                "branch",
+                f"robot {robot.name!r} has no closed-form IK, so branches cannot be chosen; "
+                "leave 'branch' out (each point starts from the previous solution)",
+            )
+        try:
+            branch_mask(branch)
+        except InputError as exc:
+            raise tbl.error("branch", exc.problem) from None
+    return robot, branch
+
+
+def _resolve(name: str, base: Path | None) -> Path:
+    path = Path(name)
+    return path if path.is_absolute() or base is None else base / path
+
+
+def _parse_case(tbl: Fields, base: Path | None) -> Case:
+    tbl.reject_unknown({"name", "angles", "path", "placements", "optimise"})
+    name = tbl.string("name", required=True)
+    angles = np.array(tbl.numbers("angles", [0.0]))
+    path_tbl = tbl.subtable("path", required=True)
+    assert path_tbl is not None
+    kind = path_tbl.string("kind", required=True, choices=("zigzag", "gcode", "csv"))
+    if kind == "zigzag":
+        keys = ("length", "width", "height", "layer", "track_width", "overlap")
+        path_tbl.reject_unknown({"kind", *keys})
+        params = {k: path_tbl.number(k, required=True) for k in keys}
+        path = zigzag(**params, source=f"{tbl.source}: {path_tbl.prefix}")
+    elif kind == "gcode":
+        path_tbl.reject_unknown({"kind", "file", "chord_tol"})
+        file = _resolve(path_tbl.string("file", required=True), base)
+        path = read_gcode(file, chord_tol=path_tbl.number("chord_tol", 0.01, positive=True))
+    else:
+        path_tbl.reject_unknown({"kind", "file"})
+        path = read_points_csv(_resolve(path_tbl.string("file", required=True), base))
+
+    pl = tbl.subtable("placements", required=True)
+    assert pl is not None
+    pkind = pl.string("kind", required=True, choices=("grid", "list"))
+    if pkind == "grid":
+        pl.reject_unknown({"kind", "x", "y", "z", "cube"})
+        ranges = [tuple(pl.numbers(axis, required=True, length=2)) for axis in "xyz"]
+        grid: list[tuple[float, float]] | None = ranges
+        cube = pl.number("cube", required=True, positive=True)
+        try:
+            positions = workspace_grid(*ranges, cube, source=tbl.source)
+        except InputError as exc:  # name the study file's key, not the function's argument
+            key = {"x_range": "x", "y_range": "y", "z_range": "z"}.get(exc.location or "", "cube")
+            raise pl.error(key, exc.problem) from None
+    else:
+        pl.reject_unknown({"kind", "positions"})
+        raw = pl._get("positions", None, True)
+        if not isinstance(raw, list) or not raw:
+            raise pl.error("positions", "expected a non-empty list of [x, y, z] positions")
+        holder = Fields({f"positions[{i}]": v for i, v in enumerate(raw)}, tbl.source, pl.prefix)
+        positions = np.array([holder.numbers(f"positions[{i}]", length=3) for i in range(len(raw))])
+        cube = None
+        grid = None
+    bounds = _parse_bounds(tbl.subtable("optimise"), grid)
+    return Case(
+        name=name, path=path, positions=positions, angles_deg=angles, cube=cube, bounds=bounds
+    )

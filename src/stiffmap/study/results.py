@@ -1,0 +1,150 @@
+"""What a study run found: the results table (one row per case, position and angle), the
+per-point details at the best and worst placements, and the robot comparison.
+
+These are built from the engine's ``(P, A)`` arrays; nothing here evaluates a pose.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+import pandas as pd
+
+from stiffmap.indices import INDICES
+from stiffmap.status import Status, status_labels
+from stiffmap.study.spec import Case, Study
+
+__all__ = ["CaseDetail", "StudyResult", "case_table"]
+
+
+@dataclass(frozen=True, eq=False)
+class CaseDetail:
+    """Per-point values of one case at its best and worst placements (for the figures).
+
+    ``best_tool_angles`` ``(N,)`` are the tool angles (degrees) chosen at the best placement's
+    points; ``best_deflection`` ``(N,)`` the TCP deflection there, mm, when the study has a
+    load (else ``None``).
+    """
+
+    best_row: int
+    worst_row: int
+    best_values: np.ndarray
+    worst_values: np.ndarray
+    best_status: np.ndarray
+    worst_status: np.ndarray
+    best_tool_angles: np.ndarray
+    best_deflection: np.ndarray | None = None
+
+
+@dataclass(eq=False)
+class StudyResult:
+    """What :func:`run_study` found.
+
+    Attributes
+    ----------
+    study
+        The study that was run.
+    table
+        One row per (study, position, angle): see the README for the columns.
+    details
+        Per case name: per-point values at the best and worst placement.
+    seconds
+        Wall time of the evaluation.
+    others
+        A robot comparison's other robots, one result each (their own ``others`` empty).
+    optima
+        What ``stiffmap optimise`` found per case (:class:`stiffmap.optimise.Optimum`), if run.
+    """
+
+    study: Study
+    table: pd.DataFrame
+    details: dict[str, CaseDetail] = field(default_factory=dict)
+    seconds: float = 0.0
+    others: tuple[StudyResult, ...] = ()
+    optima: tuple = ()
+
+    @property
+    def all(self) -> tuple[StudyResult, ...]:
+        """This result and the other robots', the main robot first."""
+        return (self, *self.others)
+
+    def comparison(self) -> pd.DataFrame:
+        """One row per (robot, study): the best placement, its value and the share of
+        reachable placements; ``relative`` is the value over the best robot's (a larger-is-
+        better index) or the best robot's over the value (a smaller-is-better one)."""
+        rows = []
+        for res in self.all:
+            best = res.best().set_index("study")
+            for case in self.study.cases:
+                t = res.table[res.table["study"] == case.name]
+                row = {"robot": res.study.robot.name, "study": case.name}
+                if case.name in best.index:
+                    b = best.loc[case.name]
+                    row |= {k: b[k] for k in ("position", "x", "y", "z", "angle_deg", "value")}
+                else:
+                    row |= {k: np.nan for k in ("position", "x", "y", "z", "angle_deg", "value")}
+                row["reachable_share"] = float(t["reachable"].mean())
+                rows.append(row)
+        table = pd.DataFrame(rows)
+        top = table.groupby("study")["value"].transform(
+            "max" if self.study.info.larger_is_better else "min"
+        )
+        ratio = table["value"] / top if self.study.info.larger_is_better else top / table["value"]
+        table["relative"] = ratio
+        return table
+
+    def best(self) -> pd.DataFrame:
+        """The best reachable placement of each study (largest value when larger is stiffer)."""
+        ok = self.table[self.table["reachable"]]
+        order = not self.study.info.larger_is_better
+        best = ok.sort_values("value", ascending=order, kind="stable").groupby("study").head(1)
+        names = [c.name for c in self.study.cases]
+        return best.sort_values("study", key=lambda s: s.map(names.index)).reset_index(drop=True)
+
+
+def case_table(
+    study: Study, case: Case, main: dict[str, np.ndarray], second: dict[str, np.ndarray] | None
+) -> pd.DataFrame:
+    n_pos, n_ang = len(case.positions), len(case.angles_deg)
+    pos_idx = np.repeat(np.arange(1, n_pos + 1), n_ang)
+    xyz = np.repeat(case.positions, n_ang, axis=0)
+    status = main["status"].reshape(-1)
+    reachable = status == Status.OK
+    value = np.where(reachable, main["value"].reshape(-1), np.nan)
+    frame = pd.DataFrame(
+        {
+            "study": case.name,
+            "position": pos_idx,
+            "x": xyz[:, 0],
+            "y": xyz[:, 1],
+            "z": xyz[:, 2],
+            "angle_deg": np.tile(case.angles_deg, n_pos),
+            "value": value,
+        }
+    )
+    # Rank 0 is the lowest value within the study and angle group (the paper's Table 2).
+    frame["rank"] = (
+        frame.groupby("angle_deg")["value"].rank(method="first", ascending=True) - 1
+    ).astype("Int64")
+    largest = np.nanmax(value) if reachable.any() else np.nan
+    frame["normalized"] = value / largest
+    frame["reachable"] = reachable
+    frame["status"] = status_labels(status)
+    frame["n_points"] = case.path.n_turning
+    frame["n_failed"] = main["n_failed"].reshape(-1)
+    first = main["first_failed"].reshape(-1)
+    frame["first_failed"] = pd.array(np.where(first >= 0, first + 1, 0), dtype="Int64")
+    frame.loc[first < 0, "first_failed"] = pd.NA
+    frame["worst"] = np.where(reachable, main["worst"].reshape(-1), np.nan)
+    if study.tool_axis.mode == "placement":
+        frame["tool_angle_deg"] = main["tool_angle_min"].reshape(-1)
+    elif study.tool_axis.mode == "point":
+        frame["tool_angle_min_deg"] = main["tool_angle_min"].reshape(-1)
+        frame["tool_angle_max_deg"] = main["tool_angle_max"].reshape(-1)
+    if second is not None and study.secondary_index is not None:
+        info = INDICES[study.secondary_index]
+        column = f"{study.secondary_index}_{info.unit.replace('/', '_per_')}"
+        ok2 = second["status"].reshape(-1) == Status.OK
+        frame[column] = np.where(ok2 & reachable, second["value"].reshape(-1), np.nan)
+    return frame

@@ -1,0 +1,107 @@
+"""The package's architecture: one-way layers, no import circles, no imports hidden in
+functions, a reference that imports nothing compiled, a public API that fits on a page."""
+
+from __future__ import annotations
+
+import ast
+from pathlib import Path
+
+import grimp
+import numpy as np
+import pytest
+
+import stiffmap
+from stiffmap.reference import pipeline
+
+SRC = Path(stiffmap.__file__).parent
+
+
+@pytest.fixture(scope="module")
+def graph() -> grimp.ImportGraph:
+    return grimp.build_graph("stiffmap", include_external_packages=True, cache_dir=None)
+
+
+def test_no_import_closes_a_circle(graph: grimp.ImportGraph) -> None:
+    # For every direct import a -> b, b must not reach a again (the root package, which
+    # re-exports the public API, is not imported by any module of the package).
+    circles = []
+    for module in sorted(m for m in graph.modules if m.startswith("stiffmap")):
+        for imported in graph.find_modules_directly_imported_by(module):
+            if not imported.startswith("stiffmap"):
+                continue
+            back = graph.find_shortest_chain(importer=imported, imported=module)
+            if back is not None:
+                circles.append((module, *back))
+    assert circles == []
+
+
+def test_no_module_imports_the_root_package(graph: grimp.ImportGraph) -> None:
+    assert graph.find_modules_that_directly_import("stiffmap") == set()
+
+
+def test_the_reference_imports_nothing_compiled(graph: grimp.ImportGraph) -> None:
+    reference = {m for m in graph.modules if m.startswith("stiffmap.reference")}
+    assert len(reference) >= 6
+    for module in sorted(reference):
+        for forbidden in ("stiffmap.engine", "numba"):
+            chain = graph.find_shortest_chain(importer=module, imported=forbidden)
+            assert chain is None, f"{module} reaches {forbidden}: {chain}"
+
+
+def _function_level_imports(path: Path) -> list[str]:
+    """``path:line`` of every import of the package inside a function or method."""
+    found = []
+    for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+        if not isinstance(node, ast.FunctionDef | ast.AsyncFunctionDef):
+            continue
+        for inner in ast.walk(node):
+            names = []
+            if isinstance(inner, ast.ImportFrom) and inner.module:
+                names = [inner.module]
+            elif isinstance(inner, ast.Import):
+                names = [a.name for a in inner.names]
+            if any(n == "stiffmap" or n.startswith("stiffmap.") for n in names):
+                found.append(f"{path.relative_to(SRC)}:{inner.lineno}")
+    return found
+
+
+def test_no_import_of_the_package_inside_a_function() -> None:
+    files = sorted(SRC.rglob("*.py"))
+    assert len(files) > 30
+    assert [hit for f in files for hit in _function_level_imports(f)] == []
+
+
+def test_the_reference_pipeline_runs_with_the_engine_disabled(
+    monkeypatch: pytest.MonkeyPatch, nachi
+) -> None:
+    # Every entry point of the engine raises: the reference (geometric stiffness included)
+    # must not notice.
+    from stiffmap.engine import evaluate, kinematics, launch
+
+    def refuse(*args: object, **kwargs: object) -> None:
+        raise AssertionError("the reference called the compiled engine")
+
+    for module in (evaluate, kinematics, launch):
+        for name in dir(module):
+            if (
+                callable(getattr(module, name))
+                and getattr(module, name).__module__ == module.__name__
+            ):
+                monkeypatch.setattr(module, name, refuse)
+    with pytest.raises(AssertionError, match="called the compiled engine"):
+        stiffmap.engine.kinematics.fk(nachi, nachi.home)
+    load = stiffmap.ToolLoad(mass_kg=50.0, cog=(0.0, 0.0, 80.0))
+    points = np.array([[0.0, 0.0, 0.0], [100.0, 0.0, 0.0], [100.0, 100.0, 0.0]])
+    res = pipeline.evaluate_placements_reference(
+        nachi, points, [[0.0, 1500.0, 1000.0]], [0.0], index="deflection", load=load,
+        geometric=True, per_point=True,
+    )  # fmt: skip
+    assert res.status[0, 0] == stiffmap.Status.OK
+    assert np.all(np.isfinite(res.point_value)) and np.all(res.point_value > 0)
+
+
+def test_the_public_api_fits_on_a_page() -> None:
+    assert 25 <= len(stiffmap.__all__) <= 40
+    assert sorted(stiffmap.__all__) == sorted(set(stiffmap.__all__))
+    for name in stiffmap.__all__:
+        assert getattr(stiffmap, name) is not None, name

@@ -1,0 +1,78 @@
+"""``stiffmap robots`` and ``stiffmap robot show`` for presets, robot files and URDF files."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from stiffmap.cli import main
+from stiffmap.model.robot import Robot, presets
+from urdf_writer import nachi_urdf
+
+
+def test_robots_lists_source_stiffness_provenance_and_reach(
+    capsys: pytest.CaptureFixture[str],
+) -> None:
+    assert main(["robots"]) == 0
+    out = capsys.readouterr().out
+    for name in presets():
+        robot = Robot.preset(name)
+        assert robot.stiffness_source.startswith("placeholder")
+        block = out[out.index(f"{name}: ") :]
+        assert f"reach {robot.reach:.0f} mm; source: {robot.source}" in block
+        assert f"joint stiffness: {robot.stiffness_source}" in block
+
+
+def test_robot_show_urdf_prints_base_chain_and_closed_form(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    urdf = nachi_urdf(tmp_path / "nachi.urdf")
+    side = tmp_path / "k.toml"
+    side.write_text(
+        'units = "N*m/rad"\nsource = "placeholder: test"\nstiffness = [1e6, 1e6, 1e6, 1, 1, 1]\n'
+    )
+    png = tmp_path / "n.png"
+    assert main(["robot", "show", str(urdf), "--png", str(png), "--stiffness-file", str(side)]) == 0
+    out = capsys.readouterr().out
+    assert "chain: URDF joints joint_a1, joint_a2, joint_a3, joint_a4, joint_a5, joint_a6" in out
+    assert "closed-form IK: yes (ortho-parallel with a spherical wrist)" in out
+    assert "base (world -> DH frame 0): xyz [0.0, 0.0, 0.0] mm, rpy [0.0, 0.0, 0.0] deg" in out
+    assert "joint stiffness source: placeholder: test" in out
+    assert png.read_bytes().startswith(b"\x89PNG")
+
+
+def test_robot_show_urdf_without_stiffness_and_not_ortho_parallel(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    urdf = nachi_urdf(tmp_path / "offset.urdf", wrist_offset=30.0)
+    assert main(["robot", "show", str(urdf), "--png", str(tmp_path / "o.png")]) == 0
+    out = capsys.readouterr().out
+    assert "closed-form IK: no, numeric IK (axes 5 and 6 do not meet (30 mm apart))" in out
+    assert "joint stiffness: not given (--stiffness-file)" in out
+    assert out.count("not given") == 7
+
+
+def test_robot_show_rejects_urdf_flags_for_a_preset(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    args = ["robot", "show", "nachi-sc300f-02", "--tip-link", "x", "--png", str(tmp_path / "p.png")]
+    assert main(args) == 2
+    err = capsys.readouterr().err
+    assert err == (
+        "stiffmap: error: argument: --tip-link: only for a URDF file (NAME ending in .urdf)\n"
+    )
+
+
+def test_robot_show_of_a_robot_file_with_a_base(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    text = (Path(__file__).parents[2] / "src/stiffmap/model/presets/abb-irb2400.toml").read_text()
+    path = tmp_path / "r.toml"
+    path.write_text(
+        text.replace("[tool]", "[base]\nxyz = [0.0, 0.0, 500.0]\nrpy = [180.0, 0.0, 0.0]\n\n[tool]")
+    )
+    assert main(["robot", "show", str(path), "--png", str(tmp_path / "r.png")]) == 0
+    out = capsys.readouterr().out
+    assert "base (world -> DH frame 0): xyz [0.0, 0.0, 500.0] mm, rpy [180.0, 0.0, 0.0] deg" in out
+    assert "chain: DH rows" in out

@@ -1,0 +1,108 @@
+"""Interrupted and concurrent runs: no half-written file, a clear message, no corruption."""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from stiffmap.cli import main
+from stiffmap.errors import InputError
+from stiffmap.report import LOCK_NAME, atomic_write, output_folder
+from stiffmap.study import load_study, run_study
+
+DENSE = """
+[robot]
+preset = "nachi-sc300f-02"
+[[study]]
+name = "dense"
+angles = [0, 90, 180, 270]
+[study.path]
+kind = "zigzag"
+length = 100.0
+width = 100.0
+height = 30.0
+layer = 10.0
+track_width = 20.0
+overlap = 0.3
+[study.placements]
+kind = "grid"
+x = [-400.0, 400.0]
+y = [1300.0, 1700.0]
+z = [900.0, 1300.0]
+cube = 4.0
+"""
+
+
+def _small(tmp_path: Path) -> Path:
+    # 16 cubes × 4 angles × 48 points: above the engine's PARALLEL_MIN, so that running it
+    # compiles (or loads) the parallel kernel the dense study uses.
+    path = tmp_path / "small.toml"
+    path.write_text(DENSE.replace("cube = 4.0", "cube = 200.0"))
+    return path
+
+
+def test_atomic_write_interrupted_leaves_old_file_and_no_temporary(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    target = tmp_path / "results.csv"
+    target.write_text("old")
+
+    def interrupted(*args: object) -> None:
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(os, "replace", interrupted)
+    with pytest.raises(KeyboardInterrupt):
+        atomic_write(target, "new contents")
+    assert target.read_text() == "old"
+    assert [p.name for p in tmp_path.iterdir()] == ["results.csv"]
+
+
+def test_a_second_run_into_a_held_folder_is_refused(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    out = tmp_path / "out"
+    with output_folder(out, force=False):
+        assert main(["study", "--out", str(out), "--force"]) == 2
+        err = capsys.readouterr().err
+        assert "another stiffmap run is writing into this folder" in err
+        assert err.count("\n") == 1
+        with pytest.raises(InputError, match="another stiffmap run"):
+            with output_folder(out, force=True):
+                pass
+    # Released: the lock file alone does not make the folder "not empty".
+    assert [p.name for p in out.iterdir()] == [LOCK_NAME]
+    with output_folder(out, force=False):
+        pass
+
+
+def test_ctrl_c_during_a_study_says_what_was_done_and_writes_nothing(tmp_path: Path) -> None:
+    # Compile (or load) the kernel first, so the signal lands in the evaluation itself.
+    run_study(load_study(_small(tmp_path)))
+    study = tmp_path / "dense.toml"
+    study.write_text(DENSE)  # 2e6 cubes × 4 angles × 48 points: minutes of work
+    out = tmp_path / "out"
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "stiffmap.cli", "study", str(study), "--out", str(out)],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        # A test run started in the background has SIGINT ignored, and a child inherits that.
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
+    )
+    deadline = time.monotonic() + 120
+    while not (out / LOCK_NAME).exists() and time.monotonic() < deadline:
+        time.sleep(0.05)
+    time.sleep(1.5)  # into the evaluation
+    proc.send_signal(signal.SIGINT)
+    _, stderr = proc.communicate(timeout=120)
+    assert proc.returncode == 130, stderr
+    assert "stiffmap: interrupted after" in stderr
+    assert "pose evaluations; nothing was written" in stderr
+    assert "Traceback" not in stderr
+    assert sorted(p.name for p in out.iterdir()) == [LOCK_NAME]
