@@ -311,19 +311,34 @@ def evaluate_placements_distributed(
     pts = np.ascontiguousarray(points, dtype=float)
     ang = np.ascontiguousarray(angles, dtype=float)
     _require_dask()
-    from distributed import as_completed
-
     per_position = len(ang) * len(pts)
     if chunk is None:
         chunk = chunk_size(len(pos), sum(client.nthreads().values()), per_position)
     starts = range(0, len(pos), chunk)
     chunks = [np.ascontiguousarray(pos[lo : lo + chunk]) for lo in starts]
+    futures = _submit(client, robot, pts, chunks, ang, options, retries, numba_threads)
+    parts = _collect(client, futures, starts, [len(c) for c in chunks], per_position, progress)
+    return {
+        name: np.concatenate([part[k] for part in parts], axis=0) for k, name in enumerate(FIELDS)
+    }
 
+
+def _submit(
+    client: Client,
+    robot: Robot,
+    pts: NDArray,
+    chunks: list[NDArray],
+    ang: NDArray,
+    options: dict[str, object],
+    retries: int,
+    numba_threads: int,
+) -> list:
+    """One task per chunk of positions, the robot and the points scattered once."""
     # Keys unique to this call (hash=False, and names with a fresh token): keys shared with an
     # earlier call could be released by that call's clean-up while this one still needs them.
     robot_f, points_f = client.scatter([robot, pts], broadcast=True, hash=False)
     token = uuid.uuid4().hex
-    futures = client.map(
+    return client.map(
         _evaluate_chunk,
         [robot_f] * len(chunks),
         [points_f] * len(chunks),
@@ -334,6 +349,20 @@ def evaluate_placements_distributed(
         key=[f"stiffmap-chunk-{token}-{i}" for i in range(len(chunks))],
         retries=retries,
     )
+
+
+def _collect(
+    client: Client,
+    futures: list,
+    starts: range,
+    sizes: list[int],
+    per_position: int,
+    progress: Callable[[int], None] | None,
+) -> list[tuple[NDArray, ...]]:
+    """The chunks' results in order, as they finish; on an error or an interrupt, what is
+    still queued or running on the cluster is cancelled."""
+    from distributed import as_completed
+
     order = {f.key: i for i, f in enumerate(futures)}
     parts: list[tuple[NDArray, ...] | None] = [None] * len(futures)
     try:
@@ -346,17 +375,13 @@ def evaluate_placements_distributed(
             except Exception as exc:
                 lo = starts[i]
                 raise StiffmapError(
-                    f"Dask could not evaluate positions {lo + 1}..{lo + len(chunks[i])}: "
+                    f"Dask could not evaluate positions {lo + 1}..{lo + sizes[i]}: "
                     f"{type(exc).__name__}: {_one_line(exc)}"
                 ) from exc
             if progress is not None:
-                progress(len(chunks[i]) * per_position)
+                progress(sizes[i] * per_position)
     finally:
-        # On an error or an interrupt, stop what is still queued or running on the cluster.
         pending = [f for f in futures if not f.done()]
         if pending:
             client.cancel(pending)
-    return {
-        name: np.concatenate([part[k] for part in parts if part is not None], axis=0)
-        for k, name in enumerate(FIELDS)
-    }
+    return [p for p in parts if p is not None]

@@ -182,43 +182,7 @@ class Robot:
             units.string("joint_stiffness", required=True, choices=STIFFNESS_UNITS)
         ]
 
-        joints = top.tables("joint", required=True)
-        if len(joints) != N_JOINTS:
-            raise top.error("joint", f"expected {N_JOINTS} [[joint]] tables, got {len(joints)}")
-        cols: dict[str, list[float]] = {k: [] for k in _JOINT_KEYS}
-        for j in joints:
-            j.reject_unknown(_JOINT_KEYS)
-            cols["d"].append(_scaled(j, "d", j.number("d", required=True), length))
-            cols["a"].append(_scaled(j, "a", j.number("a", required=True), length))
-            cols["alpha"].append(j.number("alpha", required=True) * angle)
-            cols["theta_offset"].append(j.number("theta_offset", 0.0) * angle)
-            k = j.number("stiffness", required=True, positive=True)
-            cols["stiffness"].append(_scaled(j, "stiffness", k, stiff))
-            sign = j.number("sign", 1.0)
-            if sign not in (1.0, -1.0):
-                raise j.error("sign", f"expected 1 or -1, got {sign:g}")
-            cols["sign"].append(sign)
-            offset = j.number("offset", 0.0) * angle
-            cols["offset"].append(offset)
-            lower, upper = j.number("lower", required=True), j.number("upper", required=True)
-            if lower >= upper:
-                raise j.error("upper", f"expected a value above lower ({lower:g}), got {upper:g}")
-            # Controller values -> DH joint variables q = sign * (controller - offset): the
-            # range must stay finite and non-empty once the offset is taken off.
-            q_lower, q_upper = lower * angle - offset, upper * angle - offset
-            if not (math.isfinite(q_lower) and math.isfinite(q_upper) and q_lower < q_upper):
-                raise j.error(
-                    "offset",
-                    f"expected an offset that leaves a finite, non-empty range [lower, upper], "
-                    f"got {offset / angle:g}",
-                )
-            cols["lower"].append(lower * angle)
-            cols["upper"].append(upper * angle)
-            home = j.number("home", 0.0) * angle
-            if not lower * angle <= home <= upper * angle:
-                raise j.error("home", "expected a value within [lower, upper]")
-            cols["home"].append(home)
-
+        cols = _joint_columns(top, length, angle, stiff)
         sign = np.array(cols["sign"])
         offset = np.array(cols["offset"])
         # Controller values -> DH joint variables q = sign * (controller - offset).
@@ -226,38 +190,8 @@ class Robot:
         hi = sign * (np.array(cols["upper"]) - offset)
         limits = np.stack([np.minimum(lo, hi), np.maximum(lo, hi)], axis=1)
         home_q = sign * (np.array(cols["home"]) - offset)
-
-        tool_tbl = top.subtable("tool", required=True)
-        assert tool_tbl is not None
-        tool_tbl.reject_unknown({"xyz", "zyx"})
-        xyz = np.array(
-            [
-                _scaled(tool_tbl, f"xyz[{i}]", v, length)
-                for i, v in enumerate(tool_tbl.numbers("xyz", required=True, length=3))
-            ]
-        )
-        zyx = np.array(tool_tbl.numbers("zyx", [0.0, 0.0, 0.0], length=3)) * angle
-        tool = np.eye(4)
-        tool[:3, :3] = matrix_from_zyx(zyx)
-        tool[:3, 3] = xyz
-
-        base = np.eye(4)
-        base_tbl = top.subtable("base")
-        if base_tbl is not None:
-            base_tbl.reject_unknown({"xyz", "rpy", "zyx"})
-            if base_tbl.has("rpy") and base_tbl.has("zyx"):
-                raise base_tbl.error("zyx", "expected one of 'rpy' or 'zyx', not both")
-            base[:3, 3] = [
-                _scaled(base_tbl, f"xyz[{i}]", v, length)
-                for i, v in enumerate(base_tbl.numbers("xyz", [0.0, 0.0, 0.0], length=3))
-            ]
-            if base_tbl.has("rpy"):  # URDF order: roll, pitch, yaw = Rz(yaw) Ry(pitch) Rx(roll)
-                rpy = np.array(base_tbl.numbers("rpy", length=3)) * angle
-                base[:3, :3] = matrix_from_zyx(rpy[::-1])
-            else:
-                base[:3, :3] = matrix_from_zyx(
-                    np.array(base_tbl.numbers("zyx", [0.0, 0.0, 0.0], length=3)) * angle
-                )
+        tool = _tool_transform(top, length, angle)
+        base = _base_transform(top, length, angle)
 
         return cls(
             name=top.string("name", required=True),
@@ -392,6 +326,90 @@ class Robot:
 
     def __repr__(self) -> str:
         return f"Robot({self.name!r})"
+
+
+def _joint_columns(
+    top: Fields, length: float, angle: float, stiff: float
+) -> dict[str, list[float]]:
+    """The six ``[[joint]]`` tables as columns in mm, rad and N·mm/rad (limits and home still in
+    controller values), each value checked."""
+    joints = top.tables("joint", required=True)
+    if len(joints) != N_JOINTS:
+        raise top.error("joint", f"expected {N_JOINTS} [[joint]] tables, got {len(joints)}")
+    cols: dict[str, list[float]] = {k: [] for k in _JOINT_KEYS}
+    for j in joints:
+        j.reject_unknown(_JOINT_KEYS)
+        cols["d"].append(_scaled(j, "d", j.number("d", required=True), length))
+        cols["a"].append(_scaled(j, "a", j.number("a", required=True), length))
+        cols["alpha"].append(j.number("alpha", required=True) * angle)
+        cols["theta_offset"].append(j.number("theta_offset", 0.0) * angle)
+        k = j.number("stiffness", required=True, positive=True)
+        cols["stiffness"].append(_scaled(j, "stiffness", k, stiff))
+        sign = j.number("sign", 1.0)
+        if sign not in (1.0, -1.0):
+            raise j.error("sign", f"expected 1 or -1, got {sign:g}")
+        cols["sign"].append(sign)
+        offset = j.number("offset", 0.0) * angle
+        cols["offset"].append(offset)
+        lower, upper = j.number("lower", required=True), j.number("upper", required=True)
+        if lower >= upper:
+            raise j.error("upper", f"expected a value above lower ({lower:g}), got {upper:g}")
+        # Controller values -> DH joint variables q = sign * (controller - offset): the
+        # range must stay finite and non-empty once the offset is taken off.
+        q_lower, q_upper = lower * angle - offset, upper * angle - offset
+        if not (math.isfinite(q_lower) and math.isfinite(q_upper) and q_lower < q_upper):
+            raise j.error(
+                "offset",
+                f"expected an offset that leaves a finite, non-empty range [lower, upper], "
+                f"got {offset / angle:g}",
+            )
+        cols["lower"].append(lower * angle)
+        cols["upper"].append(upper * angle)
+        home = j.number("home", 0.0) * angle
+        if not lower * angle <= home <= upper * angle:
+            raise j.error("home", "expected a value within [lower, upper]")
+        cols["home"].append(home)
+    return cols
+
+
+def _tool_transform(top: Fields, length: float, angle: float) -> NDArray[np.float64]:
+    """``T_flange_tcp (4, 4)`` of the ``[tool]`` table (mm)."""
+    tool_tbl = top.subtable("tool", required=True)
+    assert tool_tbl is not None
+    tool_tbl.reject_unknown({"xyz", "zyx"})
+    xyz = np.array(
+        [
+            _scaled(tool_tbl, f"xyz[{i}]", v, length)
+            for i, v in enumerate(tool_tbl.numbers("xyz", required=True, length=3))
+        ]
+    )
+    zyx = np.array(tool_tbl.numbers("zyx", [0.0, 0.0, 0.0], length=3)) * angle
+    tool = np.eye(4)
+    tool[:3, :3] = matrix_from_zyx(zyx)
+    tool[:3, 3] = xyz
+    return tool
+
+
+def _base_transform(top: Fields, length: float, angle: float) -> NDArray[np.float64]:
+    """``T_world_dh0 (4, 4)`` of the optional ``[base]`` table (mm); identity without one."""
+    base = np.eye(4)
+    base_tbl = top.subtable("base")
+    if base_tbl is not None:
+        base_tbl.reject_unknown({"xyz", "rpy", "zyx"})
+        if base_tbl.has("rpy") and base_tbl.has("zyx"):
+            raise base_tbl.error("zyx", "expected one of 'rpy' or 'zyx', not both")
+        base[:3, 3] = [
+            _scaled(base_tbl, f"xyz[{i}]", v, length)
+            for i, v in enumerate(base_tbl.numbers("xyz", [0.0, 0.0, 0.0], length=3))
+        ]
+        if base_tbl.has("rpy"):  # URDF order: roll, pitch, yaw = Rz(yaw) Ry(pitch) Rx(roll)
+            rpy = np.array(base_tbl.numbers("rpy", length=3)) * angle
+            base[:3, :3] = matrix_from_zyx(rpy[::-1])
+        else:
+            base[:3, :3] = matrix_from_zyx(
+                np.array(base_tbl.numbers("zyx", [0.0, 0.0, 0.0], length=3)) * angle
+            )
+    return base
 
 
 def _scaled(fields: Fields, name: str, value: float, factor: float) -> float:
