@@ -163,7 +163,7 @@ def evaluate_poses(
     robot
         The robot.
     T
-        ``(..., 4, 4)`` TCP poses ``T_base_tcp`` (mm).
+        ``(..., 4, 4)`` TCP poses ``T_world_tcp`` (mm).
     index
         One of :data:`stiffmap.indices.STUDY_INDICES` (the catalogue gives units and direction).
     branch

@@ -41,7 +41,7 @@ def fk(robot: Robot, q: ArrayLike, *, frames: bool = False) -> NDArray[np.float6
 
     Returns
     -------
-    ``(..., 4, 4)`` TCP pose ``T_base_tcp`` (mm); with ``frames=True`` ``(..., 8, 4, 4)``: the
+    ``(..., 4, 4)`` TCP pose ``T_world_tcp`` (mm); with ``frames=True`` ``(..., 8, 4, 4)``: the
     base (identity), frames 1–6 of the DH chain, then the TCP.
     """
     q = as_q(q)
@@ -111,7 +111,7 @@ def ik(
     robot
         The robot.
     T
-        ``(..., 4, 4)`` TCP poses ``T_base_tcp`` (mm).
+        ``(..., 4, 4)`` TCP poses ``T_world_tcp`` (mm).
     branch
         Branch name such as ``"front-up"`` (:func:`stiffmap.reference.ik.branch_mask`);
         ``None`` allows all eight.

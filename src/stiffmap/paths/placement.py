@@ -92,7 +92,7 @@ def tcp_poses(points_base: np.ndarray, rotation: np.ndarray = TOOL_DOWN) -> np.n
     Returns
     -------
     ndarray, shape (..., 4, 4)
-        ``T_base_tcp`` for every point.
+        ``T_world_tcp`` for every point.
     """
     pts = _finite(points_base, "points_base")
     rot = _finite(rotation, "rotation")

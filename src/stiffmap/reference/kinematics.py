@@ -42,7 +42,7 @@ def fk(robot: Robot, q: ArrayLike, *, frames: bool = False) -> NDArray:
 
     Returns
     -------
-    ``(..., 4, 4)`` TCP pose ``T_base_tcp`` (translation in mm); with ``frames=True``,
+    ``(..., 4, 4)`` TCP pose ``T_world_tcp`` (translation in mm); with ``frames=True``,
     ``(..., 8, 4, 4)``: DH frame 0 (the robot's ``base``, identity unless the robot has one),
     frames 1–6 of the DH chain, then the TCP. Joint ``i`` (1-based) turns about the z axis of
     frame ``i − 1``. Everything is in the robot's base (world) frame:
@@ -68,8 +68,9 @@ def jacobian(robot: Robot, q: ArrayLike, frame: Frame = "base") -> NDArray:
     q
         ``(..., 6)`` DH joint variables in radians.
     frame
-        ``"base"``: TCP velocity expressed in the base (world) frame (cross-product
-        construction on the frames of :func:`fk`, which start at the robot's ``base``).
+        ``"base"``: TCP velocity expressed in the base (world) frame, referred to the TCP
+        (pinocchio's LOCAL_WORLD_ALIGNED; cross-product construction on the frames of
+        :func:`fk`, which start at the robot's ``base``, ``T_world_dh0``).
         ``"tool"``: relative to the TCP frame, by Paul's method (the paper's eq. 21), from
         ``^{i-1}T_tcp = A_i ⋯ A_6 · tool``. The two satisfy
         ``J_base = blockdiag(R, R) · J_tool`` with ``R`` the TCP rotation (in the world);

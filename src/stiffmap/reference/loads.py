@@ -118,7 +118,7 @@ class ToolLoad:
         Parameters
         ----------
         T_tcp
-            ``(..., 4, 4)`` TCP poses ``T_base_tcp`` (translation in mm).
+            ``(..., 4, 4)`` TCP poses ``T_world_tcp`` (translation in mm).
 
         Returns
         -------
@@ -139,7 +139,7 @@ class ToolLoad:
         Parameters
         ----------
         T_tcp
-            ``(..., 4, 4)`` TCP poses ``T_base_tcp`` (translation in mm).
+            ``(..., 4, 4)`` TCP poses ``T_world_tcp`` (translation in mm).
 
         Returns
         -------
