@@ -25,6 +25,7 @@ from stiffmap.model.robot import STIFFNESS_UNITS, Robot, presets
 from stiffmap.model.rotations import rpy_from_matrix
 from stiffmap.model.urdf import robot_from_urdf
 from stiffmap.optimise import optimise_study
+from stiffmap.paths.partframe import describe
 from stiffmap.paths.placement import place_points, tcp_poses
 from stiffmap.reference.ik import ik_path
 from stiffmap.report import atomic_write, output_folder, write_outputs
@@ -168,6 +169,12 @@ def _run(args: argparse.Namespace, study, optimise: list[str] | None) -> int:
     """Evaluate ``study`` (and optimise the named cases), then write every output."""
 
     total = study.n_evaluations * len(study.robots)
+    for case in study.cases:  # where each file's path lies, before any time is spent
+        if case.extent is not None:
+            for line in describe(
+                case.name, case.extent, case.positions, case.angles_deg, case.cube
+            ):
+                print(f"stiffmap: {line}")
     written: list[Path] = []
     # The folder is checked and locked before any time is spent evaluating.
     with output_folder(args.out, force=args.force) as out:

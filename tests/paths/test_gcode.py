@@ -119,8 +119,10 @@ def test_comments_words_and_case(tmp_path: Path) -> None:
         "G1X3Y1Z0.2\n"
         "%\n"
     )
-    path = read(tmp_path, text)
+    path = read(tmp_path, text, feed="motion")
     np.testing.assert_allclose(path.points, [[0, 0, 0], [1.5, -0.5, 0], [2, 0, 0], [3, 1, 0.2]])
+    # the file extrudes, so by default only the moves along which E grows are feed
+    np.testing.assert_allclose(read(tmp_path, text).points, [[0, 0, 0], [1.5, -0.5, 0], [2, 0, 0]])
 
 
 def test_crlf_and_bom(tmp_path: Path) -> None:
@@ -156,7 +158,7 @@ def test_fast_and_general_line_forms_agree(tmp_path_factory, seed: int) -> None:
 
 def test_a_zigzag_written_as_gcode_reads_back(tmp_path: Path) -> None:
     zz = zigzag(100, 100, 30, 10, 20, 0.3)
-    lines = [f"G0 X{zz.points[0, 0]} Y{zz.points[0, 1]} Z{zz.points[0, 2]}"]
+    lines = ["M83", f"G0 X{zz.points[0, 0]} Y{zz.points[0, 1]} Z{zz.points[0, 2]}"]
     lines += [f"G1 X{x} Y{y} Z{z} E0.1" for x, y, z in zz.points[1:]]
     path = read(tmp_path, "\n".join(lines) + "\n")
     np.testing.assert_array_equal(path.points, zz.points)
@@ -166,7 +168,7 @@ def test_a_zigzag_written_as_gcode_reads_back(tmp_path: Path) -> None:
 
 
 def test_sample_file() -> None:
-    path = read_gcode(DATA / "sample.gcode")
+    path = read_gcode(DATA / "sample.gcode", feed="motion")  # the circle does not extrude
     assert path.n_runs == 2
     square = path.points[: path.run_starts[1]]
     circle = path.points[path.run_starts[1] :]
@@ -265,11 +267,12 @@ def test_arc_in_inches_and_relative(tmp_path: Path) -> None:
         ("G1 X1 ?", "unexpected character '?'"),
         ("G1 X1 (unclosed", "comment is not closed"),
         ("G1 X1 X2", "X is given twice"),
-        ("G59", "unsupported G-code G59"),
+        ("G59", "work offset G59 is not supported: its values are not in the file"),
+        ("G5 X1", "unsupported G-code G5"),
         ("G28 G1 X1", "G28 and a motion command"),
-        ("G18 G2 X1 Y1 I1", "XY plane"),
+        ("G18 G2 X1 Z1 J1", "J does not belong to the arc's plane G18"),
         ("G0 G1 X1", "two motion commands"),
-        ("G92 X0", "G92"),
+        ("G92", "G92 without axes is not supported"),
         ("G2 X10 Y0", "needs its centre"),
         ("G2 X10 Y0 I5 R5", "not both"),
         ("G2 X10 Y0 R2", "less than half the chord"),
@@ -288,7 +291,7 @@ def test_malformed_lines_name_file_line_and_text(tmp_path: Path, line: str, why:
 def test_modal_arc_needs_its_centre_on_every_line(tmp_path: Path) -> None:
     err = error_of(tmp_path, "G0 X10\nG2 X0 Y0 I-5\nX10 Y0\n")
     assert str(err).endswith(
-        "line 3: cannot parse 'X10 Y0': an arc needs its centre (I J) or radius (R)"
+        "line 3: cannot parse 'X10 Y0': an arc needs its centre (I J K) or radius (R)"
     )
 
 
@@ -371,7 +374,7 @@ def test_a_million_lines_stream_in_bounded_memory(tmp_path: Path) -> None:
     assert block.count("\n") == 1000
     file = tmp_path / "big.gcode"
     with file.open("w") as out:
-        out.write("G21 G90 ; generated\nG0 X0 Y0 Z0.3\n")
+        out.write("G21 G90 M83 ; generated\nG0 X0 Y0 Z0.3\n")
         for row in range(1000):
             out.write(block.format(y0=f"{row:.3f}", yh=f"{row + 0.5:.3f}", y1=f"{row + 1:.3f}"))
     size = file.stat().st_size

@@ -19,6 +19,8 @@ from stiffmap.model.robot import Robot
 from stiffmap.model.rotations import matrix_from_zyx
 from stiffmap.model.urdf import robot_from_urdf
 from stiffmap.paths import read_gcode, read_points_csv
+from stiffmap.paths.gcode import FEED_MODES
+from stiffmap.paths.partframe import part_frame
 from stiffmap.paths.placement import workspace_grid
 from stiffmap.paths.toolpath import zigzag
 from stiffmap.reference.ik import branch_mask
@@ -286,12 +288,23 @@ def _parse_case(tbl: Fields, base: Path | None) -> Case:
         params = {k: path_tbl.number(k, required=True) for k in keys}
         path = zigzag(**params, source=f"{tbl.source}: {path_tbl.prefix}")
     elif kind == "gcode":
-        path_tbl.reject_unknown({"kind", "file", "chord_tol"})
+        path_tbl.reject_unknown({"kind", "file", "chord_tol", "feed", "clip", *_FRAME_KEYS})
         file = _resolve(path_tbl.string("file", required=True), base)
-        path = read_gcode(file, chord_tol=path_tbl.number("chord_tol", 0.01, positive=True))
+        feed = path_tbl.string("feed", "auto", choices=FEED_MODES)
+        clip = _parse_clip(path_tbl)
+        chord_tol = path_tbl.number("chord_tol", 0.01, positive=True)
+        path = read_gcode(file, chord_tol=chord_tol, feed=feed, clip=clip)  # type: ignore[arg-type]
     else:
-        path_tbl.reject_unknown({"kind", "file"})
+        path_tbl.reject_unknown({"kind", "file", *_FRAME_KEYS})
         path = read_points_csv(_resolve(path_tbl.string("file", required=True), base))
+    extent = None
+    if kind != "zigzag":
+        origin = path_tbl._get("origin", "centre", False)
+        rotate, scale = path_tbl.number("rotate", 0.0), path_tbl.number("scale", 1.0, positive=True)
+        try:
+            path, extent = part_frame(path, origin, rotate, scale, source="argument")
+        except InputError as exc:
+            raise path_tbl.error(exc.location or "origin", exc.problem) from None
 
     pl = tbl.subtable("placements", required=True)
     assert pl is not None
@@ -317,5 +330,29 @@ def _parse_case(tbl: Fields, base: Path | None) -> Case:
         grid = None
     bounds = _parse_bounds(tbl.subtable("optimise"), grid)
     return Case(
-        name=name, path=path, positions=positions, angles_deg=angles, cube=cube, bounds=bounds
+        name=name,
+        path=path,
+        positions=positions,
+        angles_deg=angles,
+        cube=cube,
+        bounds=bounds,
+        extent=extent,
     )
+
+
+_FRAME_KEYS = ("origin", "rotate", "scale")
+
+
+def _parse_clip(tbl: Fields) -> dict[str, tuple[float, float]] | None:
+    """A gcode path's ``clip = {z = [low, high], ...}`` (mm, file coordinates), or None."""
+    clip = tbl.subtable("clip")
+    if clip is None:
+        return None
+    clip.reject_unknown({"x", "y", "z"})
+    ranges = {a: tuple(clip.numbers(a, length=2)) for a in "xyz" if clip.has(a)}
+    for axis, (low, high) in ranges.items():
+        if not low <= high:
+            raise clip.error(axis, f"expected [low, high] with low <= high, got {[low, high]}")
+    if not ranges:
+        raise tbl.error("clip", "expected ranges x, y and/or z, e.g. {z = [0.3, 50.0]}")
+    return ranges  # type: ignore[return-value]

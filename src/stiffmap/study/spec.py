@@ -14,6 +14,7 @@ import numpy as np
 
 from stiffmap.indices import INDICES, IndexSpec
 from stiffmap.model.robot import Robot
+from stiffmap.paths.partframe import PartExtent
 from stiffmap.paths.toolpath import Toolpath
 from stiffmap.reference.loads import ToolLoad
 from stiffmap.study.toolaxis import ToolAxis
@@ -38,6 +39,8 @@ class Case:
         ``(A,)`` rotations about the vertical axis, degrees, counter-clockwise from +x.
     cube
         Edge of the grid's test cubes, mm (``None`` for a list of positions).
+    extent
+        A file path's extent in its part frame (``None`` for the zigzag).
     """
 
     name: str
@@ -46,6 +49,7 @@ class Case:
     angles_deg: np.ndarray
     cube: float | None = None
     bounds: Bounds = field(default_factory=lambda: Bounds(None, None, None))
+    extent: PartExtent | None = None
 
 
 @dataclass(frozen=True)

@@ -1,0 +1,14 @@
+%
+O2002 (canned cycles: G81 with G98 and G99, G83 peck drilling, incremental G91 with L)
+G21 G90 G17 G54 G80
+T2 M6
+G0 X0 Y0 Z10. S3000 M3
+G98 G81 X10. Y0 Z-5. R2. F100.
+X20.
+G99 G83 X30. Y0 Z-4. R1. Q2.
+G80
+G0 Z10.
+G91 G99 G81 X5. Y0 Z-3. R-8. L2
+G90 G80
+M30
+%
