@@ -110,7 +110,9 @@ class Fields:
     def has(self, name: str) -> bool:
         return name in self.table
 
-    def _get(self, name: str, default: Any, required: bool) -> Any:
+    def raw(self, name: str, default: Any, required: bool) -> Any:
+        """The value of ``name`` as the file gives it (unchecked), ``default`` when absent;
+        missing and ``required`` is an error naming the key."""
         if name not in self.table:
             if required:
                 raise self.error(name, "missing (required)")
@@ -133,13 +135,13 @@ class Fields:
         positive: bool = False,
         nonnegative: bool = False,
     ) -> float:
-        value = self._get(name, default, required)
-        return _check_number(value, self, name, positive=positive, nonnegative=nonnegative)
+        value = self.raw(name, default, required)
+        return check_number(value, self, name, positive=positive, nonnegative=nonnegative)
 
     def integer(
         self, name: str, default: int | None = None, *, required: bool = False, minimum: int = 0
     ) -> int:
-        value = self._get(name, default, required)
+        value = self.raw(name, default, required)
         if isinstance(value, bool) or not isinstance(value, int):
             raise self.error(name, f"expected an integer, got {kind_of(value)}")
         if value < minimum:
@@ -154,7 +156,7 @@ class Fields:
         required: bool = False,
         choices: Iterable[str] | None = None,
     ) -> str:
-        value = self._get(name, default, required)
+        value = self.raw(name, default, required)
         if not isinstance(value, str):
             raise self.error(name, f"expected a string, got {kind_of(value)}")
         if choices is not None:
@@ -166,7 +168,7 @@ class Fields:
         return value
 
     def boolean(self, name: str, default: bool | None = None, *, required: bool = False) -> bool:
-        value = self._get(name, default, required)
+        value = self.raw(name, default, required)
         if not isinstance(value, bool):
             raise self.error(name, f"expected true or false, got {kind_of(value)}")
         return value
@@ -181,7 +183,7 @@ class Fields:
         min_length: int = 1,
         positive: bool = False,
     ) -> list[float]:
-        value = self._get(name, default, required)
+        value = self.raw(name, default, required)
         if not isinstance(value, list):
             raise self.error(name, f"expected a list of numbers, got {kind_of(value)}")
         if length is not None and len(value) != length:
@@ -189,17 +191,17 @@ class Fields:
         if len(value) < min_length:
             raise self.error(name, f"expected at least {min_length} numbers, got {len(value)}")
         return [
-            _check_number(v, self, f"{name}[{i}]", positive=positive) for i, v in enumerate(value)
+            check_number(v, self, f"{name}[{i}]", positive=positive) for i, v in enumerate(value)
         ]
 
     def subtable(self, name: str, *, required: bool = False) -> Fields | None:
-        value = self._get(name, None, required)
+        value = self.raw(name, None, required)
         if value is None:
             return None
         return Fields(value, self.source, self.key(name))
 
     def tables(self, name: str, *, required: bool = False) -> list[Fields]:
-        value = self._get(name, [], required)
+        value = self.raw(name, [], required)
         if not isinstance(value, list) or not all(isinstance(v, Mapping) for v in value):
             raise self.error(
                 name, f"expected an array of tables ([[{name}]]), got {kind_of(value)}"
@@ -207,7 +209,7 @@ class Fields:
         return [Fields(v, self.source, f"{self.key(name)}[{i}]") for i, v in enumerate(value)]
 
 
-def _check_number(
+def check_number(
     value: Any, fields: Fields, name: str, *, positive: bool = False, nonnegative: bool = False
 ) -> float:
     if isinstance(value, bool) or not isinstance(value, int | float):

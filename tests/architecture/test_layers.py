@@ -105,3 +105,15 @@ def test_the_public_api_fits_on_a_page() -> None:
     assert sorted(stiffmap.__all__) == sorted(set(stiffmap.__all__))
     for name in stiffmap.__all__:
         assert getattr(stiffmap, name) is not None, name
+
+
+def test_no_private_name_is_imported_from_another_module() -> None:
+    found = []
+    for path in sorted(SRC.rglob("*.py")):
+        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+            if isinstance(node, ast.ImportFrom) and (node.module or "").startswith("stiffmap"):
+                private = [a.name for a in node.names if a.name.startswith("_")]
+                private = [n for n in private if n != "__version__"]
+                if private:
+                    found.append(f"{path.relative_to(SRC)}:{node.lineno} {private}")
+    assert found == []

@@ -25,13 +25,13 @@ import numpy as np
 
 from stiffmap.errors import InputError
 from stiffmap.paths.toolpath import (
-    _DUPLICATE_TOL,
     DEFAULT_THRESHOLD_DEG,
+    DUPLICATE_TOL,
     MAX_COORDINATE_MM,
     Toolpath,
-    _check_number,
-    _find_turning,
-    _threshold_rad,
+    check_number,
+    find_turning,
+    threshold_rad,
 )
 from stiffmap.validate import display_name
 
@@ -222,8 +222,8 @@ def read_gcode(
         beyond ±1e9 mm; an arc that needs more than a million chords at ``chord_tol``; the file
         has no feed move that moves the tool; a bad ``feed`` or ``clip``.
     """
-    chord_tol = _check_number("chord_tol", chord_tol, "argument")
-    threshold = _threshold_rad(threshold_deg)
+    chord_tol = check_number("chord_tol", chord_tol, "argument")
+    threshold = threshold_rad(threshold_deg)
     if feed not in FEED_MODES:
         raise InputError("argument", "feed", f"expected one of {list(FEED_MODES)}, got {feed!r}")
     box = _clip_box(clip)
@@ -263,7 +263,7 @@ def read_gcode(
             "extrusion": "no extruding move (E growing) that moves the tool",
         }[feed]
         raise InputError(source, None, what + (" within clip" if box is not None else ""))
-    index, before, after = _find_turning(feed_points, run_starts, threshold, source)
+    index, before, after = find_turning(feed_points, run_starts, threshold, source)
     return Toolpath(
         points=feed_points,
         run_starts=run_starts,
@@ -288,7 +288,7 @@ def _clip_box(clip: Mapping[str, tuple[float, float]] | None) -> np.ndarray | No
         name = f"clip.{axis}"
         if not isinstance(pair, list | tuple) or len(pair) != 2:
             raise InputError("argument", name, f"expected [low, high] in mm, got {pair!r}")
-        low, high = (_check_number(name, v, "argument", positive=False) for v in pair)
+        low, high = (check_number(name, v, "argument", positive=False) for v in pair)
         if not low <= high:
             raise InputError("argument", name, f"expected low <= high, got {list(pair)}")
         box[:, "xyz".index(axis)] = low, high
@@ -308,7 +308,7 @@ def _runs(
     moved = np.zeros(n - 1, bool)
     for a in range(0, n - 1, _CHUNK):  # in chunks: temporary memory stays small
         step = np.diff(points[a : a + _CHUNK + 1], axis=0)
-        moved[a : a + len(step)] = np.einsum("ij,ij->i", step, step) > _DUPLICATE_TOL**2
+        moved[a : a + len(step)] = np.einsum("ij,ij->i", step, step) > DUPLICATE_TOL**2
     moved &= is_feed
     edges = np.diff(is_feed.view(np.int8), prepend=np.int8(0), append=np.int8(0))
     first = np.flatnonzero(edges == 1)  # point index where each run begins
@@ -899,7 +899,7 @@ def _arc_points(
         if i is not None or j is not None:
             raise ValueError("give the arc's radius R or its centre (I J K), not both")
         radius = abs(r) * scale
-        if chord <= _DUPLICATE_TOL:
+        if chord <= DUPLICATE_TOL:
             raise ValueError("an R arc cannot end where it starts (use I J K for a full circle)")
         half = chord / 2.0
         if half - radius > max(_ARC_RADIUS_TOL, 1e-3 * radius):
@@ -920,7 +920,7 @@ def _arc_points(
             cv = vs if j is None else j * scale + centre_base[1]
     r0 = math.hypot(us - cu, vs - cv)
     r1 = math.hypot(ue - cu, ve - cv)
-    if r0 <= _DUPLICATE_TOL:
+    if r0 <= DUPLICATE_TOL:
         raise ValueError("the arc's centre is at its start point")
     if abs(r1 - r0) > max(_ARC_RADIUS_TOL, 1e-3 * r0):
         raise ValueError(
@@ -928,7 +928,7 @@ def _arc_points(
         )
     a0 = math.atan2(vs - cv, us - cu)
     a1 = math.atan2(ve - cv, ue - cu)
-    if chord <= _DUPLICATE_TOL:
+    if chord <= DUPLICATE_TOL:
         sweep = 2.0 * math.pi
     else:
         sweep = (a1 - a0) % (2.0 * math.pi) if not clockwise else (a0 - a1) % (2.0 * math.pi)

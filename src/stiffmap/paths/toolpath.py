@@ -29,7 +29,7 @@ coordinates lose their meaning or overflow, and no robot reaches there."""
 _MAX_ZIGZAG_POINTS = 10_000_000
 """Most points :func:`zigzag` makes (the paper's large path has 5,800)."""
 
-_DUPLICATE_TOL = 1e-9
+DUPLICATE_TOL = 1e-9
 """Two consecutive points closer than this (mm) count as one vertex when taking directions."""
 
 _CHUNK = 1 << 13
@@ -165,7 +165,7 @@ class Toolpath:
             raise InputError(
                 source, "run_starts", "expected increasing point indices starting at 0"
             )
-        index, before, after = _find_turning(pts, starts, _threshold_rad(threshold_deg), source)
+        index, before, after = find_turning(pts, starts, threshold_rad(threshold_deg), source)
         return cls(
             points=pts,
             run_starts=starts,
@@ -178,11 +178,9 @@ class Toolpath:
         )
 
 
-def _threshold_rad(threshold_deg: float) -> float:
+def threshold_rad(threshold_deg: float) -> float:
     """Turning threshold in radians, after checking it lies in [0, 180) degrees."""
-    value = _check_number(
-        "threshold_deg", threshold_deg, "argument", unit="degrees", positive=False
-    )
+    value = check_number("threshold_deg", threshold_deg, "argument", unit="degrees", positive=False)
     if not 0.0 <= value < 180.0:
         raise InputError(
             "argument", "threshold_deg", f"expected degrees in [0, 180), got {threshold_deg!r}"
@@ -223,7 +221,7 @@ def turning_points(
     )
 
 
-def _find_turning(
+def find_turning(
     points: np.ndarray, run_starts: np.ndarray, threshold: float, source: str
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Turning points of every run (threshold in radians), in bounded temporary memory.
@@ -242,7 +240,7 @@ def _find_turning(
         lo, hi = np.searchsorted(run_starts, [a, b])
         is_start[run_starts[lo:hi] - a] = True
         step = np.diff(points[max(a - 1, 0) : b], axis=0)
-        moved = np.einsum("ij,ij->i", step, step) > _DUPLICATE_TOL**2
+        moved = np.einsum("ij,ij->i", step, step) > DUPLICATE_TOL**2
         new = is_start.copy()
         new[b - a - len(moved) :] |= moved
         local = np.flatnonzero(new)
@@ -291,7 +289,7 @@ def _judge(
     return vertex[first:stop][turn], before[turn], after[turn]
 
 
-def _check_number(
+def check_number(
     name: str, value: Any, source: str, *, unit: str = "mm", positive: bool = True
 ) -> float:
     """``value`` as a float after checking it is a finite number (and positive if asked)."""
@@ -342,12 +340,12 @@ def zigzag(
     Toolpath
         One run of ``2 * passes * layers`` points, all of them turning points.
     """
-    length = _check_number("length", length, source)
-    width = _check_number("width", width, source)
-    height = _check_number("height", height, source)
-    layer = _check_number("layer", layer, source)
-    track_width = _check_number("track_width", track_width, source)
-    overlap = _check_number("overlap", overlap, source, unit="fraction", positive=False)
+    length = check_number("length", length, source)
+    width = check_number("width", width, source)
+    height = check_number("height", height, source)
+    layer = check_number("layer", layer, source)
+    track_width = check_number("track_width", track_width, source)
+    overlap = check_number("overlap", overlap, source, unit="fraction", positive=False)
     if not 0.0 <= overlap < 1.0:
         raise InputError(source, "overlap", f"expected a fraction in [0, 1), got {overlap!r}")
     for name, value in (("length", length), ("width", width), ("height", height)):

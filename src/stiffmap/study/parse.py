@@ -123,7 +123,7 @@ def _parse_robots(top: Fields, base: Path | None) -> tuple[RobotChoice, ...]:
         tbl = top.subtable("robot")
         assert tbl is not None
         return (RobotChoice(*parse_robot_table(tbl, base)),)
-    raw = top._get("robots", None, True)
+    raw = top.raw("robots", None, True)
     if not isinstance(raw, list) or not raw:
         raise top.error("robots", "expected a non-empty list of preset names or robot tables")
     out = []
@@ -299,7 +299,7 @@ def _parse_case(tbl: Fields, base: Path | None) -> Case:
         path = read_points_csv(_resolve(path_tbl.string("file", required=True), base))
     extent = None
     if kind != "zigzag":
-        origin = path_tbl._get("origin", "centre", False)
+        origin = path_tbl.raw("origin", "centre", False)
         rotate, scale = path_tbl.number("rotate", 0.0), path_tbl.number("scale", 1.0, positive=True)
         try:
             path, extent = part_frame(path, origin, rotate, scale, source="argument")
@@ -321,7 +321,7 @@ def _parse_case(tbl: Fields, base: Path | None) -> Case:
             raise pl.error(key, exc.problem) from None
     else:
         pl.reject_unknown({"kind", "positions"})
-        raw = pl._get("positions", None, True)
+        raw = pl.raw("positions", None, True)
         if not isinstance(raw, list) or not raw:
             raise pl.error("positions", "expected a non-empty list of [x, y, z] positions")
         holder = Fields({f"positions[{i}]": v for i, v in enumerate(raw)}, tbl.source, pl.prefix)
