@@ -8,6 +8,7 @@ stiffness, loads), :mod:`stiffmap.engine` (compiled), :mod:`stiffmap.paths` (too
 placements), :mod:`stiffmap.study`, :mod:`stiffmap.optimise`, :mod:`stiffmap.report`.
 """
 
+from stiffmap.compensate import Compensation, compensate
 from stiffmap.engine.evaluate import evaluate_placements, evaluate_poses
 from stiffmap.engine.kinematics import fk, ik, jacobian
 from stiffmap.errors import InputError, StiffmapError
@@ -31,6 +32,7 @@ __all__ = [
     "BRANCHES",
     "INDICES",
     "TOOL_DOWN",
+    "Compensation",
     "IKResult",
     "InputError",
     "KinematicChain",
@@ -45,6 +47,7 @@ __all__ = [
     "ToolLoad",
     "Toolpath",
     "__version__",
+    "compensate",
     "evaluate_placements",
     "evaluate_poses",
     "fk",

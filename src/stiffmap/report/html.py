@@ -16,6 +16,8 @@ from stiffmap.report.tables import paper_table
 from stiffmap.version import __version__
 
 if TYPE_CHECKING:
+    from collections.abc import Sequence
+
     import pandas as pd
 
     from stiffmap.study import Case, StudyResult
@@ -162,8 +164,8 @@ def orientation_figure(result: StudyResult, case: Case, rows: pd.DataFrame) -> g
     return fig
 
 
-def report_html(result: StudyResult) -> str:
-    """The whole report page as a string."""
+def report_html(result: StudyResult, extra: Sequence[str] = ()) -> str:
+    """The whole report page as a string; ``extra`` HTML sections go before the settings."""
     study = result.study
     info = study.info
     parts = [
@@ -227,6 +229,7 @@ def report_html(result: StudyResult) -> str:
                 )
     if result.optima:
         parts += _optimisation_section(result)
+    parts += list(extra)
     parts += [
         "<h2>Settings</h2>",
         f"<p>Study source: {html.escape(study.source)}. Robot source: "

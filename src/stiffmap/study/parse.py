@@ -20,6 +20,7 @@ from stiffmap.model.rotations import matrix_from_zyx
 from stiffmap.model.urdf import robot_from_urdf
 from stiffmap.paths import read_gcode, read_points_csv
 from stiffmap.paths.placement import workspace_grid
+from stiffmap.paths.processload import PathLoad
 from stiffmap.paths.toolpath import zigzag
 from stiffmap.reference.ik import branch_mask
 from stiffmap.reference.loads import ToolLoad
@@ -274,12 +275,13 @@ def _resolve(name: str, base: Path | None) -> Path:
 
 
 def _parse_case(tbl: Fields, base: Path | None) -> Case:
-    tbl.reject_unknown({"name", "angles", "path", "placements", "optimise"})
+    tbl.reject_unknown({"name", "angles", "path", "placements", "optimise", "process"})
     name = tbl.string("name", required=True)
     angles = np.array(tbl.numbers("angles", [0.0]))
     path_tbl = tbl.subtable("path", required=True)
     assert path_tbl is not None
     kind = path_tbl.string("kind", required=True, choices=("zigzag", "gcode", "csv"))
+    gcode = None
     if kind == "zigzag":
         keys = ("length", "width", "height", "layer", "track_width", "overlap")
         path_tbl.reject_unknown({"kind", *keys})
@@ -287,7 +289,7 @@ def _parse_case(tbl: Fields, base: Path | None) -> Case:
         path = zigzag(**params, source=f"{tbl.source}: {path_tbl.prefix}")
     elif kind == "gcode":
         path_tbl.reject_unknown({"kind", "file", "chord_tol"})
-        file = _resolve(path_tbl.string("file", required=True), base)
+        file = gcode = _resolve(path_tbl.string("file", required=True), base)
         path = read_gcode(file, chord_tol=path_tbl.number("chord_tol", 0.01, positive=True))
     else:
         path_tbl.reject_unknown({"kind", "file"})
@@ -316,6 +318,17 @@ def _parse_case(tbl: Fields, base: Path | None) -> Case:
         cube = None
         grid = None
     bounds = _parse_bounds(tbl.subtable("optimise"), grid)
+    process, point_loads = None, None
+    proc = tbl.subtable("process")
+    if proc is not None:
+        proc.reject_unknown({"force", "moment", "file"})
+        process = PathLoad(
+            force=tuple(proc.numbers("force", [0.0, 0.0, 0.0], length=3)),
+            moment=tuple(proc.numbers("moment", [0.0, 0.0, 0.0], length=3)),
+        )
+        if proc.has("file"):
+            point_loads = _resolve(proc.string("file"), base)
     return Case(
-        name=name, path=path, positions=positions, angles_deg=angles, cube=cube, bounds=bounds
-    )
+        name=name, path=path, positions=positions, angles_deg=angles, cube=cube, bounds=bounds,
+        process=process, point_loads=point_loads, gcode=gcode,
+    )  # fmt: skip

@@ -9,11 +9,13 @@ a *case* (:class:`Case`): a path, its placements and its rotation angles. The CL
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import numpy as np
 
 from stiffmap.indices import INDICES, IndexSpec
 from stiffmap.model.robot import Robot
+from stiffmap.paths.processload import PathLoad
 from stiffmap.paths.toolpath import Toolpath
 from stiffmap.reference.loads import ToolLoad
 from stiffmap.study.toolaxis import ToolAxis
@@ -38,6 +40,12 @@ class Case:
         ``(A,)`` rotations about the vertical axis, degrees, counter-clockwise from +x.
     cube
         Edge of the grid's test cubes, mm (``None`` for a list of positions).
+    process, point_loads
+        ``[study.process]``: a force and moment in the path frame (``force``, ``moment``:
+        feed, across, tool axis) and a per-point load file (``file``), used by
+        ``stiffmap compensate`` (:mod:`stiffmap.paths.processload`).
+    gcode
+        The G-code file of a ``kind = "gcode"`` path (``stiffmap compensate`` rewrites it).
     """
 
     name: str
@@ -46,6 +54,9 @@ class Case:
     angles_deg: np.ndarray
     cube: float | None = None
     bounds: Bounds = field(default_factory=lambda: Bounds(None, None, None))
+    process: PathLoad | None = None
+    point_loads: Path | None = None
+    gcode: Path | None = None
 
 
 @dataclass(frozen=True)

@@ -1,0 +1,109 @@
+"""The cell in 3-D (plotly): the robot drawn from its kinematic chain at a path point chosen
+with a slider, the placed path coloured by the predicted deflection, the base and part frames
+with their axes."""
+
+from __future__ import annotations
+
+import numpy as np
+import plotly.graph_objects as go
+from numpy.typing import NDArray
+
+from stiffmap.model.robot import Robot
+from stiffmap.reference.kinematics import fk
+
+__all__ = ["MAX_POSES", "cell_figure"]
+
+MAX_POSES = 60
+"""Most robot poses the slider offers (evenly spread along the path)."""
+AXIS_COLOURS = ("red", "green", "blue")
+
+
+def _frame_traces(T: NDArray[np.float64], length: float, name: str) -> list[go.Scatter3d]:
+    """Three lines (x red, y green, z blue) of frame ``T (4, 4)``, ``length`` mm long."""
+    traces = []
+    for k, colour in enumerate(AXIS_COLOURS):
+        end = T[:3, 3] + length * T[:3, k]
+        traces.append(
+            go.Scatter3d(
+                x=[T[0, 3], end[0]], y=[T[1, 3], end[1]], z=[T[2, 3], end[2]],
+                mode="lines+text", text=["", f"{name} {'xyz'[k]}"],
+                line={"color": colour, "width": 6}, name=f"{name} frame",
+                legendgroup=name, showlegend=k == 0, hoverinfo="name",
+            )
+        )  # fmt: skip
+    return traces
+
+
+def cell_figure(
+    robot: Robot,
+    q: NDArray[np.float64],
+    path_base: NDArray[np.float64],
+    deflection_mm: NDArray[np.float64],
+    T_base_part: NDArray[np.float64],
+    title: str = "",
+) -> go.Figure:
+    """The cell scene.
+
+    Parameters
+    ----------
+    robot
+        The robot.
+    q
+        ``(N, 6)`` joints along the path, rad (NaN rows: the point has no pose to draw).
+    path_base
+        ``(N, 3)`` path points in the base frame, mm.
+    deflection_mm
+        ``(N,)`` predicted TCP deflection, mm (colours the path).
+    T_base_part
+        ``(4, 4)`` the part (path local) frame in the base frame.
+    title
+        Figure title.
+
+    Returns
+    -------
+    go.Figure
+        The path, both frames and one robot trace per selectable point; the slider shows one.
+    """
+    drawable = np.flatnonzero(np.all(np.isfinite(q), axis=1))
+    picks = drawable[np.unique(np.linspace(0, len(drawable) - 1, MAX_POSES).round().astype(int))]
+    picks = picks if len(drawable) else drawable
+    chain = fk(robot, q[picks], frames=True)[..., :3, 3]  # (P, 8, 3)
+    reach = float(robot.reach)
+    fig = go.Figure()
+    fig.add_trace(
+        go.Scatter3d(
+            x=path_base[:, 0], y=path_base[:, 1], z=path_base[:, 2], mode="lines+markers",
+            name="path (colour: deflection, mm)",
+            line={"color": deflection_mm, "colorscale": "Viridis", "width": 4},
+            marker={"size": 2, "color": deflection_mm, "colorscale": "Viridis",
+                    "colorbar": {"title": "mm"}},
+            text=[f"point {i + 1}: {d:.4g} mm" for i, d in enumerate(deflection_mm)],
+            hoverinfo="text",
+        )
+    )  # fmt: skip
+    fixed = [*_frame_traces(np.eye(4), 0.25 * reach, "base"),
+             *_frame_traces(T_base_part, 0.1 * reach, "part")]  # fmt: skip
+    for trace in fixed:
+        fig.add_trace(trace)
+    n_fixed = 1 + len(fixed)
+    for j, (i, pts) in enumerate(zip(picks, chain, strict=True)):
+        fig.add_trace(
+            go.Scatter3d(
+                x=pts[:, 0], y=pts[:, 1], z=pts[:, 2], mode="lines+markers",
+                line={"color": "#444", "width": 10}, marker={"size": 4, "color": "orange"},
+                name=f"robot at point {i + 1}", visible=j == 0,
+            )
+        )  # fmt: skip
+    steps = []
+    for j, i in enumerate(picks):
+        visible = [True] * n_fixed + [k == j for k in range(len(picks))]
+        steps.append({"method": "restyle", "args": [{"visible": visible}], "label": str(i + 1)})
+    fig.update_layout(
+        title=title,
+        height=640,
+        scene={"aspectmode": "data", "xaxis_title": "x [mm]", "yaxis_title": "y [mm]",
+               "zaxis_title": "z [mm]"},
+        sliders=[{"active": 0, "currentvalue": {"prefix": "robot at path point "},
+                  "steps": steps}],
+    )  # fmt: skip
+    return fig

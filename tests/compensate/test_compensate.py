@@ -1,0 +1,155 @@
+"""Mirror compensation closed by independent computations: IK, deflected joints, FK."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+from scipy.spatial.transform import Rotation
+
+from stiffmap.cli import main
+from stiffmap.compensate import compensate
+from stiffmap.errors import InputError
+from stiffmap.model.robot import Robot
+from stiffmap.paths import read_gcode
+from stiffmap.paths.gcode_rewrite import rewrite_gcode
+from stiffmap.paths.placement import Placement
+from stiffmap.paths.processload import PathLoad, feed_directions, read_point_loads
+from stiffmap.paths.toolpath import zigzag
+from stiffmap.reference.ik import ik
+from stiffmap.reference.kinematics import fk, jacobian
+from stiffmap.reference.loads import ToolLoad
+from stiffmap.report.compensation import joints_csv
+
+DATA = Path(__file__).parents[1] / "data" / "paths"
+G = 9.80665
+
+
+@pytest.fixture(scope="module")
+def robot() -> Robot:
+    return Robot.preset("nachi-sc300f-02")
+
+
+@pytest.fixture(scope="module")
+def path():
+    return zigzag(100.0, 100.0, 30.0, 10.0, 20.0, 0.3)
+
+
+PLACE = Placement(np.array([0.0, 1500.0, 1000.0]), np.radians(30.0))
+LOAD = ToolLoad(mass_kg=226.8, cog=(10.0, 0.0, -150.0))
+
+
+def _wrench_by_hand(T: np.ndarray) -> np.ndarray:
+    """Weight at the centre of gravity moved to the TCP, written out in the test."""
+    w = np.array([0.0, 0.0, -226.8 * G])
+    r = T[:, :3, :3] @ np.array([10.0, 0.0, -150.0])
+    return np.concatenate([np.broadcast_to(w, r.shape), np.cross(r, w)], axis=1)
+
+
+def test_closed_loop_ik_deflect_fk(robot, path) -> None:
+    comp = compensate(robot, path, PLACE, LOAD, branch="front-up")
+    assert np.all(comp.status == 0)
+    q = ik(robot, comp.commanded, branch="front-up").q  # independent IK of the commanded poses
+    J = jacobian(robot, q)
+    w = _wrench_by_hand(comp.nominal)
+    dq = np.einsum("nji,nj->ni", J, w) / robot.joint_stiffness
+    T = fk(robot, q)
+    d = np.einsum("nij,nj->ni", J, dq)
+    p_loaded = T[:, :3, 3] + d[:, :3]
+    R_loaded = Rotation.from_rotvec(d[:, 3:]).as_matrix() @ T[:, :3, :3]
+    assert np.max(np.linalg.norm(p_loaded - comp.nominal[:, :3, 3], axis=1)) < 1e-3
+    rot = Rotation.from_matrix(R_loaded @ np.swapaxes(comp.nominal[:, :3, :3], 1, 2))
+    assert np.max(rot.magnitude()) < 1e-5
+    assert np.max(np.linalg.norm(comp.residual[:, :3], axis=1)) <= 1e-4
+    # Before compensation the nominal pose is off by the full deflection.
+    assert np.min(np.linalg.norm(comp.deflection[:, :3], axis=1)) > 0.5
+    # The nonlinear check: FK of the deflected joints, reported per point.
+    nonlinear = np.linalg.norm(comp.nominal[:, :3, 3] - fk(robot, q + dq)[:, :3, 3], axis=1)
+    np.testing.assert_allclose(np.linalg.norm(comp.nonlinear[:, :3], axis=1), nonlinear, atol=1e-6)
+    assert 1e-5 < nonlinear.max() < 0.1
+
+
+def test_feed_force_flips_with_the_pass_direction(robot, path) -> None:
+    comp = compensate(robot, path, PLACE, None, path_load=PathLoad(force=(-500.0, 0.0, 0.0)))
+    feed_x = PLACE.T_base_path[:3, 0]  # the passes run along the part's x
+    along = comp.deflection[:, :3] @ feed_x
+    # Pass ends: point 1 ends the first pass (+x), point 3 the second (-x).
+    dirs = feed_directions(path)
+    assert dirs[1, 0] == pytest.approx(1.0) and dirs[3, 0] == pytest.approx(-1.0)
+    assert along[1] < 0 < along[3]  # a resisting force pushes back against the feed
+
+
+def test_joints_csv_reproduces_the_commanded_path(robot, path, tmp_path) -> None:
+    comp = compensate(robot, path, PLACE, LOAD, branch="front-up")
+    (tmp_path / "j.csv").write_text(joints_csv(comp, robot))
+    table = pd.read_csv(tmp_path / "j.csv")
+    assert list(table.columns) == ["point", *(f"j{i}_deg" for i in range(1, 7)), "status"]
+    q = robot.joints_from_controller(table[[f"j{i}_deg" for i in range(1, 7)]].to_numpy())
+    err = np.linalg.norm(fk(robot, q)[:, :3, 3] - comp.commanded[:, :3, 3], axis=1)
+    assert err.max() < 1e-9
+
+
+def test_unreachable_points_keep_their_rows(robot, path) -> None:
+    far = Placement(np.array([0.0, 2600.0, 1000.0]), 0.0)
+    comp = compensate(robot, path, far, LOAD, branch="front-up")
+    assert len(comp.status) == len(path.points)
+    assert np.any(comp.status == 3)  # unreachable
+    assert np.all(np.isnan(comp.commanded[comp.status == 3]))
+
+
+def test_point_loads_file(tmp_path, path) -> None:
+    n = len(path.points)
+    rows = "\n".join(f"{i},1,2,3" for i in range(1, n + 1))
+    (tmp_path / "l.csv").write_text(f"# frame = path\npoint,fx_N,fy_N,fz_N\n{rows}\n")
+    loads = read_point_loads(tmp_path / "l.csv", n)
+    assert loads.frame == "path" and loads.wrench.shape == (n, 6)
+    (tmp_path / "bad.csv").write_text("point,fx_N,fy_N,fz_N,frame\n1,1,2,x,base\n")
+    with pytest.raises(InputError, match=r"bad.csv: line 2: fz_N: expected a number"):
+        read_point_loads(tmp_path / "bad.csv", n)
+    (tmp_path / "few.csv").write_text("point,fx_N,fy_N,fz_N,frame\n1,1,2,3,base\n")
+    with pytest.raises(InputError, match=rf"47 of {n} path points have no row"):
+        read_point_loads(tmp_path / "few.csv", n)
+
+
+def test_cli_writes_every_output(tmp_path, capsys) -> None:
+    assert main(["compensate", "--out", str(tmp_path / "o")]) == 0
+    text = capsys.readouterr().out
+    assert "deflection before: max" in text and "points not compensable: 0" in text
+    names = sorted(p.name for p in (tmp_path / "o").iterdir() if not p.name.startswith("."))
+    assert names == [
+        "compensated-paper-small.csv", "compensation-paper-small.csv",
+        "compensation-paper-small.png", "joints-paper-small.csv", "report.html",
+    ]  # fmt: skip
+    table = pd.read_csv(tmp_path / "o" / "compensation-paper-small.csv")
+    assert len(table) == 48 and (table["residual_mm"] <= 1e-4).all()
+    html = (tmp_path / "o" / "report.html").read_text()
+    assert "Compensation: paper-small" in html and "robot at path point" in html
+
+
+def test_cli_gcode_study_reads_back_as_the_commanded_path(tmp_path, robot) -> None:
+    study = tmp_path / "s.toml"
+    study.write_text(
+        f'[robot]\npreset = "nachi-sc300f-02"\nbranch = "front-up"\n'
+        f"[load]\nmass_kg = 100.0\n"
+        f'[[study]]\nname = "g"\n[study.path]\nkind = "gcode"\nfile = "{DATA / "sample.gcode"}"\n'
+        f"[study.process]\nforce = [-100.0, 0.0, 0.0]\n"
+        f'[study.placements]\nkind = "list"\npositions = [[0.0, 1500.0, 1000.0]]\n'
+    )
+    assert main(["compensate", str(study), "--out", str(tmp_path / "o"), "--at", "0", "1500",
+                 "1000", "--angle", "0"]) == 0  # fmt: skip
+    back = read_gcode(tmp_path / "o" / "compensated-g.gcode")
+    table = pd.read_csv(tmp_path / "o" / "compensated-g.csv")
+    tp = read_gcode(DATA / "sample.gcode")
+    assert back.points.shape == tp.points.shape
+    want_all = table[["x", "y", "z"]].to_numpy()
+    ends = rewrite_gcode(DATA / "sample.gcode", tp, want_all).matched  # line ends, not chords
+    assert ends.sum() == 8
+    got = back.points[ends]
+    want = table[["x", "y", "z"]].to_numpy()[ends]
+    # The full circle's end is its start (kept a full circle), so compare the other ends.
+    last = len(tp.points) - 1
+    keep = np.flatnonzero(ends) != last
+    assert np.max(np.abs(got[keep] - want[keep])) <= 0.5e-4 + 1e-12
+    assert np.max(np.abs(want - tp.points[ends])) > 1e-3  # the path did move
