@@ -22,6 +22,7 @@ from stiffmap.engine.evaluate import evaluate_placements
 from stiffmap.engine.kinematics import fk
 from stiffmap.errors import InputError, StiffmapError
 from stiffmap.model.robot import STIFFNESS_UNITS, Robot, presets
+from stiffmap.model.ros import looks_like_xml
 from stiffmap.model.rotations import rpy_from_matrix
 from stiffmap.model.urdf import robot_from_urdf
 from stiffmap.optimise import optimise_study
@@ -114,11 +115,36 @@ def _parser() -> argparse.ArgumentParser:
     p = sub.add_parser("robot", help="robot commands")
     rsub = p.add_subparsers(dest="robot_command", metavar="ROBOT_COMMAND", required=True)
     show = rsub.add_parser("show", help="print a robot's parameters and draw it at home")
-    show.add_argument("name", help="preset name, robot file (TOML) or URDF file (.urdf)")
-    show.add_argument("--png", type=Path, help="where to draw the robot (default NAME.png)")
+    show.add_argument(
+        "name", help="preset name, robot file (TOML), or URDF or xacro file (any extension)"
+    )
+    show.add_argument(
+        "--out",
+        "--png",
+        type=Path,
+        help="where to draw the robot: a .png file, or a folder (default: the current folder; "
+        "the drawing is named after the file or preset, e.g. irb2400.png)",
+    )
     show.add_argument("--base-link", help="URDF: the chain's first link (default: the root)")
-    show.add_argument("--tip-link", help="URDF: the chain's last link (default: the only end)")
+    show.add_argument(
+        "--tip-link", help="URDF: the chain's last link (default: tool0, else the only end)"
+    )
     show.add_argument("--stiffness-file", type=Path, help="URDF: joint stiffness side file (TOML)")
+    show.add_argument(
+        "--xacro-arg",
+        action="append",
+        default=[],
+        metavar="NAME=VALUE",
+        help="xacro: the value of an <xacro:arg> (repeat)",
+    )
+    show.add_argument(
+        "--packages",
+        action="append",
+        default=[],
+        type=Path,
+        metavar="DIR",
+        help="xacro: a folder searched for the ROS packages of $(find pkg) (repeat)",
+    )
     show.set_defaults(run=_cmd_robot_show)
     return parser
 
@@ -323,12 +349,19 @@ def _cmd_robots(args: argparse.Namespace) -> int:
 
 def _cmd_robot_show(args: argparse.Namespace) -> int:
 
-    is_urdf = Path(args.name).suffix.lower() == ".urdf"
+    is_urdf = args.name not in presets() and looks_like_xml(args.name)
     urdf_only = {"--base-link": args.base_link, "--tip-link": args.tip_link,
-                 "--stiffness-file": args.stiffness_file}  # fmt: skip
+                 "--stiffness-file": args.stiffness_file, "--xacro-arg": args.xacro_arg or None,
+                 "--packages": args.packages or None}  # fmt: skip
     if not is_urdf and any(v is not None for v in urdf_only.values()):
         flag = next(k for k, v in urdf_only.items() if v is not None)
-        raise InputError("argument", flag, "only for a URDF file (NAME ending in .urdf)")
+        raise InputError("argument", flag, "only for a URDF or xacro file (NAME is not XML)")
+    xacro_args = {}
+    for item in args.xacro_arg:
+        key, eq, value = item.partition("=")
+        if not (eq and key):
+            raise InputError("argument", "--xacro-arg", f"expected NAME=VALUE, got {item!r}")
+        xacro_args[key] = value
     stiffness_given = not is_urdf or args.stiffness_file is not None
     if is_urdf:
         # Without a stiffness file the geometry is shown and the stiffness left blank.
@@ -336,6 +369,7 @@ def _cmd_robot_show(args: argparse.Namespace) -> int:
             args.name, args.base_link, args.tip_link,
             stiffness_file=args.stiffness_file,
             stiffness=None if stiffness_given else [1.0] * 6,
+            xacro_args=xacro_args, packages=args.packages,
         )  # fmt: skip
     elif args.name in presets():
         robot = Robot.preset(args.name)
@@ -376,17 +410,30 @@ def _cmd_robot_show(args: argparse.Namespace) -> int:
     else:
         print("joint stiffness: not given (--stiffness-file); needed to evaluate stiffness")
     tcp = fk(robot, robot.home)
-    print(f"tool (flange → TCP) translation: {(np.round(robot.tool[:3, 3], 6) + 0.0).tolist()} mm")
+    tool_xyz = (np.round(robot.tool[:3, 3], 6) + 0.0).tolist()
+    tool_rpy = (np.round(np.degrees(rpy_from_matrix(robot.tool[:3, :3])), 6) + 0.0).tolist()
+    print(f"tool (DH frame 6 → TCP): xyz {tool_xyz} mm, rpy {tool_rpy} deg; rotation rows "
+          f"{(np.round(robot.tool[:3, :3], 9) + 0.0).tolist()}")  # fmt: skip
     print(f"home (controller deg): {np.round(robot.controller_from_joints(robot.home), 3).tolist()}"
           f"; TCP at {np.round(tcp[:3, 3], 3).tolist()} mm")  # fmt: skip
 
-    png = args.png or Path(f"{robot.name}.png")
+    png = Path(f"{_drawing_stem(args.name)}.png")  # never the robot's name: not a path
+    if args.out is not None:
+        png = args.out / png if args.out.is_dir() or str(args.out).endswith(os.sep) else args.out
     fig = robot_figure(robot, robot.home)
     buffer = io.BytesIO()
     fig.savefig(buffer, format="png", dpi=110, bbox_inches="tight")
     atomic_write(png, buffer.getvalue())
     print(f"drew {png}")
     return 0
+
+
+def _drawing_stem(name: str) -> str:
+    """The file name (without folders and robot-file extensions) of a preset or file name."""
+    stem = Path(name).name
+    while Path(stem).suffix.lower() in (".xacro", ".urdf", ".xml", ".toml"):
+        stem = Path(stem).stem
+    return stem or "robot"
 
 
 if __name__ == "__main__":  # pragma: no cover

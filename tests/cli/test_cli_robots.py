@@ -60,7 +60,7 @@ def test_robot_show_rejects_urdf_flags_for_a_preset(
     assert main(args) == 2
     err = capsys.readouterr().err
     assert err == (
-        "stiffmap: error: argument: --tip-link: only for a URDF file (NAME ending in .urdf)\n"
+        "stiffmap: error: argument: --tip-link: only for a URDF or xacro file (NAME is not XML)\n"
     )
 
 

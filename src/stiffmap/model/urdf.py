@@ -11,6 +11,7 @@ expected.
 
 from __future__ import annotations
 
+import io
 import logging
 import math
 from collections.abc import Mapping, Sequence
@@ -23,6 +24,7 @@ import numpy as np
 from stiffmap.errors import InputError
 from stiffmap.model.chain import KinematicChain
 from stiffmap.model.robot import STIFFNESS_UNITS, Robot
+from stiffmap.model.ros import expand_xacro, xml_kind
 from stiffmap.model.rotations import is_rigid
 from stiffmap.validate import Fields, display_name, load_toml
 
@@ -39,6 +41,8 @@ __all__ = [
 
 #: URDF lengths (m) → mm.
 M_TO_MM = 1000.0
+#: The ROS-Industrial name of the tool flange frame, the default ``tip_link``.
+TOOL_LINK = "tool0"
 _MAX_NAMES = 8
 
 
@@ -68,9 +72,12 @@ def _names(names: Sequence[str]) -> str:
     return shown + (", ..." if len(names) > _MAX_NAMES else "")
 
 
-def _load(path: Path, source: str):  # -> yourdfpy.URDF
-    """Parse the file with yourdfpy, after checking it is well-formed XML with a named
-    ``<robot>`` root (yourdfpy's own messages for those are obscure)."""
+def _load(
+    path: Path, source: str, xacro_args: Mapping[str, str] | None, packages: Sequence[str | Path]
+):  # -> yourdfpy.URDF
+    """Parse the file with yourdfpy (expanded with xacro first when its content is xacro),
+    after checking it is well-formed XML with a named ``<robot>`` root (yourdfpy's own
+    messages for those are obscure)."""
     import yourdfpy
     from lxml import etree
 
@@ -84,6 +91,10 @@ def _load(path: Path, source: str):  # -> yourdfpy.URDF
         raise InputError(source, None, f"not well-formed XML ({exc.msg}), expected URDF") from None
     except OSError as exc:
         raise InputError(source, None, f"cannot read the URDF file: {exc}") from None
+    text = None
+    if xml_kind(root) == "xacro":
+        text = expand_xacro(path, xacro_args, packages).encode()
+        root = etree.fromstring(text)
     if root.tag != "robot":
         raise InputError(source, None, f"root element <{root.tag}>, expected <robot>")
     if not root.get("name"):
@@ -96,7 +107,7 @@ def _load(path: Path, source: str):  # -> yourdfpy.URDF
     logger.setLevel(logging.CRITICAL)
     try:
         return yourdfpy.URDF.load(
-            str(path),
+            str(path) if text is None else io.BytesIO(text),
             build_scene_graph=False,
             build_collision_scene_graph=False,
             load_meshes=False,
@@ -128,15 +139,28 @@ def _only(candidates: set[str], source: str, key: str, kind: str, which: str) ->
 
 
 def read_urdf_chain(
-    path: str | Path, base_link: str | None = None, tip_link: str | None = None
+    path: str | Path,
+    base_link: str | None = None,
+    tip_link: str | None = None,
+    *,
+    xacro_args: Mapping[str, str] | None = None,
+    packages: Sequence[str | Path] = (),
 ) -> UrdfChain:
-    """The chain of six revolute joints from ``base_link`` to ``tip_link`` (default: the root
-    link and the only end link). Fixed joints fold into the neighbouring transforms; a
-    prismatic, continuous, floating or planar joint, a revolute joint without limits, or a
-    number of revolute joints other than six is an InputError naming the file and the joint."""
+    """The chain of six revolute joints from ``base_link`` to ``tip_link``.
+
+    ``tip_link`` defaults to the end link ``tool0`` (the ROS-Industrial convention), or the
+    one end link named ``<prefix>tool0``, else to the only end link; ``base_link`` to the
+    root link. A ``base_link`` off the path from the root to ``tip_link`` (such as
+    ROS-Industrial's ``base``, a child of ``base_link``) is taken when only fixed joints lead
+    from it up to that path. A xacro file
+    (by content, whatever its name) is expanded first with ``xacro_args`` and the ROS
+    packages found below ``packages`` (see :func:`stiffmap.model.ros.expand_xacro`). Fixed
+    joints fold into the neighbouring transforms; a prismatic, continuous, floating or planar
+    joint, a revolute joint without limits, or a number of revolute joints other than six is
+    an InputError naming the file and the joint."""
     path = Path(path)
     source = display_name(path)
-    model = _load(path, source).robot
+    model = _load(path, source, xacro_args, packages).robot
     links = {link.name for link in model.links}
     by_child: dict[str, Any] = {}
     for j in model.joints:
@@ -150,38 +174,45 @@ def read_urdf_chain(
     if base_link is None:
         base_link = _only(links - set(by_child), source, "base_link", "root", "first")
     if tip_link is None:
-        tip_link = _only(links - parents, source, "tip_link", "end", "last")
+        ends = links - parents
+        tools = {n for n in ends if n.endswith(TOOL_LINK)}  # tool0, or a prefixed one
+        tools = {TOOL_LINK} if TOOL_LINK in tools else tools
+        tip_link = _only(tools if len(tools) == 1 else ends, source, "tip_link", "end", "last")
     for key, link in (("base_link", base_link), ("tip_link", tip_link)):
         if link not in links:
             raise InputError(source, key, f"no link named {link!r} (links: {_names(links)})")
-    path_joints = []
-    link = tip_link
+    above_tip = _ancestors(tip_link, by_child, source)
+    # Up from base_link to the root-to-tip path: fixed joints only, folded in inverted.
+    above_base = set(_ancestors(base_link, by_child, source)) - {base_link}
+    pending = np.eye(4)
+    link = base_link
     seen = {link}
-    while link != base_link:
+    while link not in above_tip:
         joint = by_child.get(link)
-        if joint is not None and joint.parent in seen:
-            raise InputError(source, f"joint {joint.name!r}", "closes a loop of links: "
-                             "expected a tree of links")  # fmt: skip
-        if joint is None:
+        if joint is None or tip_link in above_base:
             raise InputError(
                 source, "tip_link", f"link {tip_link!r} is not below base_link {base_link!r}"
             )
-        path_joints.append(joint)
+        if joint.type != "fixed":
+            raise InputError(
+                source, "base_link", f"the chain from {base_link!r} to {tip_link!r} runs "
+                f"against {joint.type} joint {joint.name!r}: expected only fixed joints "
+                f"between base_link and the arm (choose a link below {joint.name!r})"
+            )  # fmt: skip
+        if joint.parent in seen:
+            raise InputError(source, f"joint {joint.name!r}", "closes a loop of links: "
+                             "expected a tree of links")  # fmt: skip
+        pending = pending @ np.linalg.inv(_origin(joint, source))
         link = joint.parent
         seen.add(link)
-    path_joints.reverse()
-
+    path_joints = above_tip[link]
     origins, axes, names, limits = [], [], [], []
-    pending = np.eye(4)  # fixed transforms since the last revolute joint
-    for joint in path_joints:
+    for joint in path_joints:  # ``pending``: fixed transforms since the last revolute joint
         where = f"joint {joint.name!r}"
         for end in (joint.parent, joint.child):
             if end not in links:
                 raise InputError(source, where, f"names link {end!r}, which the file does not have")
-        origin = np.eye(4) if joint.origin is None else np.array(joint.origin, dtype=float)
-        origin[:3, 3] *= M_TO_MM
-        if not np.all(np.isfinite(origin)):
-            raise InputError(source, where, "expected a finite <origin xyz rpy>")
+        origin = _origin(joint, source)
         if joint.type == "fixed":
             pending = pending @ origin
             continue
@@ -223,6 +254,30 @@ def read_urdf_chain(
         origins=np.array(origins), axes=np.array(axes), tool=pending, joint_names=tuple(names)
     )
     return UrdfChain(chain, np.array(limits), model.name, base_link, tip_link)
+
+
+def _origin(joint: Any, source: str) -> NDArray[np.float64]:
+    """``(4, 4)`` parent link → joint frame of a URDF joint, translation in mm."""
+    origin = np.eye(4) if joint.origin is None else np.array(joint.origin, dtype=float)
+    origin[:3, 3] *= M_TO_MM
+    if not np.all(np.isfinite(origin)):
+        raise InputError(source, f"joint {joint.name!r}", "expected a finite <origin xyz rpy>")
+    return origin
+
+
+def _ancestors(tip: str, by_child: Mapping[str, Any], source: str) -> dict[str, list[Any]]:
+    """Every link from ``tip`` up to the root → the joints from it down to ``tip``, in order."""
+    out: dict[str, list[Any]] = {tip: []}
+    below: list[Any] = []
+    link = tip
+    while (joint := by_child.get(link)) is not None:
+        if joint.parent in out:
+            raise InputError(source, f"joint {joint.name!r}", "closes a loop of links: "
+                             "expected a tree of links")  # fmt: skip
+        below = [joint, *below]
+        link = joint.parent
+        out[link] = below
+    return out
 
 
 def joint_stiffness(
@@ -296,18 +351,25 @@ def robot_from_urdf(
     tool: ArrayLike | None = None,
     home: ArrayLike | None = None,
     name: str | None = None,
+    base: ArrayLike | None = None,
+    xacro_args: Mapping[str, str] | None = None,
+    packages: Sequence[str | Path] = (),
 ) -> Robot:
-    """A robot from the serial chain of a URDF file between two links.
+    """A robot from the serial chain of a URDF (or xacro) file between two links.
 
     Parameters
     ----------
     path
-        The URDF file (read with yourdfpy; meshes are neither needed nor loaded).
+        The URDF file (read with yourdfpy; meshes are neither needed nor loaded), or a
+        xacro file (told by its content), expanded with the ``xacro`` package.
     base_link, tip_link
-        The chain's first and last link; default the file's root link and its only end
-        link. Six revolute joints must lie between them; fixed joints are folded into the
-        neighbouring transforms, and what follows the last joint up to ``tip_link`` is the
-        tool.
+        The chain's first and last link; default the file's root link, and ``tool0``
+        (ROS-Industrial; or the one ``<prefix>tool0``) if the file has it, else its only
+        end link. Six revolute joints
+        must lie between them; fixed joints are folded into the neighbouring transforms,
+        and what follows the last joint up to ``tip_link`` is the tool. A ``base_link``
+        beside the arm (ROS-Industrial's ``base``) is taken when only fixed joints lead
+        from it up to the arm.
     stiffness
         Joint stiffness, one value per joint in chain order or a mapping joint name →
         value, in ``stiffness_units`` (``"N*m/rad"`` or ``"N*mm/rad"``). URDF has none:
@@ -322,6 +384,14 @@ def robot_from_urdf(
         the limits).
     name
         The robot's name (default the URDF's).
+    base
+        ``(4, 4)`` world → ``base_link`` transform (``T_world_base_link``), mm (default
+        identity): where the robot stands.
+    xacro_args
+        Values of a xacro file's ``<xacro:arg>`` arguments, name → text.
+    packages
+        Folders searched for the ROS packages that a xacro file's ``$(find pkg)`` and
+        ``package://pkg/`` includes name (see :func:`stiffmap.model.ros.find_packages`).
 
     The URDF joint values are the controller's: ``controller_sign`` is −1 where the DH
     joint turns against the URDF axis, ``controller_offset`` is 0, and the limits and home
@@ -329,8 +399,18 @@ def robot_from_urdf(
     test.
     """
     source = display_name(Path(path))
-    loaded = read_urdf_chain(path, base_link, tip_link)
+    loaded = read_urdf_chain(path, base_link, tip_link, xacro_args=xacro_args, packages=packages)
     chain = loaded.chain
+    if base is not None:  # world -> base_link, folded into joint 1's origin
+        offset = np.asarray(base, dtype=float)
+        if offset.shape != (4, 4) or not is_rigid(offset):
+            raise InputError(
+                "argument", "base", "expected a (4, 4) rigid transform (orthonormal rotation, "
+                f"det +1, bottom row 0 0 0 1), got shape {offset.shape}"
+            )  # fmt: skip
+        origins = np.array(chain.origins)
+        origins[0] = offset @ origins[0]
+        chain = KinematicChain(origins, chain.axes, chain.tool, chain.joint_names)
     if tool is not None:
         extra = np.asarray(tool, dtype=float)
         if extra.shape != (4, 4) or not is_rigid(extra):

@@ -9,6 +9,7 @@ from __future__ import annotations
 import tomllib
 from importlib import resources
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -195,12 +196,16 @@ def parse_robot_table(tbl: Fields, base: Path | None) -> tuple[Robot, str | None
     """The robot of a ``[robot]`` table and its IK branch (``None``: nearest the previous
     point, for robots without the closed form); file names are taken from ``base``.
 
-    A URDF robot: ``urdf = "arm.urdf"``, optional ``base_link``, ``tip_link``, ``tool`` (a
-    table: ``xyz`` mm, ``zyx`` degrees, after ``tip_link``) and ``home`` (URDF joint values,
-    degrees), and its joint stiffness as ``stiffness_file`` or ``stiffness`` (N*m/rad: six
-    numbers in chain order, or a table by joint name).
+    A URDF robot: ``urdf = "arm.urdf"`` (or a xacro file, ``"arm.urdf.xacro"``), optional
+    ``base_link``, ``tip_link``, ``tool`` (a table: ``xyz`` mm, ``zyx`` degrees, after
+    ``tip_link``), ``base`` (a table: ``xyz`` mm, ``rpy`` or ``zyx`` degrees, world →
+    ``base_link``), ``home`` (URDF joint values, degrees), ``xacro_args`` (a table of the xacro
+    arguments) and ``packages`` (folders searched for ROS packages), and its joint stiffness as
+    ``stiffness_file`` or ``stiffness`` (N*m/rad: six numbers in chain order, or a table by
+    joint name).
     """
-    urdf_keys = {"base_link", "tip_link", "stiffness", "stiffness_file", "tool", "home"}
+    urdf_keys = {"base_link", "tip_link", "stiffness", "stiffness_file", "tool", "home", "base",
+                 "xacro_args", "packages"}  # fmt: skip
     tbl.reject_unknown({"preset", "file", "urdf", "branch", *urdf_keys})
     given = [k for k in ("preset", "file", "urdf") if tbl.has(k)]
     if len(given) != 1:
@@ -247,6 +252,7 @@ def parse_robot_table(tbl: Fields, base: Path | None) -> tuple[Robot, str | None
                 stiffness_file=None if stiffness_file is None else _resolve(stiffness_file, base),
                 tool=tool,
                 home=home,
+                **_urdf_extras(tbl, base),
             )
         except InputError as exc:
             if exc.source != "argument":
@@ -266,6 +272,45 @@ def parse_robot_table(tbl: Fields, base: Path | None) -> tuple[Robot, str | None
         except InputError as exc:
             raise tbl.error("branch", exc.problem) from None
     return robot, branch
+
+
+def _urdf_extras(tbl: Fields, folder: Path | None) -> dict[str, Any]:
+    """The ``base``, ``xacro_args`` and ``packages`` of a URDF robot's table, as keyword
+    arguments of :func:`stiffmap.model.urdf.robot_from_urdf`."""
+    out: dict[str, Any] = {}
+    base_tbl = tbl.subtable("base")
+    if base_tbl is not None:
+        base_tbl.reject_unknown({"xyz", "rpy", "zyx"})
+        if base_tbl.has("rpy") and base_tbl.has("zyx"):
+            raise base_tbl.error("zyx", "expected one of 'rpy' or 'zyx', not both")
+        base = np.eye(4)
+        base[:3, 3] = base_tbl.numbers("xyz", [0.0, 0.0, 0.0], length=3)
+        if base_tbl.has("rpy"):  # URDF order: Rz(yaw) Ry(pitch) Rx(roll)
+            base[:3, :3] = matrix_from_zyx(np.radians(base_tbl.numbers("rpy", length=3))[::-1])
+        else:
+            base[:3, :3] = matrix_from_zyx(np.radians(base_tbl.numbers("zyx", [0.0] * 3, length=3)))
+        out["base"] = base
+    args_tbl = tbl.subtable("xacro_args")
+    if args_tbl is not None:
+        args = {}
+        for name, value in args_tbl.table.items():
+            if isinstance(value, bool):
+                value = str(value).lower()
+            if not isinstance(value, str | int | float):
+                raise args_tbl.error(name, f"expected a string or a number, got {kind_of(value)}")
+            args[name] = str(value)
+        out["xacro_args"] = args
+    if tbl.has("packages"):
+        raw = tbl.table["packages"]
+        folders = [raw] if isinstance(raw, str) else raw
+        if not isinstance(folders, list) or not all(isinstance(f, str) for f in folders):
+            raise tbl.error("packages", f"expected a folder or a list of folders, got "
+                            f"{kind_of(raw)}")  # fmt: skip
+        out["packages"] = [_resolve(f, folder) for f in folders]
+        for name, path in zip(folders, out["packages"], strict=True):
+            if not path.is_dir():
+                raise tbl.error("packages", f"no such folder {name!r}")
+    return out
 
 
 def _resolve(name: str, base: Path | None) -> Path:
