@@ -350,7 +350,7 @@ def _cmd_robot_show(args: argparse.Namespace) -> int:
     else:
         print("chain: DH rows")
     problem = robot.closed_form_problem
-    print("closed-form IK: " + ("yes (ortho-parallel with a spherical wrist)" if problem is None
+    print("closed-form IK: " + (f"yes ({robot.closed_form_family})" if problem is None
           else f"no, numeric IK ({problem})"))  # fmt: skip
     xyz = np.round(robot.base[:3, 3], 6) + 0.0
     rpy = np.round(np.degrees(rpy_from_matrix(robot.base[:3, :3])), 6) + 0.0

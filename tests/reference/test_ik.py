@@ -207,7 +207,7 @@ def test_numeric_solver_on_non_ortho_parallel_arm(nachi: Robot, bent: Robot) -> 
     _assert_reproduces(bent, res.q[res.ok], T[res.ok])
     unreachable = np.eye(4)
     unreachable[:3, 3] = [5000.0, 0.0, 0.0]
-    assert engine.ik(bent, unreachable).status == Status.NOT_CONVERGED
+    assert engine.ik(bent, unreachable).status == Status.UNREACHABLE  # beyond the reach bound
     with pytest.raises(InputError, match="no closed-form IK"):
         engine.ik(bent, T, branch="front-up")
 

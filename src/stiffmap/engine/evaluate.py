@@ -99,7 +99,9 @@ def branch_selection(
     joints whose range is under a full turn need their angle; see ``kernels.ik.choose_any``)."""
     mask = branch_mask(branch)
     one_config = int(mask.reshape(4, 2).any(axis=1).sum()) == 1
-    fast = one_config and bool(robot.within_limits(robot.home))
+    # An offset-wrist arm's two wrists differ in joints 2-4 too (another K): no shortcut.
+    spherical = robot.offset_wrist is None
+    fast = one_config and spherical and bool(robot.within_limits(robot.home))
     if not fast:
         return mask, np.ones(6, dtype=bool), False
     span = robot.joint_limits[:, 1] - robot.joint_limits[:, 0] + 2.0 * LIMIT_SLACK

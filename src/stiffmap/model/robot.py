@@ -32,6 +32,7 @@ import tomli_w
 
 from stiffmap.errors import InputError
 from stiffmap.model.chain import KinematicChain
+from stiffmap.model.offset_wrist import OffsetWristGeometry, offset_wrist_geometry
 from stiffmap.model.opw import OPWGeometry, opw_geometry
 from stiffmap.model.rotations import is_rigid, matrix_from_zyx, zyx_from_matrix
 from stiffmap.validate import Fields, display_name, load_toml
@@ -128,6 +129,7 @@ class Robot:
     stiffness_source: str = ""
     chain: KinematicChain | None = None
     opw: OPWGeometry | None = field(init=False, repr=False)
+    offset_wrist: OffsetWristGeometry | None = field(init=False, repr=False)
     _base_inv: NDArray[np.float64] = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
@@ -151,6 +153,8 @@ class Robot:
         if np.any(self.joint_stiffness <= 0):
             raise ValueError("joint stiffness must be positive")
         set_(self, "opw", opw_geometry(self.d, self.a, self.alpha))
+        ow = None if self.opw is not None else offset_wrist_geometry(self.d, self.a, self.alpha)
+        set_(self, "offset_wrist", ow)
 
     # ------------------------------------------------------------------ construction
     @classmethod
@@ -356,8 +360,18 @@ class Robot:
 
     @property
     def closed_form(self) -> bool:
-        """True when the arm is ortho-parallel with a spherical wrist (closed-form IK applies)."""
-        return self.opw is not None
+        """True when a closed-form IK applies: the arm is ortho-parallel with a spherical wrist
+        (:attr:`opw`) or of the offset-wrist family (:attr:`offset_wrist`)."""
+        return self.opw is not None or self.offset_wrist is not None
+
+    @property
+    def closed_form_family(self) -> str | None:
+        """The closed form's family as a phrase, ``None`` without one."""
+        if self.opw is not None:
+            return "ortho-parallel with a spherical wrist"
+        if self.offset_wrist is not None:
+            return "offset wrist, axes 2-4 parallel"
+        return None
 
     @property
     def closed_form_problem(self) -> str | None:

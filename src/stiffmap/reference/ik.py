@@ -7,6 +7,9 @@ applies when ``α1, α3 = ±90°``, ``α2 = 0``, ``α4 = −α5 = ±90°``, ``a4
 ``d5 = 0`` (``d2 + d3`` is the lateral offset). It returns all eight solutions. A robot loaded
 from URDF is tested for this geometry on its axis lines and converted to DH rows of this form
 (:mod:`stiffmap.model.chain`); poses are solved in DH frame 0, ``base⁻¹ · T · tool⁻¹``.
+Arms of the offset-wrist family (Universal Robots' geometry) have their own closed form
+(:mod:`stiffmap.reference.ik_offset_wrist`); any other arm is solved numerically
+(:mod:`stiffmap.reference.ik_numeric`).
 
 Branches are named by three words, any of which may be left out:
 
@@ -21,7 +24,6 @@ For example ``"front-up"`` allows both wrists and takes the one nearest the refe
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -29,7 +31,16 @@ import numpy as np
 from stiffmap.errors import InputError
 from stiffmap.model.opw import OPWGeometry
 from stiffmap.model.rotations import transform_from_dh
-from stiffmap.reference.kinematics import fk, jacobian
+from stiffmap.reference.ik_common import (
+    LIMIT_SLACK,
+    TWO_PI,
+    IKResult,
+    apply_limits,
+    valid_poses,
+    wrap_angle,
+)
+from stiffmap.reference.ik_numeric import solve
+from stiffmap.reference.ik_offset_wrist import offset_wrist_angles
 from stiffmap.status import Status
 
 if TYPE_CHECKING:
@@ -39,12 +50,15 @@ if TYPE_CHECKING:
 
 __all__ = [
     "BRANCHES",
+    "LIMIT_SLACK",
+    "TWO_PI",
     "IKResult",
     "branch_mask",
     "ik",
     "ik_all",
     "ik_numeric",
     "ik_path",
+    "wrap_angle",
 ]
 
 #: The eight closed-form branches, in the order of :func:`ik_all`'s solution axis.
@@ -57,9 +71,6 @@ _WORDS = ({"front": 0, "back": 1}, {"up": 0, "down": 1}, {"noflip": 0, "flip": 1
 SHOULDER_TOL_MM = 1e-6
 ELBOW_TOL = 1e-7
 WRIST_TOL = 1e-9
-#: Slack on joint limits, rad, so a pose exactly at a limit is not lost to rounding.
-LIMIT_SLACK = 1e-10
-TWO_PI = 2.0 * np.pi
 
 
 def branch_mask(branch: str | None) -> NDArray[np.bool_]:
@@ -87,61 +98,25 @@ def branch_mask(branch: str | None) -> NDArray[np.bool_]:
     return mask
 
 
-@dataclass(frozen=True, eq=False)
-class IKResult:
-    """Joint solutions of a batch of poses.
-
-    Attributes
-    ----------
-    q
-        ``(..., 6)`` DH joint variables, radians; NaN where no usable solution exists
-        (status unreachable, joint limit, not converged or invalid). At a singular pose
-        ``q`` is an exact solution and ``status`` says ``SINGULAR``.
-    status
-        ``(...)`` :class:`~stiffmap.status.Status` codes (int8).
-    branch
-        ``(...)`` index into :data:`BRANCHES` of the chosen solution, −1 for none or for the
-        numeric solver.
-    """
-
-    q: NDArray[np.float64]
-    status: NDArray[np.int8]
-    branch: NDArray[np.int8]
-
-    @property
-    def ok(self) -> NDArray[np.bool_]:
-        """``(...)`` True where the pose was solved within limits and away from singularities."""
-        return self.status == Status.OK
-
-
-def wrap_angle(x: NDArray) -> NDArray:
-    """Angles wrapped to (−π, π]."""
-    return np.pi - np.mod(np.pi - x, TWO_PI)
-
-
-def _valid_poses(T: NDArray) -> NDArray[np.bool_]:
-    """``(...)`` True where ``T`` is a finite rigid transform (orthonormal, det +1)."""
-    finite = np.all(np.isfinite(T), axis=(-1, -2))
-    Tc = np.where(finite[..., None, None], T, np.eye(4))
-    R = Tc[..., :3, :3]
-    orth = np.max(np.abs(np.swapaxes(R, -1, -2) @ R - np.eye(3)), axis=(-1, -2)) < 1e-6
-    bottom = np.max(np.abs(Tc[..., 3, :] - [0.0, 0.0, 0.0, 1.0]), axis=-1) < 1e-12
-    return finite & orth & bottom & (np.linalg.det(R) > 0)
-
-
 def _principal_solutions(robot: Robot, T: NDArray) -> tuple[NDArray, NDArray]:
-    """All eight closed-form solutions, wrapped to (−π, π], without joint limits.
+    """All eight closed-form solutions (ortho-parallel or offset-wrist family), wrapped to
+    (−π, π], without joint limits.
 
     Returns ``q (..., 8, 6)`` and a geometric status ``(..., 8)`` (OK, SINGULAR,
     UNREACHABLE or INVALID).
     """
     g: OPWGeometry = robot.opw
-    valid = _valid_poses(T)
+    valid = valid_poses(T)
     T = np.where(valid[..., None, None], T, np.eye(4))
     # T06 = base⁻¹ · T · tool⁻¹, the flange in DH frame 0 (base⁻¹ only for a non-identity base).
     T06 = T @ np.linalg.inv(robot.tool)
     if not robot.base_is_identity:
         T06 = robot.base_inv @ T06
+    if g is None:  # the offset-wrist family (stiffmap.reference.ik_offset_wrist)
+        tols = dict(shoulder_tol=SHOULDER_TOL_MM, elbow_tol=ELBOW_TOL, wrist_tol=WRIST_TOL)
+        theta, status = offset_wrist_angles(robot.offset_wrist, T06, **tols)
+        status[~valid] = Status.INVALID
+        return wrap_angle(theta - robot.theta_offset), status
     R = T06[..., :3, :3]
     p = T06[..., :3, 3]
     pw = p - g.d6 * (R @ np.asarray(g.w))
@@ -215,30 +190,6 @@ def _principal_solutions(robot: Robot, T: NDArray) -> tuple[NDArray, NDArray]:
     return q, status
 
 
-def _apply_limits(
-    robot: Robot, q: NDArray, status: NDArray, reference: NDArray
-) -> tuple[NDArray, NDArray]:
-    """For each joint take ``q + 2πk`` within limits nearest ``reference``; mark the rest.
-
-    ``q (..., n, 6)``, ``status (..., n)``, ``reference (..., 6)``. Returns new arrays with
-    NaN joints and JOINT_LIMIT (or worse) status where no representative fits.
-    """
-    lo, hi = robot.joint_limits[:, 0] - LIMIT_SLACK, robot.joint_limits[:, 1] + LIMIT_SLACK
-    ref = reference[..., None, :]
-    k = np.round((ref - q) / TWO_PI)
-    cand = q[..., None] + TWO_PI * (k[..., None] + np.array([-1.0, 0.0, 1.0]))
-    inside = (cand >= lo[:, None]) & (cand <= hi[:, None])
-    dist = np.where(inside, np.abs(cand - ref[..., None]), np.inf)
-    pick = np.argmin(dist, axis=-1)
-    chosen = np.take_along_axis(cand, pick[..., None], axis=-1)[..., 0]
-    chosen = np.clip(chosen, robot.joint_limits[:, 0], robot.joint_limits[:, 1])
-    fits = np.all(np.isfinite(np.min(dist, axis=-1)), axis=-1)
-    status = status.copy()
-    status[~fits & (status < Status.JOINT_LIMIT)] = Status.JOINT_LIMIT
-    usable = status <= Status.SINGULAR
-    return np.where(usable[..., None], chosen, np.nan), status
-
-
 def ik_all(
     robot: Robot, T: ArrayLike, reference: ArrayLike | None = None
 ) -> tuple[NDArray[np.float64], NDArray[np.int8]]:
@@ -266,7 +217,7 @@ def ik_all(
     q, status = _principal_solutions(robot, T)
     ref = robot.home if reference is None else np.asarray(reference, dtype=float)
     ref = np.where(np.isfinite(ref), ref, robot.home)
-    return _apply_limits(robot, q, status, np.broadcast_to(ref, (*T.shape[:-2], 6)))
+    return apply_limits(robot, q, status, np.broadcast_to(ref, (*T.shape[:-2], 6)))
 
 
 def _select(
@@ -354,31 +305,11 @@ def ik_path(
     q_raw, st_raw = _principal_solutions(robot, T)
     mask = branch_mask(branch)
     for i in range(n):
-        q_i, st_i = _apply_limits(robot, q_raw[..., i, :, :], st_raw[..., i, :], prev)
+        q_i, st_i = apply_limits(robot, q_raw[..., i, :, :], st_raw[..., i, :], prev)
         q_sel, st_sel, idx = _select(q_i, st_i, mask, prev)
         q_out[..., i, :], st_out[..., i], br_out[..., i] = q_sel, st_sel, idx
         prev = np.where((st_sel <= Status.SINGULAR)[..., None], q_sel, prev)
     return IKResult(q=q_out, status=st_out, branch=br_out)
-
-
-def _pose_error(T_target: NDArray, T: NDArray) -> NDArray:
-    """``(..., 6)`` error (mm, rad) of ``T`` towards ``T_target``, in the base frame."""
-    dp = T_target[..., :3, 3] - T[..., :3, 3]
-    Re = T_target[..., :3, :3] @ np.swapaxes(T[..., :3, :3], -1, -2)
-    # Rotation vector of Re (log map), robust near zero and near π.
-    cos = np.clip((np.trace(Re, axis1=-2, axis2=-1) - 1.0) / 2.0, -1.0, 1.0)
-    angle = np.arccos(cos)
-    axis = np.stack(
-        [
-            Re[..., 2, 1] - Re[..., 1, 2],
-            Re[..., 0, 2] - Re[..., 2, 0],
-            Re[..., 1, 0] - Re[..., 0, 1],
-        ],
-        axis=-1,
-    )
-    s = np.sin(angle)
-    scale = np.where(s > 1e-9, angle / (2.0 * np.where(s > 1e-9, s, 1.0)), 0.5)
-    return np.concatenate([dp, axis * scale[..., None]], axis=-1)
 
 
 def ik_numeric(
@@ -388,43 +319,13 @@ def ik_numeric(
     *,
     tol_mm: float = 1e-7,
     tol_rad: float = 1e-10,
-    max_iter: int = 200,
-    damping: float = 1e-3,
+    max_iter: int = 100,
 ) -> IKResult:
-    """Batched damped-least-squares IK for any 6R DH arm.
+    """Numeric IK for any 6R DH arm: Levenberg–Marquardt from ``q0`` (``(..., 6)``, default
+    home), then from fixed starts spread over joint space (:mod:`stiffmap.reference.ik_numeric`).
 
-    Starting from ``q0`` (``(..., 6)``, default home) it iterates
-    ``Δq = Jᵀ (J Jᵀ + λ² I)⁻¹ e`` with the position error scaled by the robot's reach, and
-    reports ``NOT_CONVERGED`` per pose when the error stays above ``tol_mm`` / ``tol_rad``
-    after ``max_iter`` steps. Converged solutions outside the joint limits get ``JOINT_LIMIT``.
+    ``NOT_CONVERGED`` when no start meets ``tol_mm`` / ``tol_rad`` within ``max_iter`` steps,
+    ``UNREACHABLE`` when the pose is also shown out of reach, ``JOINT_LIMIT`` when solutions
+    were found only outside the limits.
     """
-    T = np.asarray(T, dtype=float)
-    batch = T.shape[:-2]
-    valid = _valid_poses(T)
-    Tt = np.where(valid[..., None, None], T, np.eye(4))
-    start = np.broadcast_to(robot.home if q0 is None else q0, (*batch, 6)).astype(float)
-    start = np.where(np.isfinite(start), start, robot.home)
-    q = start.copy()
-    scale = np.array([1.0 / robot.reach] * 3 + [1.0] * 3)
-    lam2 = damping**2
-    done = np.zeros(batch, dtype=bool)
-    for _ in range(max_iter):
-        e = _pose_error(Tt, fk(robot, q))
-        done = (np.max(np.abs(e[..., :3]), axis=-1) < tol_mm) & (
-            np.max(np.abs(e[..., 3:]), axis=-1) < tol_rad
-        )
-        if np.all(done | ~valid):
-            break
-        J = jacobian(robot, q) * scale[:, None]
-        es = e * scale
-        JJt = J @ np.swapaxes(J, -1, -2) + lam2 * np.eye(6)
-        dq = (np.swapaxes(J, -1, -2) @ np.linalg.solve(JJt, es[..., None]))[..., 0]
-        q = np.where(done[..., None], q, q + dq)
-    q = wrap_angle(q)
-    status = np.full(batch, Status.OK, dtype=np.int8)
-    status[~done] = Status.NOT_CONVERGED
-    q, st8 = _apply_limits(robot, q[..., None, :], status[..., None], start)
-    status = st8[..., 0]
-    status[~valid] = Status.INVALID
-    q = np.where((status <= Status.SINGULAR)[..., None], q[..., 0, :], np.nan)
-    return IKResult(q=q, status=status, branch=np.full(batch, -1, dtype=np.int8))
+    return solve(robot, T, q0, tol_mm=tol_mm, tol_rad=tol_rad, max_iter=max_iter)

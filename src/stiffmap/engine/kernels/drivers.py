@@ -18,12 +18,14 @@ from stiffmap.engine.kernels.layout import (
     AGG_MEAN,
     AGG_MIN,
     BLOCK,
+    FAMILY_OFFSET_WRIST,
     O_AGGREGATE,
     O_FAST,
     O_KIND,
     O_LARGER,
     O_ROT,
     OK,
+    P_FAMILY,
     P_HOME,
     PARALLEL,
     SINGULAR,
@@ -73,7 +75,7 @@ def evaluate_stripe(P, opts, T, mask, need, values, status, first, step):
             value = np.nan
             if code <= SINGULAR:
                 chain_frames(P, trig, branch, F)
-                v, singular = pose_value(P, opts, F, True, W)
+                v, singular = pose_value(P, opts, F, P[P_FAMILY] != FAMILY_OFFSET_WRIST, W)
                 code, keep = finish_status(code, singular, kind)
                 if keep:
                     value = v
@@ -208,7 +210,7 @@ def placements_stripe(
                         for j in range(6):
                             prev[0, j] = q[0, j]
                     chain_frames(P, trig, branch, F)
-                    pv, singular = pose_value(P, opts, F, True, W)
+                    pv, singular = pose_value(P, opts, F, P[P_FAMILY] != FAMILY_OFFSET_WRIST, W)
                     code, keep = finish_status(code, singular, kind)
                     if keep:
                         v = pv

@@ -1,5 +1,6 @@
-"""Closed-form IK of ortho-parallel arms with a spherical wrist: the eight solutions of a pose,
-joint limits modulo 2π, and the choice of one solution (nearest a reference, or any usable one).
+"""Closed-form IK of ortho-parallel arms with a spherical wrist (and of offset-wrist arms, by
+:mod:`.offset_wrist`): the eight solutions of a pose, joint limits modulo 2π, and the choice of
+one solution (nearest a reference, or any usable one).
 """
 
 from __future__ import annotations
@@ -10,12 +11,14 @@ from numba import njit, prange
 from stiffmap.engine.kernels.layout import (
     BLOCK,
     EXCLUDED,
+    FAMILY_OFFSET_WRIST,
     HELPER,
     INVALID,
     JOINT_LIMIT,
     OK,
     P_BINV,
     P_CA,
+    P_FAMILY,
     P_HAS_BASE,
     P_HI,
     P_HIS,
@@ -35,6 +38,7 @@ from stiffmap.engine.kernels.layout import (
     UNREACHABLE,
 )
 from stiffmap.engine.kernels.linalg import cos_sin, dh_rotation, mat3, mul3, wrap_angle
+from stiffmap.engine.kernels.offset_wrist import offset_wrist_solutions
 from stiffmap.reference.ik import ELBOW_TOL, SHOULDER_TOL_MM, TWO_PI, WRIST_TOL
 
 #: Below this distance from the reference a joint candidate is nearer than both neighbours.
@@ -124,6 +128,13 @@ def ik_solutions(P, T, n, valid, mask, need, qs, st, trig):
             P[t + 4] * p0 + P[t + 5] * p1 + P[t + 6] * p2 + P[t + 7],
             P[t + 8] * p0 + P[t + 9] * p1 + P[t + 10] * p2 + P[t + 11],
         )
+    if P[P_FAMILY] == FAMILY_OFFSET_WRIST:
+        offset_wrist_solutions(P, R, p0, p1, p2, mask, qs, st, trig)
+        for k in range(8):
+            if st[k] <= SINGULAR:
+                for j in range(6):
+                    qs[k, j] = wrap_angle(qs[k, j] - P[P_OFF + j]) if need[j] else 0.0
+        return
 
     s1g = P[P_OPW + 0]
     sigma5 = P[P_OPW + 2]

@@ -53,7 +53,12 @@ P_PSI = 126  # (2,) cos ψ, sin ψ
 P_BASE = 128  # (16,) T_world_dh0, row-major (identity by default)
 P_BINV = 144  # (16,) its inverse, row-major
 P_HAS_BASE = 160  # 1.0 when the base is not the identity (the IK then applies its inverse)
-P_SIZE = 161
+P_FAMILY = 161  # closed-form family: FAMILY_OPW (or none) or FAMILY_OFFSET_WRIST
+P_OW = 162  # (OW_SIZE,) the offset-wrist block: s1, d1, a1, a2, a3, a4, b, d5, d6, s4, s5,
+# then (Tx(a6) Rx(α6))⁻¹ as its rotation (9, row-major) and translation (3)
+OW_SIZE = 23
+P_SIZE = P_OW + OW_SIZE
+FAMILY_OPW, FAMILY_OFFSET_WRIST = 0.0, 1.0
 
 OK = int(Status.OK)
 SINGULAR = int(Status.SINGULAR)
@@ -125,6 +130,12 @@ def pack_robot(robot: Robot) -> NDArray[np.float64]:
         p[P_OPW : P_OPW + 13] = opw
         p[P_RX : P_RX + 9] = np.asarray(g.rx_alpha6_t).ravel()
         p[P_PSI : P_PSI + 2] = (np.cos(g.psi), np.sin(g.psi))
+    ow = robot.offset_wrist
+    if ow is not None:
+        c6 = np.asarray(ow.c6)
+        head = [ow.s1, ow.d1, ow.a1, ow.a2, ow.a3, ow.a4, ow.b, ow.d5, ow.d6, ow.s4, ow.s5]
+        p[P_FAMILY] = FAMILY_OFFSET_WRIST
+        p[P_OW : P_OW + OW_SIZE] = np.concatenate([head, c6[:3, :3].ravel(), c6[:3, 3]])
     return p
 
 
