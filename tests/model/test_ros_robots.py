@@ -51,7 +51,9 @@ def test_urdf_and_xacro_load_with_ros_defaults_and_match_the_published_fk(
     for robot, prefix in ((urdf, ""), (xacro, "r1_")):
         assert robot.description.endswith(f"{prefix}base_link -> {prefix}tool0")
         assert robot.chain.joint_names == tuple(prefix + n for n in r.joint_names)
-        assert robot.closed_form == (r.opw is not None)
+        # Every one of the twelve has a closed form: OPW, or the offset wrist for the URs.
+        family = "ortho-parallel" if r.opw is not None else "offset wrist"
+        assert robot.closed_form and robot.closed_form_family.startswith(family)
         _check_fk(robot, r, np.eye(4), seed=1)
         lo, hi = np.sort(robot.controller_sign[:, None] * robot.joint_limits, axis=1).T
         np.testing.assert_allclose(np.degrees(lo), [v[0] for v in r.limits_deg], atol=1e-9)
@@ -151,9 +153,7 @@ def test_the_paper_small_study_scaled_to_the_robot_solves_every_reachable_placem
 ) -> None:
     write_urdf(r, tmp_path / "arm.urdf")
     study = _study(r, tmp_path, 'urdf = "arm.urdf"')
-    if not study.robot.closed_form:
-        pytest.skip("the offset-wrist closed form has not landed: the numeric IK is not tested "
-                    "here")  # fmt: skip
+    assert study.robot.closed_form  # OPW, or the offset wrist for the URs
     table = run_study(study).table
     assert len(table) == 270
     # Nothing is left unsolved: a placement fails only for reach, limits or a singularity.

@@ -23,6 +23,7 @@ import numpy as np
 
 from stiffmap.errors import InputError
 from stiffmap.model.chain import KinematicChain
+from stiffmap.model.offset_wrist import offset_wrist_geometry
 from stiffmap.model.robot import STIFFNESS_UNITS, Robot
 from stiffmap.model.ros import expand_xacro, xml_kind
 from stiffmap.model.rotations import is_rigid
@@ -444,7 +445,12 @@ def robot_from_urdf(
             raise InputError("argument", "home", "expected 6 finite URDF joint values (radians)")
         if np.any((u_home < loaded.limits[:, 0]) | (u_home > loaded.limits[:, 1])):
             raise InputError("argument", "home", "expected URDF joint values within the limits")
-    model = "ortho-parallel with a spherical wrist" if form.closed_form else "general 6R"
+    if form.closed_form:
+        model = "ortho-parallel with a spherical wrist"
+    elif offset_wrist_geometry(form.d, form.a, form.alpha) is not None:
+        model = "offset wrist, axes 2-4 parallel"
+    else:
+        model = "general 6R"
     notes = (
         f"DH rows, base and tool converted from the URDF chain ({model}); the URDF joint values "
         "are the controller values."
