@@ -148,6 +148,10 @@ def placements_stripe(
     statuses. ``need`` and ``opts[O_FAST]`` as in :func:`evaluate_stripe`; with the shortcut no
     point depends on the previous one (statuses do not depend on the reference, values not on
     the wrist), so the path is not followed.
+
+    One piece on purpose: the pose is built, solved, evaluated and folded into the placement's
+    aggregate in one pass over the path, with the running sums in registers; split up, the
+    per-point values would be stored and read back, and the path's memory grow with its length.
     """
     value, worst, status, n_failed, first_failed, point_value, point_status = out
     n_pts = points.shape[0]

@@ -96,6 +96,11 @@ def ik_solutions(P, T, n, valid, mask, need, qs, st, trig):
     :data:`EXCLUDED`. Unreachable and excluded solutions are not computed, nor the angles of
     joints where ``need (6,)`` is False (left 0; their sines and cosines are exact). Same
     steps and tolerances as ``ik._principal_solutions``, in the order of ``ik.BRANCHES``.
+
+    One piece on purpose: the shoulder, elbow and wrist steps share a dozen local scalars
+    (the wrist centre, each shoulder's frame, each elbow's sines and cosines) that the compiler
+    keeps in registers across the nested branch loops; split into helpers they would travel
+    through arrays or long argument lists on every pose, in the pipeline's hottest loop.
     """
     for k in range(8):
         st[k] = EXCLUDED
