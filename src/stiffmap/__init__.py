@@ -5,12 +5,14 @@ method (Wang et al. 2016), the conventions and the command line, and ``docs/arch
 for the layers. This page lists what a user needs; the rest lives in the subpackages:
 :mod:`stiffmap.model` (robots), :mod:`stiffmap.reference` (NumPy algorithms: kinematics, IK,
 stiffness, loads), :mod:`stiffmap.engine` (compiled), :mod:`stiffmap.paths` (toolpaths and
-placements), :mod:`stiffmap.study`, :mod:`stiffmap.optimise`, :mod:`stiffmap.report`.
+placements), :mod:`stiffmap.study`, :mod:`stiffmap.optimise`, :mod:`stiffmap.report`,
+:mod:`stiffmap.identification` (joint stiffness from measurements).
 """
 
 from stiffmap.engine.evaluate import evaluate_placements, evaluate_poses
 from stiffmap.engine.kinematics import fk, ik, jacobian
 from stiffmap.errors import InputError, StiffmapError
+from stiffmap.identification import identify, plan_experiment, read_measurements
 from stiffmap.indices import INDICES
 from stiffmap.model.chain import KinematicChain
 from stiffmap.model.robot import Robot, presets
@@ -48,13 +50,16 @@ __all__ = [
     "evaluate_placements",
     "evaluate_poses",
     "fk",
+    "identify",
     "ik",
     "jacobian",
     "load_study",
     "optimise_study",
     "paper_study",
+    "plan_experiment",
     "presets",
     "read_gcode",
+    "read_measurements",
     "read_points_csv",
     "robot_from_urdf",
     "run_study",

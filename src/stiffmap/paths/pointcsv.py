@@ -64,7 +64,7 @@ def read_points_csv(
     except ValueError:  # a NUL character in the name
         raise InputError(source, None, "cannot open the file: its name holds a NUL") from None
     with handle:
-        reader = csv.reader(_text_lines(handle, source), strict=True)
+        reader = csv.reader(text_lines(handle, source), strict=True)
         try:
             columns = _read_header(reader, source)
             values = _read_rows(reader, columns, source)
@@ -82,7 +82,7 @@ def read_points_csv(
     )
 
 
-def _text_lines(handle: BinaryIO, source: str) -> Iterator[str]:
+def text_lines(handle: BinaryIO, source: str) -> Iterator[str]:
     """Lines of a binary file as text, failing on the first line that is not UTF-8 text."""
     number = 0
     while raw := handle.readline(_MAX_LINE + 1):
@@ -121,14 +121,14 @@ def _read_header(reader: Iterator[list[str]], source: str) -> list[str]:
         raise InputError(source, None, f"the file is empty: {expected}")
     where = f"line {reader.line_num}"
     names = [cell.strip().lower() for cell in header]
-    if all(_is_number(name) for name in names):
-        raise InputError(source, where, f"no header: {expected}, got {_shown(','.join(header))}")
+    if all(is_number(name) for name in names):
+        raise InputError(source, where, f"no header: {expected}, got {shown(','.join(header))}")
     for position, name in enumerate(names, 1):
         if name not in _POINT + _AXIS:
             raise InputError(
                 source,
                 where,
-                f"unknown column {_shown(header[position - 1])} (column {position}): {expected}",
+                f"unknown column {shown(header[position - 1])} (column {position}): {expected}",
             )
         if names.index(name) != position - 1:
             raise InputError(source, where, f"column {name!r} is named twice")
@@ -141,12 +141,12 @@ def _read_header(reader: Iterator[list[str]], source: str) -> list[str]:
     return names
 
 
-def _shown(text: str) -> str:
+def shown(text: str) -> str:
     """``repr(text)`` for a message, shortened."""
     return repr(text) if len(text) <= 40 else repr(text[:40]) + "..."
 
 
-def _is_number(text: str) -> bool:
+def is_number(text: str) -> bool:
     """Whether ``text`` reads as a float."""
     try:
         float(text)
@@ -181,7 +181,7 @@ def _read_rows(reader: Iterator[list[str]], columns: list[str], source: str) -> 
                 raise InputError(
                     source,
                     f"line {reader.line_num}, column {name}",
-                    f"expected {what}, got {_shown(cell.strip())}",
+                    f"expected {what}, got {shown(cell.strip())}",
                 )
             numbers.append(value)
         if axis is not None:

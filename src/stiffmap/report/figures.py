@@ -246,6 +246,8 @@ def deflection_chart(result: StudyResult, case: Case) -> Figure:
     ax.set_ylabel("TCP deflection [mm]")
     ax.set_title(f"{case.name}: deflection under the load at the best placement "
                  f"(position {row['position']}, {row['angle_deg']:g}°)")  # fmt: skip
+    source = result.study.robot.stiffness_source or "unstated origin"
+    fig.text(0.01, -0.02, f"joint stiffness: {source}", fontsize=6, wrap=True, va="top")
     return fig
 
 

@@ -206,6 +206,9 @@ def report_html(result: StudyResult) -> str:
         detail = result.details.get(case.name)
         if detail is not None and detail.best_deflection is not None:
             parts.append(_div(deflection_figure(result, case)))
+            parts.append(f"<p>Deflection with the joint stiffness of "
+                         f"{html.escape(study.robot.stiffness_source or 'unstated origin')}"
+                         ".</p>")  # fmt: skip
         if detail is not None and study.tool_axis.mode != "none":
             angles = detail.best_tool_angles
             parts.append(
