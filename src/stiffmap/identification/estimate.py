@@ -118,6 +118,8 @@ class Identification:
 
 
 def _test_status(robot: Robot, q: NDArray, J: NDArray) -> NDArray[np.int64]:
+    """``(n,)`` Status code of each test pose: joint limit, singular (condition number of the
+    scaled Jacobian beyond SINGULAR_CONDITION) or ok."""
     status = np.full(len(q), int(Status.OK), dtype=np.int64)
     status[condition_number(J, robot.reach) > SINGULAR_CONDITION] = int(Status.SINGULAR)
     status[~robot.within_limits(q)] = int(Status.JOINT_LIMIT)
