@@ -8,7 +8,9 @@ from __future__ import annotations
 import argparse
 import io
 import os
+import signal
 import sys
+import threading
 from collections.abc import Sequence
 from dataclasses import replace
 from pathlib import Path
@@ -27,11 +29,13 @@ from stiffmap.model.urdf import robot_from_urdf
 from stiffmap.optimise import optimise_study
 from stiffmap.paths.placement import place_points, tcp_poses
 from stiffmap.reference.ik import ik_path
-from stiffmap.report import atomic_write, output_folder, write_outputs
+from stiffmap.report import atomic_write, input_files, output_folder, write_outputs
 from stiffmap.report.figures import robot_figure
+from stiffmap.report.files import slug
 from stiffmap.status import status_labels
 from stiffmap.study import default_study_text, load_study, paper_study, run_study
 from stiffmap.study.toolaxis import tool_rotation
+from stiffmap.validate import display_name
 from stiffmap.version import __version__
 
 __all__ = ["main"]
@@ -123,23 +127,68 @@ def _parser() -> argparse.ArgumentParser:
     return parser
 
 
+class _Terminated(KeyboardInterrupt):
+    """SIGTERM, raised wherever the run is and handled like Ctrl-C (exit status 143)."""
+
+
+def _on_sigterm(signum: int, frame: object) -> None:
+    raise _Terminated
+
+
+def _interrupted(exc: KeyboardInterrupt) -> int:
+    return 143 if isinstance(exc, _Terminated) else 130
+
+
+def _os_error(exc: OSError) -> str:
+    """One line for an OS error: the file(s) it names and what went wrong."""
+    names = [display_name(os.fsdecode(f)) for f in (exc.filename, exc.filename2) if f is not None]
+    problem = exc.strerror or " ".join(str(exc).split()) or type(exc).__name__
+    return ": ".join([" -> ".join(names), problem] if names else [problem])
+
+
+def _quiet_stdout() -> None:
+    # What is left in stdout's buffer is dropped, so that exiting does not try again.
+    os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``stiffmap`` command."""
     parser = _parser()
     args = parser.parse_args(argv)
+    for stream in (sys.stdout, sys.stderr):  # an ASCII-only terminal, a file name not UTF-8
+        if hasattr(stream, "reconfigure"):
+            stream.reconfigure(errors="backslashreplace")
+    in_main = threading.current_thread() is threading.main_thread()
+    previous = signal.signal(signal.SIGTERM, _on_sigterm) if in_main else None
     try:
-        return int(args.run(args) or 0)
+        code = int(args.run(args) or 0)
+        sys.stdout.flush()
+        return code
     except StiffmapError as exc:
         if args.debug:
             raise
         print(f"stiffmap: error: {exc}", file=sys.stderr)
         return 2
-    except KeyboardInterrupt:
+    except KeyboardInterrupt as exc:
         print("stiffmap: interrupted (no output file is half-written)", file=sys.stderr)
-        return 130
+        return _interrupted(exc)
     except BrokenPipeError:  # the reader went away (``stiffmap robots | head``): stop quietly
-        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        _quiet_stdout()
         return 141
+    except OSError as exc:  # permission, a full disk, a name too long, a loop of links, ...
+        if args.debug:
+            raise
+        try:
+            sys.stdout.flush()
+            line = _os_error(exc)
+        except OSError:  # it was standard output (e.g. /dev/full)
+            _quiet_stdout()
+            line = f"standard output: {_os_error(exc)}"
+        print(f"stiffmap: error: {line}", file=sys.stderr)
+        return 2
+    finally:
+        if previous is not None:
+            signal.signal(signal.SIGTERM, previous)
 
 
 def _load(file: Path | None):
@@ -169,31 +218,40 @@ def _run(args: argparse.Namespace, study, optimise: list[str] | None) -> int:
 
     total = study.n_evaluations * len(study.robots)
     written: list[Path] = []
+    counted = [0]  # a bar without a terminal is disabled and does not count
+
+    def progress(n: int) -> None:
+        counted[0] += n
+        bar.update(n)
+
     # The folder is checked and locked before any time is spent evaluating.
-    with output_folder(args.out, force=args.force) as out:
+    with output_folder(args.out, force=args.force, inputs=input_files(study)) as out:
         bar = tqdm(total=total, unit="pose", unit_scale=True, desc="evaluating", disable=None)
-        scheduler = args.scheduler or (None if args.workers else study.scheduler)
-        if (scheduler or args.workers) and study.tool_axis.mode == "point":
+        scheduler = args.scheduler
+        if scheduler is None and args.workers is None:
+            scheduler = study.scheduler
+        cluster = scheduler is not None or args.workers is not None
+        if cluster and study.tool_axis.mode == "point":
             print("stiffmap: note: tool_axis mode 'point' is evaluated here, not on the "
                   "cluster", file=sys.stderr)  # fmt: skip
         try:
             with bar:
-                if scheduler or args.workers:
+                if cluster:
                     with connect(scheduler, args.workers) as client:
-                        result = run_study(study, progress=bar.update, client=client)
+                        result = run_study(study, progress=progress, client=client)
                 else:
-                    result = run_study(study, progress=bar.update)
+                    result = run_study(study, progress=progress)
             if optimise:
                 result = replace(result, optima=_optimise(study, result, optimise))
             write_outputs(result, out, on_written=written.append)
-        except KeyboardInterrupt:
+        except KeyboardInterrupt as exc:
             done = (
-                f"after {bar.n:,} of {total:,} pose evaluations; nothing was written"
+                f"after {counted[0]:,} of {total:,} pose evaluations; nothing was written"
                 if not written
                 else f"while writing: {', '.join(p.name for p in written)} written, the rest not"
             )
             print(f"stiffmap: interrupted {done} (no file is half-written)", file=sys.stderr)
-            return 130
+            return _interrupted(exc)
     _print_summary(result)
     print(f"wrote {len(written)} files to {out}/ (open {out / 'report.html'})")
     return 0
@@ -380,11 +438,12 @@ def _cmd_robot_show(args: argparse.Namespace) -> int:
     print(f"home (controller deg): {np.round(robot.controller_from_joints(robot.home), 3).tolist()}"
           f"; TCP at {np.round(tcp[:3, 3], 3).tolist()} mm")  # fmt: skip
 
-    png = args.png or Path(f"{robot.name}.png")
+    # The default name is a slug of the robot's name, in the current folder.
+    png = args.png if args.png is not None else Path(f"{slug(robot.name)}.png")
     fig = robot_figure(robot, robot.home)
     buffer = io.BytesIO()
     fig.savefig(buffer, format="png", dpi=110, bbox_inches="tight")
-    atomic_write(png, buffer.getvalue())
+    atomic_write(png, buffer.getvalue(), inside=None if args.png is not None else Path("."))
     print(f"drew {png}")
     return 0
 

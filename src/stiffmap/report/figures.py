@@ -6,7 +6,8 @@ work without a display and in parallel callers.
 
 from __future__ import annotations
 
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
+from functools import partial
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -15,6 +16,7 @@ from matplotlib.colors import Normalize
 from matplotlib.figure import Figure
 
 from stiffmap.engine.kinematics import fk
+from stiffmap.report.files import slug
 
 if TYPE_CHECKING:
     import pandas as pd
@@ -28,8 +30,10 @@ __all__ = [
     "convergence_chart",
     "cube_map",
     "deflection_chart",
+    "figure_plan",
     "orientation_chart",
     "path_values",
+    "plain",
     "robot_figure",
     "spread_chart",
     "tool_angle_chart",
@@ -45,32 +49,47 @@ MAX_BARS = 200
 """Above this many positions the spread chart is a histogram."""
 
 
+def plain(text: str) -> str:
+    """``text`` (a user's name) shown as it is: its dollar signs never start mathtext."""
+    return text.replace("$", r"\$")
+
+
 def every_kth(rows: pd.DataFrame, limit: int) -> tuple[pd.DataFrame, int]:
     """Every k-th row, so that at most ``limit`` remain; returns the rows and ``k``."""
     k = max(1, -(-len(rows) // limit))
     return rows.iloc[::k], k
 
 
-def all_figures(result: StudyResult) -> Iterator[tuple[str, Figure]]:
-    """``(file name, figure)`` for every figure of the result."""
+def figure_plan(result: StudyResult) -> list[tuple[str, Callable[[], Figure]]]:
+    """``(file name, how to draw it)`` for every figure of the result; names hold slugs of
+    the case names (:func:`stiffmap.report.files.slug`)."""
+    plan: list[tuple[str, Callable[[], Figure]]] = []
     for case in result.study.cases:
         rows = result.table[result.table["study"] == case.name]
+        s = slug(case.name)
         if len(case.positions) > 1:
-            yield f"map-{case.name}.png", cube_map(result, case, rows)
-            yield f"spread-{case.name}.png", spread_chart(result, case, rows)
+            plan.append((f"map-{s}.png", partial(cube_map, result, case, rows)))
+            plan.append((f"spread-{s}.png", partial(spread_chart, result, case, rows)))
         if len(case.positions) <= 8:
-            yield f"orientation-{case.name}.png", orientation_chart(result, case, rows)
+            plan.append((f"orientation-{s}.png", partial(orientation_chart, result, case, rows)))
         detail = result.details.get(case.name)
         if detail is not None:
-            yield f"path-{case.name}.png", path_values(result, case, rows)
+            plan.append((f"path-{s}.png", partial(path_values, result, case, rows)))
             if detail.best_deflection is not None:
-                yield f"deflection-{case.name}.png", deflection_chart(result, case)
+                plan.append((f"deflection-{s}.png", partial(deflection_chart, result, case)))
             if result.study.tool_axis.mode == "point":
-                yield f"tool-angles-{case.name}.png", tool_angle_chart(result, case)
+                plan.append((f"tool-angles-{s}.png", partial(tool_angle_chart, result, case)))
     if result.others:
-        yield "comparison.png", comparison_chart(result)
+        plan.append(("comparison.png", partial(comparison_chart, result)))
     if result.optima:
-        yield "convergence.png", convergence_chart(result)
+        plan.append(("convergence.png", partial(convergence_chart, result)))
+    return plan
+
+
+def all_figures(result: StudyResult) -> Iterator[tuple[str, Figure]]:
+    """``(file name, figure)`` for every figure of the result (:func:`figure_plan`)."""
+    for name, build in figure_plan(result):
+        yield name, build()
 
 
 def _norm(rows: pd.DataFrame) -> Normalize:
@@ -112,7 +131,7 @@ def cube_map(result: StudyResult, case: Case, rows: pd.DataFrame) -> Figure:
     fig.colorbar(sm, ax=fig.axes, shrink=0.6, label="normalised value (value / largest)")
     info = result.study.info
     fig.suptitle(
-        f"{case.name}: {info.label}, {'larger' if info.larger_is_better else 'smaller'} is "
+        f"{plain(case.name)}: {info.label}, {'larger' if info.larger_is_better else 'smaller'} is "
         "stiffer (grey: not reachable)",
         fontsize=11,
     )
@@ -167,7 +186,7 @@ def orientation_chart(result: StudyResult, case: Case, rows: pd.DataFrame) -> Fi
         lo, hi = finite_all.min(), finite_all.max()
         pad = 0.25 * (hi - lo) if hi > lo else 0.05 * hi
         ax.set_ylim(max(0.0, lo - 3 * pad), hi + pad)
-    ax.set_title(f"{case.name}: value by orientation")
+    ax.set_title(f"{plain(case.name)}: value by orientation")
     if len(positions) > 1:
         ax.legend(fontsize=8)
     return fig
@@ -203,7 +222,7 @@ def spread_chart(result: StudyResult, case: Case, rows: pd.DataFrame) -> Figure:
         ax.set_xlabel("(max − min) / min  [%]")
         ax.set_ylabel("positions")
     ax.legend(fontsize=8)
-    ax.set_title(f"{case.name}: does orientation or position matter?")
+    ax.set_title(f"{plain(case.name)}: does orientation or position matter?")
     return fig
 
 
@@ -223,7 +242,7 @@ def path_values(result: StudyResult, case: Case, rows: pd.DataFrame) -> Figure:
                 label=f"{label}: position {row['position']}, {row['angle_deg']:g}°")  # fmt: skip
     ax.set_xlabel("turning point (path order)")
     ax.set_ylabel(f"{info.label} [{info.unit}]")
-    ax.set_title(f"{case.name}: value along the path")
+    ax.set_title(f"{plain(case.name)}: value along the path")
     ax.legend(fontsize=8)
     return fig
 
@@ -244,7 +263,7 @@ def deflection_chart(result: StudyResult, case: Case) -> Figure:
         ax.legend(fontsize=8)
     ax.set_xlabel("turning point (path order)")
     ax.set_ylabel("TCP deflection [mm]")
-    ax.set_title(f"{case.name}: deflection under the load at the best placement "
+    ax.set_title(f"{plain(case.name)}: deflection under the load at the best placement "
                  f"(position {row['position']}, {row['angle_deg']:g}°)")  # fmt: skip
     return fig
 
@@ -258,7 +277,7 @@ def tool_angle_chart(result: StudyResult, case: Case) -> Figure:
     ax.step(np.arange(1, len(angles) + 1), angles, where="mid", color="tab:purple")
     ax.set_xlabel("turning point (path order)")
     ax.set_ylabel("tool angle [°]")
-    ax.set_title(f"{case.name}: tool angle about the tool axis at the best placement")
+    ax.set_title(f"{plain(case.name)}: tool angle about the tool axis at the best placement")
     return fig
 
 
@@ -273,8 +292,8 @@ def comparison_chart(result: StudyResult) -> Figure:
     x = np.arange(len(studies))
     for k, robot in enumerate(robots):
         rows = table[table["robot"] == robot].set_index("study").reindex(studies)
-        ax.bar(x + k * width, rows["relative"].fillna(0.0), width, label=robot)
-    ax.set_xticks(x + width * (len(robots) - 1) / 2, studies)
+        ax.bar(x + k * width, rows["relative"].fillna(0.0), width, label=plain(robot))
+    ax.set_xticks(x + width * (len(robots) - 1) / 2, [plain(s) for s in studies])
     ax.set_ylabel("best placement relative to the best robot")
     ax.set_ylim(0, 1.05)
     ax.legend(fontsize=8)
@@ -290,7 +309,7 @@ def convergence_chart(result: StudyResult) -> Figure:
     several = len({opt.robot for opt in result.optima}) > 1
     for k, opt in enumerate(result.optima):
         colour = f"C{k % 10}"
-        label = f"{opt.case} ({opt.robot})" if several else opt.case
+        label = plain(f"{opt.case} ({opt.robot})" if several else opt.case)
         ax.plot(np.arange(1, len(opt.history) + 1), opt.history, color=colour, label=label)
         if opt.grid_best is not None:
             ax.axhline(opt.grid_best.value, color=colour, ls=":", lw=1,
@@ -320,5 +339,5 @@ def robot_figure(robot: Robot, q: np.ndarray) -> Figure:
     ax.set_xlabel("x [mm]")
     ax.set_ylabel("y [mm]")
     ax.set_zlabel("z [mm]")
-    ax.set_title(f"{robot.name} at home (green: joint axes)")
+    ax.set_title(f"{plain(robot.name)} at home (green: joint axes)")
     return fig

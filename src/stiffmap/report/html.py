@@ -12,6 +12,7 @@ from plotly.offline import get_plotlyjs
 
 from stiffmap.paths.frames import CONVENTION, placement_frame
 from stiffmap.report.figures import MAX_POINTS_DRAWN, every_kth, position_spacing
+from stiffmap.report.files import slug
 from stiffmap.report.tables import paper_table
 from stiffmap.version import __version__
 
@@ -211,7 +212,7 @@ def report_html(result: StudyResult) -> str:
             parts.append(
                 f"<p>Tool angle about the tool axis at the best placement: "
                 f"{angles.min():g}° … {angles.max():g}° (mode {study.tool_axis.mode!r}; "
-                f"points-{html.escape(case.name)}.csv lists it per point).</p>"
+                f"points-{html.escape(slug(case.name))}.csv lists it per point).</p>"
             )
     if result.others:
         parts.append("<h2>Robot comparison</h2>")

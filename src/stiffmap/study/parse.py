@@ -30,6 +30,9 @@ from stiffmap.validate import Fields, kind_of, load_toml
 
 __all__ = ["default_study_text", "load_study", "paper_study", "parse_robot_table", "parse_study"]
 
+NAME_MAX = 200
+"""Characters of a study's name, at most (output file names hold a slug of it)."""
+
 
 def default_study_text() -> str:
     """The built-in study (the paper's two studies) as an annotated TOML file."""
@@ -276,7 +279,13 @@ def _resolve(name: str, base: Path | None) -> Path:
 def _parse_case(tbl: Fields, base: Path | None) -> Case:
     tbl.reject_unknown({"name", "angles", "path", "placements", "optimise"})
     name = tbl.string("name", required=True)
+    if not name.strip() or len(name) > NAME_MAX or not name.isprintable():
+        problem = f"expected a name of 1 to {NAME_MAX} printable characters, got {name!r}"
+        raise tbl.error("name", problem[: 2 * NAME_MAX])
     angles = np.array(tbl.numbers("angles", [0.0]))
+    repeated = angles[np.nonzero(np.diff(np.sort(angles)) == 0)[0]]
+    if repeated.size:
+        raise tbl.error("angles", f"expected distinct angles, got {repeated[0]:g} more than once")
     path_tbl = tbl.subtable("path", required=True)
     assert path_tbl is not None
     kind = path_tbl.string("kind", required=True, choices=("zigzag", "gcode", "csv"))
