@@ -39,10 +39,11 @@ on a different CPU model may differ in the last bits.
 
 from __future__ import annotations
 
+import logging
 import math
 import uuid
 from collections.abc import Callable, Iterator
-from contextlib import contextmanager
+from contextlib import contextmanager, suppress
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -135,7 +136,7 @@ def connect(
 
     if scheduler is not None:
         client = _client(Client, scheduler, timeout)
-        with client:
+        with _quiet_dask_logs(), client:  # quiet while the client closes too
             _check_workers(client, scheduler, timeout)
             yield client
         return
@@ -143,6 +144,7 @@ def connect(
     if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
         raise InputError("--workers", None, f"expected a positive whole number, got {workers!r}")
     with (
+        _quiet_dask_logs(),
         LocalCluster(
             n_workers=workers,
             threads_per_worker=1,
@@ -158,12 +160,34 @@ def connect(
         yield client
 
 
+@contextmanager
+def _quiet_dask_logs() -> Iterator[None]:
+    """Dask's own log lines muted (e.g. a lost scheduler's): the error that follows is one line."""
+    names = ["distributed"] + [
+        n for n in logging.root.manager.loggerDict if n.startswith("distributed.")
+    ]
+    loggers = [logging.getLogger(n) for n in names]
+    levels = [logger.level for logger in loggers]
+    for logger in loggers:
+        logger.setLevel(logging.CRITICAL + 1)
+    try:
+        yield
+    finally:
+        for logger, level in zip(loggers, levels, strict=True):
+            logger.setLevel(level)
+
+
 def _client(client_class: type[Client], scheduler: str, timeout: float) -> Client:
     if not isinstance(scheduler, str) or not scheduler.strip():
         raise InputError(
             "--scheduler", None, f"expected an address such as tcp://HOST:8786, got {scheduler!r}"
         )
+    from distributed.comm import get_address_host_port
+
     try:
+        # Before a Client exists: a failed one waits 10 s and prints a traceback when collected.
+        with suppress(NotImplementedError):  # an address without a host and port (inproc://)
+            get_address_host_port(scheduler)
         return client_class(scheduler, timeout=timeout, set_as_default=False)
     except (OSError, TimeoutError):
         problem = f"no answer within {timeout:g} s (is 'dask scheduler' running there?)"
