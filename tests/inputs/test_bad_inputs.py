@@ -70,6 +70,8 @@ MESSAGES = {
     "study-unknown-key.toml": (None, "evaluation.idx: unknown key; expected one of aggregate, index, scheduler, secondary_index"),
     "study-bad-gcode.toml": ("path-nan.gcode", "line 8: cannot parse 'G1 Xnan Y5 E2': 'X' is not followed by a number"),
     "study-no-robot-file.toml": ("nobot.toml", "no such robot file"),
+    "study-duplicate-angles.toml": (None, "study[0].angles: expected distinct angles, got 0 more than once"),
+    "study-name-control.toml": (None, "study[0].name: expected a name of 1 to 200 printable characters, got 'a\\x00b'"),
     # G-code files
     "path-empty.gcode": (None, "no G-code in the file: it is empty or holds only comments"),
     "path-junk.gcode": (None, "line 1: not a text file: it holds NUL bytes"),

@@ -79,6 +79,8 @@ def main() -> None:
         "study-unknown-key.toml": sub(study, 'index = "paper"', 'idx = "paper"'),
         "study-bad-gcode.toml": sub(study, 'file = "seeds/part.gcode"', 'file = "path-nan.gcode"'),
         "study-no-robot-file.toml": sub(study, "seeds/robot.toml", "nobot.toml"),
+        "study-duplicate-angles.toml": sub(study, "angles = [0, 60, 120]", "angles = [0, 60, 0]"),
+        "study-name-control.toml": sub(study, 'name = "zigzag"', 'name = "a\\u0000b"'),
         # G-code files
         "path-empty.gcode": b"",
         "path-junk.gcode": junk,
