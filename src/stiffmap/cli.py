@@ -11,9 +11,10 @@ import os
 import signal
 import sys
 import threading
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import replace
 from pathlib import Path
+from typing import TextIO
 
 import numpy as np
 import pandas as pd
@@ -151,6 +152,31 @@ def _quiet_stdout() -> None:
     os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
 
 
+class _Stdout:
+    """Standard output whose failures (``/dev/full``) name it; exiting after one stays quiet."""
+
+    def __init__(self, stream: TextIO) -> None:
+        self.stream = stream
+
+    def __getattr__(self, name: str) -> object:
+        return getattr(self.stream, name)
+
+    def _named(self, call: Callable[..., int | None], *args: str) -> int | None:
+        try:
+            return call(*args)
+        except BrokenPipeError:
+            raise
+        except OSError as exc:
+            _quiet_stdout()
+            raise OSError(exc.errno, exc.strerror, "standard output") from exc
+
+    def write(self, text: str) -> int | None:
+        return self._named(self.stream.write, text)
+
+    def flush(self) -> None:
+        self._named(self.stream.flush)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``stiffmap`` command."""
     parser = _parser()
@@ -160,6 +186,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             stream.reconfigure(errors="backslashreplace")
     in_main = threading.current_thread() is threading.main_thread()
     previous = signal.signal(signal.SIGTERM, _on_sigterm) if in_main else None
+    stdout = sys.stdout
+    sys.stdout = _Stdout(stdout)  # type: ignore[assignment]
     try:
         code = int(args.run(args) or 0)
         sys.stdout.flush()
@@ -178,15 +206,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     except OSError as exc:  # permission, a full disk, a name too long, a loop of links, ...
         if args.debug:
             raise
-        try:
-            sys.stdout.flush()
-            line = _os_error(exc)
-        except OSError:  # it was standard output (e.g. /dev/full)
-            _quiet_stdout()
-            line = f"standard output: {_os_error(exc)}"
-        print(f"stiffmap: error: {line}", file=sys.stderr)
+        print(f"stiffmap: error: {_os_error(exc)}", file=sys.stderr)
         return 2
     finally:
+        sys.stdout = stdout
         if previous is not None:
             signal.signal(signal.SIGTERM, previous)
 
