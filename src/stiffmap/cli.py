@@ -9,11 +9,14 @@ from __future__ import annotations
 import argparse
 import io
 import os
+import signal
 import sys
+import threading
 import warnings
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import replace
 from pathlib import Path
+from typing import TextIO
 
 import numpy as np
 import pandas as pd
@@ -41,7 +44,7 @@ from stiffmap.paths.partframe import describe
 from stiffmap.paths.placement import Placement, place_points, tcp_poses
 from stiffmap.paths.processload import read_point_loads
 from stiffmap.reference.ik import ik_path
-from stiffmap.report import atomic_write, output_folder, write_outputs
+from stiffmap.report import atomic_write, input_files, output_folder, write_outputs
 from stiffmap.report.compensation import (
     compensation_page,
     compensation_section,
@@ -49,11 +52,13 @@ from stiffmap.report.compensation import (
     write_compensation,
 )
 from stiffmap.report.figures import robot_figure
+from stiffmap.report.files import slug
 from stiffmap.report.html import report_html
 from stiffmap.report.identification import write_identification
 from stiffmap.status import status_labels
 from stiffmap.study import default_study_text, load_study, paper_study, run_study
 from stiffmap.study.toolaxis import tool_rotation
+from stiffmap.validate import display_name
 from stiffmap.version import __version__
 
 __all__ = ["main"]
@@ -222,23 +227,90 @@ def _parser() -> argparse.ArgumentParser:
     return parser
 
 
+class _Terminated(KeyboardInterrupt):
+    """SIGTERM, raised wherever the run is and handled like Ctrl-C (exit status 143)."""
+
+
+def _on_sigterm(signum: int, frame: object) -> None:
+    raise _Terminated
+
+
+def _interrupted(exc: KeyboardInterrupt) -> int:
+    return 143 if isinstance(exc, _Terminated) else 130
+
+
+def _os_error(exc: OSError) -> str:
+    """One line for an OS error: the file(s) it names and what went wrong."""
+    names = [display_name(os.fsdecode(f)) for f in (exc.filename, exc.filename2) if f is not None]
+    problem = exc.strerror or " ".join(str(exc).split()) or type(exc).__name__
+    return ": ".join([" -> ".join(names), problem] if names else [problem])
+
+
+def _quiet_stdout() -> None:
+    # What is left in stdout's buffer is dropped, so that exiting does not try again.
+    os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+
+
+class _Stdout:
+    """Standard output whose failures (``/dev/full``) name it; exiting after one stays quiet."""
+
+    def __init__(self, stream: TextIO) -> None:
+        self.stream = stream
+
+    def __getattr__(self, name: str) -> object:
+        return getattr(self.stream, name)
+
+    def _named(self, call: Callable[..., int | None], *args: str) -> int | None:
+        try:
+            return call(*args)
+        except BrokenPipeError:
+            raise
+        except OSError as exc:
+            _quiet_stdout()
+            raise OSError(exc.errno, exc.strerror, "standard output") from exc
+
+    def write(self, text: str) -> int | None:
+        return self._named(self.stream.write, text)
+
+    def flush(self) -> None:
+        self._named(self.stream.flush)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``stiffmap`` command."""
     parser = _parser()
     args = parser.parse_args(argv)
+    for stream in (sys.stdout, sys.stderr):  # an ASCII-only terminal, a file name not UTF-8
+        if hasattr(stream, "reconfigure"):
+            stream.reconfigure(errors="backslashreplace")
+    in_main = threading.current_thread() is threading.main_thread()
+    previous = signal.signal(signal.SIGTERM, _on_sigterm) if in_main else None
+    stdout = sys.stdout
+    sys.stdout = _Stdout(stdout)  # type: ignore[assignment]
     try:
-        return int(args.run(args) or 0)
+        code = int(args.run(args) or 0)
+        sys.stdout.flush()
+        return code
     except StiffmapError as exc:
         if args.debug:
             raise
         print(f"stiffmap: error: {exc}", file=sys.stderr)
         return 2
-    except KeyboardInterrupt:
+    except KeyboardInterrupt as exc:
         print("stiffmap: interrupted (no output file is half-written)", file=sys.stderr)
-        return 130
+        return _interrupted(exc)
     except BrokenPipeError:  # the reader went away (``stiffmap robots | head``): stop quietly
-        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        _quiet_stdout()
         return 141
+    except OSError as exc:  # permission, a full disk, a name too long, a loop of links, ...
+        if args.debug:
+            raise
+        print(f"stiffmap: error: {_os_error(exc)}", file=sys.stderr)
+        return 2
+    finally:
+        sys.stdout = stdout
+        if previous is not None:
+            signal.signal(signal.SIGTERM, previous)
 
 
 def _load(file: Path | None):
@@ -274,31 +346,40 @@ def _run(args: argparse.Namespace, study, optimise: list[str] | None) -> int:
             ):
                 print(f"stiffmap: {line}")
     written: list[Path] = []
+    counted = [0]  # a bar without a terminal is disabled and does not count
+
+    def progress(n: int) -> None:
+        counted[0] += n
+        bar.update(n)
+
     # The folder is checked and locked before any time is spent evaluating.
-    with output_folder(args.out, force=args.force) as out:
+    with output_folder(args.out, force=args.force, inputs=input_files(study)) as out:
         bar = tqdm(total=total, unit="pose", unit_scale=True, desc="evaluating", disable=None)
-        scheduler = args.scheduler or (None if args.workers else study.scheduler)
-        if (scheduler or args.workers) and study.tool_axis.mode == "point":
+        scheduler = args.scheduler
+        if scheduler is None and args.workers is None:
+            scheduler = study.scheduler
+        cluster = scheduler is not None or args.workers is not None
+        if cluster and study.tool_axis.mode == "point":
             print("stiffmap: note: tool_axis mode 'point' is evaluated here, not on the "
                   "cluster", file=sys.stderr)  # fmt: skip
         try:
             with bar:
-                if scheduler or args.workers:
+                if cluster:
                     with connect(scheduler, args.workers) as client:
-                        result = run_study(study, progress=bar.update, client=client)
+                        result = run_study(study, progress=progress, client=client)
                 else:
-                    result = run_study(study, progress=bar.update)
+                    result = run_study(study, progress=progress)
             if optimise:
                 result = replace(result, optima=_optimise(study, result, optimise))
             write_outputs(result, out, on_written=written.append)
-        except KeyboardInterrupt:
+        except KeyboardInterrupt as exc:
             done = (
-                f"after {bar.n:,} of {total:,} pose evaluations; nothing was written"
+                f"after {counted[0]:,} of {total:,} pose evaluations; nothing was written"
                 if not written
                 else f"while writing: {', '.join(p.name for p in written)} written, the rest not"
             )
             print(f"stiffmap: interrupted {done} (no file is half-written)", file=sys.stderr)
-            return 130
+            return _interrupted(exc)
     _print_summary(result)
     print(f"wrote {len(written)} files to {out}/ (open {out / 'report.html'})")
     return 0
@@ -621,13 +702,14 @@ def _cmd_robot_show(args: argparse.Namespace) -> int:
     print(f"home (controller deg): {np.round(robot.controller_from_joints(robot.home), 3).tolist()}"
           f"; TCP at {np.round(tcp[:3, 3], 3).tolist()} mm")  # fmt: skip
 
-    png = Path(f"{_drawing_stem(args.name)}.png")  # never the robot's name: not a path
+    # Named after the file (a slug of it), never after the robot's name: that is not a path.
+    png = Path(f"{slug(_drawing_stem(args.name))}.png")
     if args.out is not None:
         png = args.out / png if args.out.is_dir() or str(args.out).endswith(os.sep) else args.out
     fig = robot_figure(robot, robot.home)
     buffer = io.BytesIO()
     fig.savefig(buffer, format="png", dpi=110, bbox_inches="tight")
-    atomic_write(png, buffer.getvalue())
+    atomic_write(png, buffer.getvalue(), inside=None if args.out is not None else Path("."))
     print(f"drew {png}")
     return 0
 
