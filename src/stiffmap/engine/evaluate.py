@@ -32,6 +32,7 @@ depends on the previous one; values and statuses are those of the reference.
 
 from __future__ import annotations
 
+from dataclasses import fields
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -64,8 +65,8 @@ from stiffmap.reference.pipeline import (
     PlacementResult,
     check_index,
     check_placement_inputs,
+    fold_along_path,
 )
-from stiffmap.status import Status
 
 if TYPE_CHECKING:
     from numpy.typing import ArrayLike, NDArray
@@ -224,50 +225,23 @@ def _placements_general(
     the numeric IK (:func:`stiffmap.reference.ik.ik_path`), the index in the kernels, a chunk
     of positions at a time (the ``(P, A, N, 4, 4)`` poses of a chunk are held)."""
     larger = opts[O_LARGER] != 0.0
-    parts: list[dict[str, NDArray]] = []
+    parts: list[PlacementResult] = []
     n_pts = len(pts)
     for lo in range(0, max(len(pos), 1), max(1, CHUNK_PLACEMENTS // max(n_pts, 1))):
         chunk = pos[lo : lo + max(1, CHUNK_PLACEMENTS // max(n_pts, 1))]
         base = place_points(pts, chunk[:, None, :], ang[None, :])  # (p, A, N, 3)
         res = ik_path(robot, tcp_poses(base, rot), branch=branch)
         v, s = _values_at_joints(robot, opts, res.q.reshape(-1, 6), res.status.reshape(-1))
+        shape = res.status.shape
         parts.append(
-            _fold(
-                v.reshape(res.status.shape),
-                s.reshape(res.status.shape),
-                aggregate,
-                larger,
-                per_point,
-            )
+            fold_along_path(v.reshape(shape), s.reshape(shape), aggregate, larger, per_point)
         )
-    return PlacementResult(**{k: np.concatenate([p[k] for p in parts], axis=0) for k in parts[0]})
-
-
-def _fold(
-    values: NDArray[np.float64],
-    status: NDArray[np.int8],
-    aggregate: str,
-    larger: bool,
-    per_point: bool,
-) -> dict[str, NDArray]:
-    """Per-point values and statuses ``(P, A, N)`` folded along the path, as the kernels fold."""
-    fold = {"sum": np.sum, "mean": np.mean, "min": np.min, "max": np.max}[aggregate]
-    all_ok = np.all(status == Status.OK, axis=-1)
-    failed = status != Status.OK
-    n_failed = failed.sum(axis=-1).astype(np.int32)
-    with np.errstate(invalid="ignore"):
-        value = np.where(all_ok, fold(values, axis=-1), np.nan)
-        worst = np.where(all_ok, (np.min if larger else np.max)(values, axis=-1), np.nan)
-    out = dict(
-        value=value,
-        worst=worst,
-        status=status.max(axis=-1, initial=Status.OK).astype(np.int8),
-        n_failed=n_failed,
-        first_failed=np.where(n_failed > 0, np.argmax(failed, axis=-1), -1).astype(np.int32),
-    )
-    if per_point:
-        out |= dict(point_value=values, point_status=status.astype(np.int8))
-    return out
+    joined = {
+        f.name: np.concatenate([getattr(p, f.name) for p in parts], axis=0)
+        for f in fields(PlacementResult)
+        if getattr(parts[0], f.name) is not None
+    }
+    return PlacementResult(**joined)
 
 
 def evaluate_placements(

@@ -36,6 +36,7 @@ __all__ = [
     "check_placement_inputs",
     "evaluate_placements_reference",
     "evaluate_poses_reference",
+    "fold_along_path",
     "values_at_joints",
 ]
 
@@ -209,19 +210,32 @@ def evaluate_placements_reference(
     base = place_points(pts, pos[:, None, :], ang[None, :])  # (P, A, N, 3)
     res = ik_path(robot, tcp_poses(base, rot), branch=branch)
     values, status = values_at_joints(robot, res.q, res.status, index, load, geometric)
+    return fold_along_path(values, status, aggregate, larger, per_point)
+
+
+def fold_along_path(
+    values: NDArray[np.float64],
+    status: NDArray[np.int8],
+    aggregate: str,
+    larger_is_better: bool,
+    per_point: bool = False,
+) -> PlacementResult:
+    """Per-point values and statuses ``(P, A, N)`` folded along the path as the kernels fold
+    them: the aggregate and the worst point (NaN unless every point is OK), the worst status,
+    the number of failed points and the first of them (−1 for none)."""
     fold = {"sum": np.sum, "mean": np.mean, "min": np.min, "max": np.max}[aggregate]
     all_ok = np.all(status == Status.OK, axis=-1)
     failed = status != Status.OK
     n_failed = failed.sum(axis=-1).astype(np.int32)
     with np.errstate(invalid="ignore"):
         value = np.where(all_ok, fold(values, axis=-1), np.nan)
-        worst = np.where(all_ok, (np.min if larger else np.max)(values, axis=-1), np.nan)
+        worst = np.where(all_ok, (np.min if larger_is_better else np.max)(values, axis=-1), np.nan)
     return PlacementResult(
         value=value,
         worst=worst,
-        status=status.max(axis=-1).astype(np.int8),
+        status=status.max(axis=-1, initial=Status.OK).astype(np.int8),
         n_failed=n_failed,
         first_failed=np.where(n_failed > 0, np.argmax(failed, axis=-1), -1).astype(np.int32),
         point_value=values if per_point else None,
-        point_status=status if per_point else None,
+        point_status=status.astype(np.int8) if per_point else None,
     )
