@@ -45,3 +45,38 @@ def random_configurations(robot: Robot, n: int, seed: int = 0, margin: float = 0
     theta5 = q[:, 4] + robot.theta_offset[4]
     q = q[np.abs(np.sin(theta5)) > 0.05]
     return q[:n]
+
+
+def zigzag_study(
+    name: str = "s1",
+    *,
+    angles: tuple[float, ...] = (0.0, 90.0),
+    x: tuple[float, float] = (-400.0, 400.0),
+    y: tuple[float, float] = (1300.0, 1700.0),
+    z: tuple[float, float] = (900.0, 1300.0),
+    cube: float = 400.0,
+    head: str = '[robot]\npreset = "nachi-sc300f-02"\n',
+) -> str:
+    """The text of a small study file: the paper's small zigzag on a grid of cubes (the
+    default: 2 × 1 × 1 cubes of 400 mm, two angles), after ``head`` (the robot, and any
+    top-level tables). Names are written as TOML strings, so any name can be given."""
+    quoted = name.replace("\\", "\\\\").replace('"', '\\"')
+    return f"""{head}
+[[study]]
+name = "{quoted}"
+angles = [{", ".join(f"{a:g}" for a in angles)}]
+[study.path]
+kind = "zigzag"
+length = 100.0
+width = 100.0
+height = 30.0
+layer = 10.0
+track_width = 20.0
+overlap = 0.3
+[study.placements]
+kind = "grid"
+x = [{x[0]}, {x[1]}]
+y = [{y[0]}, {y[1]}]
+z = [{z[0]}, {z[1]}]
+cube = {cube}
+"""

@@ -14,28 +14,10 @@ from stiffmap.cli import main
 from stiffmap.report import LOCK_NAME
 from urdf_writer import nachi_urdf
 
+from conftest import zigzag_study
+
 SEEDS = Path(__file__).parents[1] / "data" / "bad" / "seeds"
-TINY = """
-[robot]
-preset = "nachi-sc300f-02"
-[[study]]
-name = "s1"
-angles = [0, 90]
-[study.path]
-kind = "zigzag"
-length = 100.0
-width = 100.0
-height = 30.0
-layer = 10.0
-track_width = 20.0
-overlap = 0.3
-[study.placements]
-kind = "grid"
-x = [-400.0, 400.0]
-y = [1300.0, 1700.0]
-z = [900.0, 1300.0]
-cube = 400.0
-"""
+TINY = zigzag_study()
 
 
 def _tiny(folder: Path, name: str = "tiny.toml") -> Path:

@@ -23,27 +23,9 @@ from stiffmap.report.figures import plain
 from stiffmap.report.files import MANIFEST_NAME, Manifest, slug, write_file
 from stiffmap.study import load_study, run_study
 
-TINY = """
-[robot]
-preset = "nachi-sc300f-02"
-[[study]]
-name = "NAME"
-angles = [0, 90]
-[study.path]
-kind = "zigzag"
-length = 100.0
-width = 100.0
-height = 30.0
-layer = 10.0
-track_width = 20.0
-overlap = 0.3
-[study.placements]
-kind = "grid"
-x = [-400.0, 400.0]
-y = [1300.0, 1700.0]
-z = [900.0, 1300.0]
-cube = 400.0
-"""
+from conftest import zigzag_study
+
+TINY = zigzag_study("NAME")
 EVIL = "x/../../escaped price $\\frac{a$"  # a path that climbs, and broken mathtext
 
 

@@ -13,28 +13,12 @@ from stiffmap.errors import InputError
 from stiffmap.report import save_study, tables
 from stiffmap.study import parse_study, run_study
 
-BODY = """
-[evaluation]
-index = "displacement"
-aggregate = "max"
-[[study]]
-name = "small"
-angles = [0, 90]
-[study.path]
-kind = "zigzag"
-length = 100.0
-width = 100.0
-height = 30.0
-layer = 10.0
-track_width = 20.0
-overlap = 0.3
-[study.placements]
-kind = "grid"
-x = [-200.0, 200.0]
-y = [900.0, 1300.0]
-z = [0.0, 400.0]
-cube = 200.0
-"""
+from conftest import zigzag_study
+
+BODY = zigzag_study(
+    "small", x=(-200.0, 200.0), y=(900.0, 1300.0), z=(0.0, 400.0), cube=200.0,
+    head='[evaluation]\nindex = "displacement"\naggregate = "max"\n',
+)  # fmt: skip
 ROBOTS = 'robots = ["nachi-sc300f-02", { preset = "abb-irb2400", branch = "front-up" }]\n'
 
 
