@@ -10,11 +10,13 @@ from pathlib import Path
 from typing import Any
 
 from stiffmap.errors import InputError
+from stiffmap.limits import MAX_TEXT_BYTES, read_regular
 
 __all__ = [
     "Fields",
     "display_name",
     "load_toml",
+    "read_toml_text",
 ]
 
 
@@ -29,14 +31,29 @@ def display_name(path: str | Path) -> str:
 
 def load_toml(path: str | Path, what: str) -> dict[str, Any]:
     """Read a TOML file; a missing, binary or malformed file raises InputError."""
+    name = display_name(path)
+    text = read_toml_text(path, what)
+    try:
+        return tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise InputError(name, None, f"not valid TOML: {exc}") from None
+    except RecursionError:
+        raise InputError(name, None, "not valid TOML: arrays or tables nested too deeply") from None
+    except ValueError as exc:  # Python refuses integers of more than 4300 digits
+        why = "an integer of more than 4300 digits" if "digits" in str(exc) else str(exc)
+        raise InputError(name, None, f"not valid TOML: {_one_line(why)}") from None
+
+
+def read_toml_text(path: str | Path, what: str) -> str:
+    """The text of a TOML file (a UTF-8 byte-order mark removed); a missing, irregular (FIFO,
+    device), oversized (:data:`~stiffmap.limits.MAX_TEXT_BYTES`), binary or non-UTF-8 file
+    raises InputError."""
     path = Path(path)
     name = display_name(path)
     if not path.exists():
         raise InputError(name, None, f"no such {what} file")
-    if path.is_dir():
-        raise InputError(name, None, f"is a directory, expected a {what} file")
     try:
-        raw = path.read_bytes()
+        raw = read_regular(path, name, what, MAX_TEXT_BYTES)
     except OSError as exc:
         raise InputError(
             name, None, f"cannot read the {what} file: {exc.strerror or exc}"
@@ -47,18 +64,9 @@ def load_toml(path: str | Path, what: str) -> dict[str, Any]:
     if b"\x00" in raw:
         raise InputError(name, None, f"binary data (NUL bytes), expected a TOML {what} file")
     try:
-        text = raw.decode("utf-8-sig")  # a UTF-8 byte-order mark is read past
+        return raw.decode("utf-8-sig")  # a UTF-8 byte-order mark is read past
     except UnicodeDecodeError as exc:
         raise InputError(name, None, f"not UTF-8 text (byte {exc.start}), expected TOML") from None
-    try:
-        return tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise InputError(name, None, f"not valid TOML: {exc}") from None
-    except RecursionError:
-        raise InputError(name, None, "not valid TOML: arrays or tables nested too deeply") from None
-    except ValueError as exc:  # Python refuses integers of more than 4300 digits
-        why = "an integer of more than 4300 digits" if "digits" in str(exc) else str(exc)
-        raise InputError(name, None, f"not valid TOML: {_one_line(why)}") from None
 
 
 _UTF16_32_BOMS = (

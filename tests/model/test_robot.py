@@ -72,14 +72,24 @@ def test_units_are_applied(tmp_path: Path) -> None:
     text = (
         NACHI_TEXT.replace('length = "mm"', 'length = "m"')
         .replace("d = 1070.0", "d = 1.07")
+        .replace("a = 340.0", "a = 0.34")
+        .replace("d = 1300.0", "d = 1.3")
+        .replace("a = 200.0", "a = 0.2")
+        .replace("xyz = [0.0, 0.0, 235.0]", "xyz = [0.0, 0.0, 0.235]")
         .replace('joint_stiffness = "N*m/rad"', 'joint_stiffness = "N*mm/rad"')
     )
     path = tmp_path / "r.toml"
-    path.write_text(text)
+    path.write_text(text.replace("a = 910.0", "a = 0.91"))
     robot = Robot.from_file(path)
     assert robot.d[0] == pytest.approx(1070.0)
-    assert robot.a[1] == pytest.approx(910_000.0)  # 910 "m" -> mm: the unit is honoured
+    assert robot.a[1] == pytest.approx(910.0)
+    assert robot.tool[2, 3] == pytest.approx(235.0)
     np.testing.assert_allclose(robot.joint_stiffness, 1.0e6)
+    # 910 "m" -> 910,000 mm: the unit is honoured, so the link is refused with its range.
+    path.write_text(text)
+    message = r"joint\[1\]\.a: expected a length within \[-100000, 100000\] mm, got 910000 mm$"
+    with pytest.raises(InputError, match=message):
+        Robot.from_file(path)
 
 
 def test_controller_mapping_round_trip() -> None:

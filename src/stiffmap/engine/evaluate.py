@@ -65,7 +65,7 @@ from stiffmap.reference.pipeline import (
     check_index,
     check_placement_inputs,
 )
-from stiffmap.status import Status
+from stiffmap.status import Status, flag_overflow
 
 if TYPE_CHECKING:
     from numpy.typing import ArrayLike, NDArray
@@ -255,13 +255,15 @@ def _fold(
     all_ok = np.all(status == Status.OK, axis=-1)
     failed = status != Status.OK
     n_failed = failed.sum(axis=-1).astype(np.int32)
-    with np.errstate(invalid="ignore"):
+    with np.errstate(invalid="ignore", over="ignore"):
         value = np.where(all_ok, fold(values, axis=-1), np.nan)
         worst = np.where(all_ok, (np.min if larger else np.max)(values, axis=-1), np.nan)
+    value, path_status = flag_overflow(value, status.max(axis=-1, initial=Status.OK))
+    worst[path_status == Status.OVERFLOW] = np.nan
     out = dict(
         value=value,
         worst=worst,
-        status=status.max(axis=-1, initial=Status.OK).astype(np.int8),
+        status=path_status,
         n_failed=n_failed,
         first_failed=np.where(n_failed > 0, np.argmax(failed, axis=-1), -1).astype(np.int32),
     )

@@ -31,6 +31,7 @@ import numpy as np
 import tomli_w
 
 from stiffmap.errors import InputError
+from stiffmap.limits import range_problem
 from stiffmap.model.chain import KinematicChain
 from stiffmap.model.offset_wrist import OffsetWristGeometry, offset_wrist_geometry
 from stiffmap.model.opw import OPWGeometry, opw_geometry
@@ -353,12 +354,14 @@ def _joint_columns(
     cols: dict[str, list[float]] = {k: [] for k in _JOINT_KEYS}
     for j in joints:
         j.reject_unknown(_JOINT_KEYS)
-        cols["d"].append(_scaled(j, "d", j.number("d", required=True), length))
-        cols["a"].append(_scaled(j, "a", j.number("a", required=True), length))
-        cols["alpha"].append(j.number("alpha", required=True) * angle)
-        cols["theta_offset"].append(j.number("theta_offset", 0.0) * angle)
-        k = j.number("stiffness", required=True, positive=True)
-        cols["stiffness"].append(_scaled(j, "stiffness", k, stiff))
+        for name in ("d", "a"):
+            value = _scaled(j, name, j.number(name, required=True), length)
+            cols[name].append(_ranged(j, name, "length", value))
+        cols["alpha"].append(_ranged(j, "alpha", "angle", j.number("alpha", required=True) * angle))
+        theta = j.number("theta_offset", 0.0) * angle
+        cols["theta_offset"].append(_ranged(j, "theta_offset", "angle", theta))
+        k = _scaled(j, "stiffness", j.number("stiffness", required=True, positive=True), stiff)
+        cols["stiffness"].append(_ranged(j, "stiffness", "stiffness", k))
         sign = j.number("sign", 1.0)
         if sign not in (1.0, -1.0):
             raise j.error("sign", f"expected 1 or -1, got {sign:g}")
@@ -377,8 +380,11 @@ def _joint_columns(
                 f"expected an offset that leaves a finite, non-empty range [lower, upper], "
                 f"got {offset / angle:g}",
             )
-        cols["lower"].append(lower * angle)
-        cols["upper"].append(upper * angle)
+        for name, value in (("lower", lower * angle), ("upper", upper * angle)):
+            cols[name].append(_ranged(j, name, "limit", value))
+        _ranged(j, "offset", "limit", offset)
+        _ranged(j, "lower", "limit", q_lower)  # the range once the offset is taken off
+        _ranged(j, "upper", "limit", q_upper)
         home = j.number("home", 0.0) * angle
         if not lower * angle <= home <= upper * angle:
             raise j.error("home", "expected a value within [lower, upper]")
@@ -393,11 +399,16 @@ def _tool_transform(top: Fields, length: float, angle: float) -> NDArray[np.floa
     tool_tbl.reject_unknown({"xyz", "zyx"})
     xyz = np.array(
         [
-            _scaled(tool_tbl, f"xyz[{i}]", v, length)
+            _ranged(tool_tbl, f"xyz[{i}]", "length", _scaled(tool_tbl, f"xyz[{i}]", v, length))
             for i, v in enumerate(tool_tbl.numbers("xyz", required=True, length=3))
         ]
     )
-    zyx = np.array(tool_tbl.numbers("zyx", [0.0, 0.0, 0.0], length=3)) * angle
+    zyx = np.array(
+        [
+            _ranged(tool_tbl, f"zyx[{i}]", "angle", v * angle)
+            for i, v in enumerate(tool_tbl.numbers("zyx", [0.0, 0.0, 0.0], length=3))
+        ]
+    )
     tool = np.eye(4)
     tool[:3, :3] = matrix_from_zyx(zyx)
     tool[:3, 3] = xyz
@@ -413,16 +424,18 @@ def _base_transform(top: Fields, length: float, angle: float) -> NDArray[np.floa
         if base_tbl.has("rpy") and base_tbl.has("zyx"):
             raise base_tbl.error("zyx", "expected one of 'rpy' or 'zyx', not both")
         base[:3, 3] = [
-            _scaled(base_tbl, f"xyz[{i}]", v, length)
+            _ranged(base_tbl, f"xyz[{i}]", "length", _scaled(base_tbl, f"xyz[{i}]", v, length))
             for i, v in enumerate(base_tbl.numbers("xyz", [0.0, 0.0, 0.0], length=3))
         ]
-        if base_tbl.has("rpy"):  # URDF order: roll, pitch, yaw = Rz(yaw) Ry(pitch) Rx(roll)
-            rpy = np.array(base_tbl.numbers("rpy", length=3)) * angle
-            base[:3, :3] = matrix_from_zyx(rpy[::-1])
-        else:
-            base[:3, :3] = matrix_from_zyx(
-                np.array(base_tbl.numbers("zyx", [0.0, 0.0, 0.0], length=3)) * angle
-            )
+        key = "rpy" if base_tbl.has("rpy") else "zyx"
+        turns = np.array(
+            [
+                _ranged(base_tbl, f"{key}[{i}]", "angle", v * angle)
+                for i, v in enumerate(base_tbl.numbers(key, [0.0, 0.0, 0.0], length=3))
+            ]
+        )
+        # rpy in the URDF order: roll, pitch, yaw = Rz(yaw) Ry(pitch) Rx(roll)
+        base[:3, :3] = matrix_from_zyx(turns[::-1] if key == "rpy" else turns)
     return base
 
 
@@ -432,6 +445,16 @@ def _scaled(fields: Fields, name: str, value: float, factor: float) -> float:
     if not math.isfinite(out):
         raise fields.error(name, f"expected a finite number once converted, got {value:g}")
     return out
+
+
+def _ranged(fields: Fields, name: str, kind: str, value: float) -> float:
+    """``value`` (mm, rad or N·mm/rad) when it lies in the physical range
+    :data:`stiffmap.limits.RANGES` of ``kind``, else an error naming the range."""
+    shown = {"angle": math.degrees, "limit": math.degrees, "stiffness": lambda k: k / 1000.0}
+    problem = range_problem(kind, shown.get(kind, float)(value))
+    if problem is not None:
+        raise fields.error(name, problem)
+    return value
 
 
 def presets() -> list[str]:

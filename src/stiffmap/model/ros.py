@@ -25,6 +25,7 @@ import xacro.substitution_args as xacro_args
 from lxml import etree
 
 from stiffmap.errors import InputError
+from stiffmap.limits import open_regular
 from stiffmap.validate import display_name
 
 __all__ = ["XACRO_NAMESPACES", "expand_xacro", "find_packages", "looks_like_xml", "xml_kind"]
@@ -40,9 +41,9 @@ _MAX_DEPTH = 6  # how deep below a search folder packages are looked for
 def looks_like_xml(path: str | Path) -> bool:
     """True when ``path`` is a readable file whose first non-blank character is ``<``."""
     try:
-        with open(path, "rb") as f:
+        with open_regular(path, str(path), "robot", None) as f:
             head = f.read(512).lstrip(b"\xef\xbb\xbf \t\r\n")
-    except OSError:
+    except (OSError, ValueError):  # InputError too: a FIFO or a device is no XML
         return False
     return head.startswith(b"<")
 

@@ -22,6 +22,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from stiffmap.errors import InputError
+from stiffmap.limits import MAX_TEXT_BYTES, read_regular
 from stiffmap.model.chain import KinematicChain
 from stiffmap.model.offset_wrist import offset_wrist_geometry
 from stiffmap.model.robot import STIFFNESS_UNITS, Robot
@@ -84,15 +85,15 @@ def _load(
 
     if not path.exists():
         raise InputError(source, None, "no such URDF file")
-    if path.is_dir():
-        raise InputError(source, None, "is a directory, expected a URDF file")
     try:
-        root = etree.parse(str(path)).getroot()
-    except etree.XMLSyntaxError as exc:
-        raise InputError(source, None, f"not well-formed XML ({exc.msg}), expected URDF") from None
+        raw = read_regular(path, source, "URDF", MAX_TEXT_BYTES)
     except OSError as exc:
         raise InputError(source, None, f"cannot read the URDF file: {exc}") from None
-    text = None
+    try:
+        root = etree.fromstring(raw, base_url=str(path))
+    except etree.XMLSyntaxError as exc:
+        raise InputError(source, None, f"not well-formed XML ({exc.msg}), expected URDF") from None
+    text = raw
     if xml_kind(root) == "xacro":
         text = expand_xacro(path, xacro_args, packages).encode()
         root = etree.fromstring(text)
@@ -103,12 +104,21 @@ def _load(
     for joint in root.findall("joint"):
         if not joint.get("name"):
             raise InputError(source, "joint", "a <joint> without a name attribute")
+    for tag in ("joint", "link"):
+        seen: set[str] = set()
+        for element in root.findall(tag):
+            name = element.get("name")
+            if name in seen:
+                raise InputError(
+                    source, tag, f"two <{tag}> elements named {name!r}: expected unique names"
+                )
+            seen.add(name)
     logger = logging.getLogger("yourdfpy")
     level = logger.level
     logger.setLevel(logging.CRITICAL)
     try:
         return yourdfpy.URDF.load(
-            str(path) if text is None else io.BytesIO(text),
+            io.BytesIO(text),
             build_scene_graph=False,
             build_collision_scene_graph=False,
             load_meshes=False,

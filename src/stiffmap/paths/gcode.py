@@ -24,6 +24,7 @@ from typing import BinaryIO, Literal
 import numpy as np
 
 from stiffmap.errors import InputError
+from stiffmap.limits import MAX_STREAM_BYTES, open_regular
 from stiffmap.paths.toolpath import (
     DEFAULT_THRESHOLD_DEG,
     DUPLICATE_TOL,
@@ -229,7 +230,7 @@ def read_gcode(
     box = _clip_box(clip)
     source = display_name(path)
     try:
-        handle = open(path, "rb")
+        handle = open_regular(path, source, "G-code", MAX_STREAM_BYTES)
     except OSError as exc:
         raise InputError(source, None, f"cannot open the file: {exc.strerror or exc}") from None
     except ValueError:  # a NUL character in the name

@@ -17,6 +17,7 @@ from typing import BinaryIO
 import numpy as np
 
 from stiffmap.errors import InputError
+from stiffmap.limits import MAX_STREAM_BYTES, open_regular
 from stiffmap.paths.toolpath import DEFAULT_THRESHOLD_DEG, MAX_COORDINATE_MM, Toolpath
 from stiffmap.validate import display_name
 
@@ -58,7 +59,7 @@ def read_points_csv(
     """
     source = display_name(path)
     try:
-        handle = open(path, "rb")
+        handle = open_regular(path, source, "points CSV", MAX_STREAM_BYTES)
     except OSError as exc:
         raise InputError(source, None, f"cannot open the file: {exc.strerror or exc}") from None
     except ValueError:  # a NUL character in the name

@@ -15,6 +15,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from stiffmap.errors import InputError
+from stiffmap.limits import range_problem
 
 if TYPE_CHECKING:
     from numpy.typing import ArrayLike, NDArray
@@ -84,7 +85,8 @@ class ToolLoad:
     ------
     InputError
         ``InputError("load", field, ...)`` for a negative mass or ``g``, a vector that is not
-        three numbers, or any non-finite number.
+        three numbers, any non-finite number, or a value outside its physical range
+        (:data:`stiffmap.limits.RANGES`: mass, length, force, moment).
 
     Examples
     --------
@@ -106,6 +108,16 @@ class ToolLoad:
         set_(self, "cog", _finite_triple(self.cog, "cog", "mm"))
         set_(self, "process_force", _finite_triple(self.process_force, "process_force", "N"))
         set_(self, "process_moment", _finite_triple(self.process_moment, "process_moment", "N·mm"))
+        for name, kind in (
+            ("mass_kg", "mass"),
+            ("cog", "length"),
+            ("process_force", "force"),
+            ("process_moment", "moment"),
+        ):
+            for value in np.atleast_1d(getattr(self, name)):
+                problem = range_problem(kind, float(value))
+                if problem is not None:  # beyond it the wrench and K_g overflow the model
+                    raise InputError("load", name, problem)
 
     @property
     def gravity_force(self) -> NDArray[np.float64]:

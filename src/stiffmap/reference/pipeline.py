@@ -22,7 +22,7 @@ from stiffmap.reference import stiffness
 from stiffmap.reference.ik import ik, ik_path
 from stiffmap.reference.kinematics import fk, jacobian
 from stiffmap.reference.loads import ToolLoad
-from stiffmap.status import Status
+from stiffmap.status import Status, flag_overflow
 
 if TYPE_CHECKING:
     from numpy.typing import ArrayLike, NDArray
@@ -92,7 +92,7 @@ def values_at_joints(
     values[usable] = v
     bad = status >= Status.SINGULAR if index == "paper" else status > Status.SINGULAR
     values[bad] = np.nan
-    return values, status
+    return flag_overflow(values, status, ~bad)
 
 
 def evaluate_poses_reference(
@@ -213,13 +213,15 @@ def evaluate_placements_reference(
     all_ok = np.all(status == Status.OK, axis=-1)
     failed = status != Status.OK
     n_failed = failed.sum(axis=-1).astype(np.int32)
-    with np.errstate(invalid="ignore"):
+    with np.errstate(invalid="ignore", over="ignore"):
         value = np.where(all_ok, fold(values, axis=-1), np.nan)
         worst = np.where(all_ok, (np.min if larger else np.max)(values, axis=-1), np.nan)
+    value, path_status = flag_overflow(value, status.max(axis=-1))
+    worst[path_status == Status.OVERFLOW] = np.nan
     return PlacementResult(
         value=value,
         worst=worst,
-        status=status.max(axis=-1).astype(np.int8),
+        status=path_status,
         n_failed=n_failed,
         first_failed=np.where(n_failed > 0, np.argmax(failed, axis=-1), -1).astype(np.int32),
         point_value=values if per_point else None,

@@ -30,7 +30,7 @@ from stiffmap.reference.loads import ToolLoad
 from stiffmap.study.spec import Bounds, Case, OptimiserSettings, RobotChoice, Study
 from stiffmap.study.toolaxis import MODES as TOOL_AXIS_MODES
 from stiffmap.study.toolaxis import ToolAxis
-from stiffmap.validate import Fields, kind_of, load_toml
+from stiffmap.validate import Fields, kind_of, load_toml, read_toml_text
 
 __all__ = ["default_study_text", "load_study", "paper_study", "parse_robot_table", "parse_study"]
 
@@ -49,7 +49,7 @@ def load_study(path: str | Path) -> Study:
     """Read and validate a study file; every error names the file, the key and the expectation."""
     path = Path(path)
     load_toml(path, "study")  # existence, encoding and syntax errors, with the file's name
-    text = path.read_text(encoding="utf-8-sig")  # a byte-order mark is not part of the TOML
+    text = read_toml_text(path, "study")  # capped, regular files only, without a byte-order mark
     return parse_study(text, source=str(path), base=path.parent)
 
 
@@ -77,12 +77,17 @@ def parse_study(text: str, *, source: str, base: Path | None) -> Study:
     load_tbl = top.subtable("load")
     if load_tbl is not None:
         load_tbl.reject_unknown({"mass_kg", "cog", "process_force", "process_moment", "geometric"})
-        load = ToolLoad(
-            mass_kg=load_tbl.number("mass_kg", 0.0, nonnegative=True),
-            cog=tuple(load_tbl.numbers("cog", [0.0, 0.0, 0.0], length=3)),
-            process_force=tuple(load_tbl.numbers("process_force", [0.0, 0.0, 0.0], length=3)),
-            process_moment=tuple(load_tbl.numbers("process_moment", [0.0, 0.0, 0.0], length=3)),
-        )
+        try:
+            load = ToolLoad(
+                mass_kg=load_tbl.number("mass_kg", 0.0, nonnegative=True),
+                cog=tuple(load_tbl.numbers("cog", [0.0, 0.0, 0.0], length=3)),
+                process_force=tuple(load_tbl.numbers("process_force", [0.0, 0.0, 0.0], length=3)),
+                process_moment=tuple(load_tbl.numbers("process_moment", [0.0, 0.0, 0.0], length=3)),
+            )
+        except InputError as exc:
+            if exc.source != "load":  # raised by the Fields, with the file's name
+                raise
+            raise load_tbl.error(exc.location or "", exc.problem) from None
         geometric = load_tbl.boolean("geometric", False)
     for name, where in ((index, "index"), (secondary, "secondary_index")):
         if name == "deflection" and load is None:

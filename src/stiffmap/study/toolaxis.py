@@ -40,7 +40,7 @@ from numpy.typing import ArrayLike, NDArray
 from stiffmap.errors import InputError
 from stiffmap.model.rotations import matrix_from_z_angle
 from stiffmap.paths.placement import TOOL_DOWN
-from stiffmap.status import Status
+from stiffmap.status import Status, flag_overflow
 
 __all__ = [
     "MODES",
@@ -176,12 +176,15 @@ def fold_points(
         worst = value.copy()
     else:
         worst_of = np.min if larger_is_better else np.max
-        value = np.where(n_failed == 0, fold(clean, axis=-1), np.nan)
-        worst = np.where(n_failed == 0, worst_of(clean, axis=-1), np.nan)
+        with np.errstate(over="ignore", invalid="ignore"):
+            value = np.where(n_failed == 0, fold(clean, axis=-1), np.nan)
+            worst = np.where(n_failed == 0, worst_of(clean, axis=-1), np.nan)
+    value, status = flag_overflow(value, point_status.max(axis=-1, initial=Status.OK))
+    worst[status == Status.OVERFLOW] = np.nan
     return {
         "value": value,
         "worst": worst,
-        "status": point_status.max(axis=-1, initial=Status.OK).astype(np.int8),
+        "status": status,
         "n_failed": n_failed,
         "first_failed": np.where(n_failed > 0, failed.argmax(axis=-1), -1).astype(np.int32),
     }

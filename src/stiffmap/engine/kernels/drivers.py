@@ -25,6 +25,7 @@ from stiffmap.engine.kernels.layout import (
     O_LARGER,
     O_ROT,
     OK,
+    OVERFLOW,
     P_FAMILY,
     P_HOME,
     PARALLEL,
@@ -76,7 +77,7 @@ def evaluate_stripe(P, opts, T, mask, need, values, status, first, step):
             if code <= SINGULAR:
                 chain_frames(P, trig, branch, F)
                 v, singular = pose_value(P, opts, F, P[P_FAMILY] != FAMILY_OFFSET_WRIST, W)
-                code, keep = finish_status(code, singular, kind)
+                code, keep = finish_status(code, singular, kind, v)
                 if keep:
                     value = v
             values[i] = value
@@ -116,7 +117,7 @@ def evaluate_q_stripe(P, opts, q, ik_status, values, status, first, step):
                 joint_trig(P, ql, 0, cs)
                 chain_frames(P, cs, 0, F)
                 v, singular = pose_value(P, opts, F, False, W)
-                code, keep = finish_status(code, singular, kind)
+                code, keep = finish_status(code, singular, kind, v)
                 if keep:
                     value = v
             values[i] = value
@@ -211,7 +212,7 @@ def placements_stripe(
                             prev[0, j] = q[0, j]
                     chain_frames(P, trig, branch, F)
                     pv, singular = pose_value(P, opts, F, P[P_FAMILY] != FAMILY_OFFSET_WRIST, W)
-                    code, keep = finish_status(code, singular, kind)
+                    code, keep = finish_status(code, singular, kind, pv)
                     if keep:
                         v = pv
                 if per_point:
@@ -236,9 +237,13 @@ def placements_stripe(
                         extreme = min(extreme, v)
                     else:
                         extreme = max(extreme, v)
-            if failed == 0:
+            if failed == 0 and np.isfinite(acc):
                 value[g] = acc / n_pts if aggregate == AGG_MEAN else acc
                 worst[g] = extreme
+            elif failed == 0:  # finite values whose aggregate overflows
+                value[g] = np.nan
+                worst[g] = np.nan
+                worst_code = OVERFLOW
             else:
                 value[g] = np.nan
                 worst[g] = np.nan

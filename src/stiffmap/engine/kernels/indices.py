@@ -17,6 +17,7 @@ from stiffmap.engine.kernels.layout import (
     O_KIND,
     O_LOAD,
     O_MAX_COND,
+    OVERFLOW,
     P_ISQKQ,
     P_KQ,
     PAPER,
@@ -242,12 +243,15 @@ def pose_value(P, opts, F, spherical, W):
 
 
 @njit(**HELPER)
-def finish_status(status, singular, kind):
+def finish_status(status, singular, kind, value):
     """The pose status raised to SINGULAR by the stiffness flag, and whether the value stands
-    (NaN beyond SINGULAR, and for the paper index at SINGULAR)."""
+    (NaN beyond SINGULAR, and for the paper index at SINGULAR); a value that would stand but is
+    not finite gives OVERFLOW and does not stand."""
     if singular and status < SINGULAR:
         status = SINGULAR
     keep = status <= SINGULAR and not (kind == PAPER and status == SINGULAR)
+    if keep and not np.isfinite(value):
+        return OVERFLOW, False
     return status, keep
 
 

@@ -65,6 +65,7 @@ SINGULAR = int(Status.SINGULAR)
 JOINT_LIMIT = int(Status.JOINT_LIMIT)
 UNREACHABLE = int(Status.UNREACHABLE)
 INVALID = int(Status.INVALID)
+OVERFLOW = int(Status.OVERFLOW)
 #: A joint whose limits (widened by LIMIT_SLACK) span more than this always fits.
 FULL_TURN = TWO_PI + 1e-12
 #: Status of a branch the mask excludes (never selected).
