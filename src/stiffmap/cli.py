@@ -23,6 +23,13 @@ from stiffmap.distributed import connect
 from stiffmap.engine.evaluate import evaluate_placements
 from stiffmap.engine.kinematics import fk
 from stiffmap.errors import InputError, StiffmapError
+from stiffmap.limits import (
+    MAX_EVALUATIONS,
+    POSES_PER_SECOND,
+    WORKERS_PER_CORE,
+    estimated_seconds,
+    max_workers,
+)
 from stiffmap.model.robot import STIFFNESS_UNITS, Robot, presets
 from stiffmap.model.ros import looks_like_xml
 from stiffmap.model.rotations import rpy_from_matrix
@@ -81,6 +88,7 @@ def _parser() -> argparse.ArgumentParser:
     where.add_argument(
         "--workers", type=int, metavar="N", help="run on a local Dask cluster of N workers"
     )
+    p.add_argument("--yes", action="store_true", help=_YES_HELP)
     p.set_defaults(run=_cmd_study)
 
     p = sub.add_parser(
@@ -97,6 +105,7 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--study", action="append", metavar="NAME", help="optimise this [[study]] only (repeat)"
     )
+    p.add_argument("--yes", action="store_true", help=_YES_HELP)
     p.set_defaults(run=_cmd_optimise, scheduler=None, workers=None)
 
     p = sub.add_parser(
@@ -222,6 +231,7 @@ def _run(args: argparse.Namespace, study, optimise: list[str] | None) -> int:
     """Evaluate ``study`` (and optimise the named cases), then write every output."""
 
     total = study.n_evaluations * len(study.robots)
+    _check_size(study, total, args.workers, args.yes)
     for case in study.cases:  # where each file's path lies, before any time is spent
         if case.extent is not None:
             for line in describe(
@@ -257,6 +267,41 @@ def _run(args: argparse.Namespace, study, optimise: list[str] | None) -> int:
     _print_summary(result)
     print(f"wrote {len(written)} files to {out}/ (open {out / 'report.html'})")
     return 0
+
+
+_YES_HELP = (
+    f"run beyond the limits: more than {MAX_EVALUATIONS:,} pose evaluations (or the study's "
+    f"evaluation.max_evaluations), more than {WORKERS_PER_CORE} workers per core"
+)
+
+
+def _check_size(study, total: int, workers: int | None, yes: bool) -> None:
+    """Refuse (without ``--yes``) more workers than :func:`~stiffmap.limits.max_workers` and
+    more pose evaluations than the study's limit; print the estimated time of a long run."""
+    seconds = estimated_seconds(total)
+    if workers is not None and workers > max_workers() and not yes:
+        raise InputError("argument", "--workers", f"expected at most {max_workers()} "
+                         f"({WORKERS_PER_CORE} per core), got {workers}; pass --yes to start "
+                         "more")  # fmt: skip
+    if total > study.max_evaluations and not yes:
+        raise InputError(study.source, None, f"{total:,} pose evaluations (about "
+                         f"{_duration(seconds)}), more than the limit of "
+                         f"{study.max_evaluations:,}: pass --yes or raise "
+                         "[evaluation] max_evaluations to run it")  # fmt: skip
+    if seconds >= 60.0:
+        print(f"stiffmap: {total:,} pose evaluations, about {_duration(seconds)} "
+              f"(at {POSES_PER_SECOND:,.0f} per second)", file=sys.stderr)  # fmt: skip
+
+
+def _duration(seconds: float) -> str:
+    """``"42 s"``, ``"17 min"``, ``"3.5 h"`` or ``"12 days"``."""
+    if seconds < 120:
+        return f"{seconds:.0f} s"
+    if seconds < 7200:
+        return f"{seconds / 60:.0f} min"
+    if seconds < 172800:
+        return f"{seconds / 3600:.1f} h"
+    return f"{seconds / 86400:.0f} days"
 
 
 def _optimise(study, result, names: list[str]):

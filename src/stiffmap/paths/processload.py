@@ -34,6 +34,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from stiffmap.errors import InputError
+from stiffmap.limits import MAX_STREAM_BYTES, read_regular
 from stiffmap.paths.placement import Placement
 from stiffmap.paths.toolpath import Toolpath
 from stiffmap.validate import display_name
@@ -203,8 +204,8 @@ def read_point_loads(path: str | PathLike[str], n_points: int) -> PointLoads:
     """
     source = display_name(path)
     try:
-        with open(path, encoding="utf-8-sig", newline="") as handle:
-            lines = handle.read().splitlines()
+        raw = read_regular(path, source, "point load CSV", MAX_STREAM_BYTES)
+        lines = raw.decode("utf-8-sig").splitlines()
     except OSError as exc:
         raise InputError(source, None, f"cannot open the file: {exc.strerror or exc}") from None
     except UnicodeDecodeError:

@@ -48,6 +48,8 @@ MAX_MESH_CUBES = 5000
 """Above this many positions per angle the map draws markers instead of cubes."""
 MAX_TABLE_POSITIONS = 100
 """Above this many positions the page shows the best placements instead of the full table."""
+MAX_EMBEDDED_CHARS = 100_000
+"""Longest study file text shown whole in the page; a longer one is cut, and the page says so."""
 
 
 def _cube_mesh(centres: np.ndarray, edge: float) -> tuple[np.ndarray, np.ndarray]:
@@ -234,11 +236,22 @@ def report_html(result: StudyResult, extra: Sequence[str] = ()) -> str:
         "<h2>Settings</h2>",
         f"<p>Study source: {html.escape(study.source)}. Robot source: "
         f"{html.escape(study.robot.source)}</p>",
-        f"<pre>{html.escape(study.text)}</pre>",
+        *_study_text(study.text),
         f"<p>stiffmap {html.escape(__version__)}</p>",
         "</body></html>",
     ]
     return "\n".join(parts)
+
+
+def _study_text(text: str) -> list[str]:
+    """The study file's text as ``<pre>`` (cut at :data:`MAX_EMBEDDED_CHARS`, with a note)."""
+    if len(text) <= MAX_EMBEDDED_CHARS:
+        return [f"<pre>{html.escape(text)}</pre>"]
+    return [
+        f"<p class='warn'>The study file has {len(text):,} characters; the first "
+        f"{MAX_EMBEDDED_CHARS:,} are shown.</p>",
+        f"<pre>{html.escape(text[:MAX_EMBEDDED_CHARS])}</pre>",
+    ]
 
 
 def deflection_figure(result: StudyResult, case: Case) -> go.Figure:

@@ -16,6 +16,7 @@ import numpy as np
 from stiffmap.engine.evaluate import AGGREGATES
 from stiffmap.errors import InputError
 from stiffmap.indices import STUDY_INDICES
+from stiffmap.limits import MAX_EVALUATIONS
 from stiffmap.model.robot import Robot
 from stiffmap.model.rotations import matrix_from_zyx
 from stiffmap.model.urdf import robot_from_urdf
@@ -66,11 +67,12 @@ def parse_study(text: str, *, source: str, base: Path | None) -> Study:
     robot, branch = choices[0].robot, choices[0].branch
 
     ev = top.subtable("evaluation") or Fields({}, source, "evaluation")
-    ev.reject_unknown({"index", "aggregate", "secondary_index", "scheduler"})
+    ev.reject_unknown({"index", "aggregate", "secondary_index", "scheduler", "max_evaluations"})
     index = ev.string("index", "paper", choices=STUDY_INDICES)
     aggregate = ev.string("aggregate", "sum", choices=AGGREGATES)
     secondary = ev.string("secondary_index", "displacement", choices=[*STUDY_INDICES, "none"])
     scheduler = ev.string("scheduler") if ev.has("scheduler") else None
+    max_evaluations = ev.integer("max_evaluations", MAX_EVALUATIONS, minimum=1)
 
     load = None
     geometric = False
@@ -113,6 +115,7 @@ def parse_study(text: str, *, source: str, base: Path | None) -> Study:
         source=source,
         text=text,
         scheduler=scheduler,
+        max_evaluations=max_evaluations,
         tool_axis=tool_axis,
         others=choices[1:],
         optimiser=optimiser,

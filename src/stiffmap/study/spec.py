@@ -14,6 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from stiffmap.indices import INDICES, IndexSpec
+from stiffmap.limits import MAX_EVALUATIONS
 from stiffmap.model.robot import Robot
 from stiffmap.paths.partframe import PartExtent
 from stiffmap.paths.processload import PathLoad
@@ -118,6 +119,7 @@ class Study:
     source: str = "<built-in>"
     text: str = ""
     scheduler: str | None = None
+    max_evaluations: int = MAX_EVALUATIONS
     tool_axis: ToolAxis = field(default_factory=ToolAxis)
     others: tuple[RobotChoice, ...] = ()
     optimiser: OptimiserSettings = field(default_factory=OptimiserSettings)
