@@ -135,4 +135,5 @@ def range_problem(kind: str, value: float) -> str | None:
     span = f"[{low:g}, {high:g}]" if low > 0 else f"[-{high:g}, {high:g}]"
     if kind in ("stiffness", "mass"):
         span = f"[{low:g}, {high:g}]"
-    return f"expected a {kind} within {span} {unit}, got {value:g} {unit}"
+    article = "an" if kind[0] in "aeiou" else "a"
+    return f"expected {article} {kind} within {span} {unit}, got {value:g} {unit}"

@@ -62,6 +62,8 @@ def read_points_csv(
         handle = open_regular(path, source, "points CSV", MAX_STREAM_BYTES)
     except OSError as exc:
         raise InputError(source, None, f"cannot open the file: {exc.strerror or exc}") from None
+    except InputError:  # not a regular file, or too large
+        raise
     except ValueError:  # a NUL character in the name
         raise InputError(source, None, "cannot open the file: its name holds a NUL") from None
     with handle:

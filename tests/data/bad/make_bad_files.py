@@ -48,6 +48,12 @@ def main() -> None:
         ),
         "robot-negative-stiffness.toml": joint1("stiffness = 1.0e6", "stiffness = -1.0e6"),
         "robot-wrong-type.toml": joint1("lower = -150.0", 'lower = "-150"'),
+        "robot-huge-stiffness.toml": joint1("stiffness = 1.0e6", "stiffness = 1e305"),
+        "robot-huge-alpha.toml": joint1("alpha = 90.0", "alpha = 1e300"),
+        "robot-huge-limits.toml": joint1(
+            "lower = -150.0\nupper = 150.0", "lower = -1e6\nupper = 1e6"
+        ),
+        "robot-home-outside.toml": joint1("home = 0.0", "home = 170.0"),
         "robot-missing-units.toml": sub(
             robot, '[units]\nlength = "mm"\nangle = "deg"\njoint_stiffness = "N*m/rad"\n', ""
         ),
@@ -65,6 +71,10 @@ def main() -> None:
         "study-bom.toml": b"\xef\xbb\xbf" + study.encode(),
         "study-nan.toml": sub(study, "angles = [0, 60, 120]", "angles = [0, nan, 120]"),
         "study-inf.toml": sub(study, "cube = 200.0", "cube = inf"),
+        "study-huge-mass.toml": sub(study, "mass_kg = 226.8", "mass_kg = 1e300"),
+        "study-huge-force.toml": sub(
+            study, "process_force = [0.0, 0.0, 10.0]", "process_force = [0.0, 0.0, 1e305]"
+        ),
         "study-1e999.toml": sub(study, "width = 100.0", "width = 1e999"),
         "study-huge-grid.toml": sub(study, "x = [-500.0, 500.0]", "x = [-1e300, 1e300]"),
         "study-huge-zigzag.toml": sub(study, "overlap = 0.3", "overlap = 0.99999999999"),
