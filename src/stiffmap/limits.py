@@ -8,6 +8,7 @@ the kind; ``docs/reliability.md`` lists them with the run limits below.
 
 from __future__ import annotations
 
+import errno
 import os
 import stat
 from os import PathLike
@@ -59,13 +60,13 @@ def open_regular(
 
     The open never blocks (a FIFO without a writer is refused, not waited for). ``OSError``
     (missing, unreadable) and ``ValueError`` (a NUL in the name) of the open pass through for
-    the caller's own message. A directory is ``"is a directory, expected a <what> file"``.
+    the caller's own message, and so does ``IsADirectoryError`` for a directory.
     """
     fd = os.open(path, os.O_RDONLY | os.O_NONBLOCK | os.O_CLOEXEC)
     try:
         info = os.fstat(fd)
-        if stat.S_ISDIR(info.st_mode):
-            raise InputError(source, None, f"is a directory, expected a {what} file")
+        if stat.S_ISDIR(info.st_mode):  # the caller's message for an OSError
+            raise IsADirectoryError(errno.EISDIR, os.strerror(errno.EISDIR), str(path))
         if not stat.S_ISREG(info.st_mode):
             kind = next((k for test, k in _KINDS if test(info.st_mode)), "not a file")
             raise InputError(source, None, f"{kind}, not a regular file: expected a {what} file")

@@ -52,6 +52,8 @@ def read_toml_text(path: str | Path, what: str) -> str:
     name = display_name(path)
     if not path.exists():
         raise InputError(name, None, f"no such {what} file")
+    if path.is_dir():
+        raise InputError(name, None, f"is a directory, expected a {what} file")
     try:
         raw = read_regular(path, name, what, MAX_TEXT_BYTES)
     except OSError as exc:

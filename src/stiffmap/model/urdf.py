@@ -85,6 +85,8 @@ def _load(
 
     if not path.exists():
         raise InputError(source, None, "no such URDF file")
+    if path.is_dir():
+        raise InputError(source, None, "is a directory, expected a URDF file")
     try:
         raw = read_regular(path, source, "URDF", MAX_TEXT_BYTES)
     except OSError as exc:
