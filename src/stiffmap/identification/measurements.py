@@ -25,6 +25,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from stiffmap.errors import InputError
+from stiffmap.limits import MAX_TEXT_BYTES, open_regular
 from stiffmap.paths.pointcsv import is_number, shown, text_lines
 from stiffmap.validate import display_name
 
@@ -121,7 +122,9 @@ def read_measurements(path: str | PathLike[str], *, displacements: bool = True) 
     """
     source = display_name(path)
     try:
-        handle = open(path, "rb")
+        handle = open_regular(path, source, "measurement CSV", MAX_TEXT_BYTES)
+    except InputError:  # not a regular file, or too large
+        raise
     except OSError as exc:
         raise InputError(source, None, f"cannot open the file: {exc.strerror or exc}") from None
     except ValueError:  # a NUL character in the name

@@ -16,6 +16,7 @@ import numpy as np
 from stiffmap.engine.evaluate import AGGREGATES
 from stiffmap.errors import InputError
 from stiffmap.indices import STUDY_INDICES
+from stiffmap.limits import MAX_EVALUATIONS
 from stiffmap.model.robot import Robot
 from stiffmap.model.rotations import matrix_from_zyx
 from stiffmap.model.urdf import robot_from_urdf
@@ -30,7 +31,7 @@ from stiffmap.reference.loads import ToolLoad
 from stiffmap.study.spec import Bounds, Case, OptimiserSettings, RobotChoice, Study
 from stiffmap.study.toolaxis import MODES as TOOL_AXIS_MODES
 from stiffmap.study.toolaxis import ToolAxis
-from stiffmap.validate import Fields, kind_of, load_toml
+from stiffmap.validate import Fields, kind_of, load_toml, read_toml_text
 
 __all__ = ["default_study_text", "load_study", "paper_study", "parse_robot_table", "parse_study"]
 
@@ -52,7 +53,7 @@ def load_study(path: str | Path) -> Study:
     """Read and validate a study file; every error names the file, the key and the expectation."""
     path = Path(path)
     load_toml(path, "study")  # existence, encoding and syntax errors, with the file's name
-    text = path.read_text(encoding="utf-8-sig")  # a byte-order mark is not part of the TOML
+    text = read_toml_text(path, "study")  # capped, regular files only, without a byte-order mark
     return parse_study(text, source=str(path), base=path.parent)
 
 
@@ -69,23 +70,29 @@ def parse_study(text: str, *, source: str, base: Path | None) -> Study:
     robot, branch = choices[0].robot, choices[0].branch
 
     ev = top.subtable("evaluation") or Fields({}, source, "evaluation")
-    ev.reject_unknown({"index", "aggregate", "secondary_index", "scheduler"})
+    ev.reject_unknown({"index", "aggregate", "secondary_index", "scheduler", "max_evaluations"})
     index = ev.string("index", "paper", choices=STUDY_INDICES)
     aggregate = ev.string("aggregate", "sum", choices=AGGREGATES)
     secondary = ev.string("secondary_index", "displacement", choices=[*STUDY_INDICES, "none"])
     scheduler = ev.string("scheduler") if ev.has("scheduler") else None
+    max_evaluations = ev.integer("max_evaluations", MAX_EVALUATIONS, minimum=1)
 
     load = None
     geometric = False
     load_tbl = top.subtable("load")
     if load_tbl is not None:
         load_tbl.reject_unknown({"mass_kg", "cog", "process_force", "process_moment", "geometric"})
-        load = ToolLoad(
-            mass_kg=load_tbl.number("mass_kg", 0.0, nonnegative=True),
-            cog=tuple(load_tbl.numbers("cog", [0.0, 0.0, 0.0], length=3)),
-            process_force=tuple(load_tbl.numbers("process_force", [0.0, 0.0, 0.0], length=3)),
-            process_moment=tuple(load_tbl.numbers("process_moment", [0.0, 0.0, 0.0], length=3)),
-        )
+        try:
+            load = ToolLoad(
+                mass_kg=load_tbl.number("mass_kg", 0.0, nonnegative=True),
+                cog=tuple(load_tbl.numbers("cog", [0.0, 0.0, 0.0], length=3)),
+                process_force=tuple(load_tbl.numbers("process_force", [0.0, 0.0, 0.0], length=3)),
+                process_moment=tuple(load_tbl.numbers("process_moment", [0.0, 0.0, 0.0], length=3)),
+            )
+        except InputError as exc:
+            if exc.source != "load":  # raised by the Fields, with the file's name
+                raise
+            raise load_tbl.error(exc.location or "", exc.problem) from None
         geometric = load_tbl.boolean("geometric", False)
     for name, where in ((index, "index"), (secondary, "secondary_index")):
         if name == "deflection" and load is None:
@@ -111,6 +118,7 @@ def parse_study(text: str, *, source: str, base: Path | None) -> Study:
         source=source,
         text=text,
         scheduler=scheduler,
+        max_evaluations=max_evaluations,
         tool_axis=tool_axis,
         others=choices[1:],
         optimiser=optimiser,
