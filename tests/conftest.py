@@ -1,11 +1,21 @@
-"""Shared fixtures: presets and seeded random reachable configurations."""
+"""Shared fixtures: presets and seeded random reachable configurations; hypothesis profiles."""
 
 from __future__ import annotations
 
+import os
+
 import numpy as np
 import pytest
+from hypothesis import settings
 
 from stiffmap.model.robot import Robot, presets
+
+# Hypothesis draws the same examples in every run (derandomize) and keeps no database, so a
+# run writes nothing into the work tree. `STIFFMAP_HYPOTHESIS=ci` raises the default number of
+# examples from 100 to 500 (tests that set max_examples keep theirs).
+settings.register_profile("default", derandomize=True, database=None, deadline=None)
+settings.register_profile("ci", settings.get_profile("default"), max_examples=500)
+settings.load_profile(os.environ.get("STIFFMAP_HYPOTHESIS", "default"))
 
 
 @pytest.fixture(params=presets())

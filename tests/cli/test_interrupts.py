@@ -2,10 +2,16 @@
 
 from __future__ import annotations
 
+import fcntl
 import os
+import pty
+import re
+import select
 import signal
+import struct
 import subprocess
 import sys
+import termios
 import time
 from pathlib import Path
 
@@ -81,28 +87,60 @@ def test_a_second_run_into_a_held_folder_is_refused(
         pass
 
 
+def _read_until(fd: int, pattern: re.Pattern[str], seen: list[str], limit_s: float) -> bool:
+    """Read ``fd`` into ``seen`` until ``pattern`` matches the text (True), EOF or a safety
+    limit that only stops a hang (False)."""
+    deadline = time.monotonic() + limit_s
+    while time.monotonic() < deadline:
+        if pattern.search("".join(seen)):
+            return True
+        ready, _, _ = select.select([fd], [], [], 1.0)
+        if ready:
+            try:
+                chunk = os.read(fd, 4096)
+            except OSError:  # the child closed the terminal
+                return bool(pattern.search("".join(seen)))
+            if not chunk:
+                return bool(pattern.search("".join(seen)))
+            seen.append(chunk.decode(errors="replace"))
+    return False
+
+
 def test_ctrl_c_during_a_study_says_what_was_done_and_writes_nothing(tmp_path: Path) -> None:
     # Compile (or load) the kernel first, so the signal lands in the evaluation itself.
     run_study(load_study(_small(tmp_path)))
     study = tmp_path / "dense.toml"
     study.write_text(DENSE)  # 2e6 cubes × 4 angles × 48 points: minutes of work
     out = tmp_path / "out"
+    # stderr on a terminal, so the progress bar is drawn: the signal is sent once the bar
+    # shows evaluations done, i.e. inside the evaluation.
+    master, slave = pty.openpty()
+    fcntl.ioctl(slave, termios.TIOCSWINSZ, struct.pack("HHHH", 24, 100, 0, 0))  # 100 columns
     proc = subprocess.Popen(
         [sys.executable, "-m", "stiffmap.cli", "study", str(study), "--out", str(out)],
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
+        stdout=subprocess.DEVNULL,
+        stderr=slave,
         # A test run started in the background has SIGINT ignored, and a child inherits that.
         preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
     )
-    deadline = time.monotonic() + 120
-    while not (out / LOCK_NAME).exists() and time.monotonic() < deadline:
-        time.sleep(0.05)
-    time.sleep(1.5)  # into the evaluation
-    proc.send_signal(signal.SIGINT)
-    _, stderr = proc.communicate(timeout=120)
-    assert proc.returncode == 130, stderr
-    assert "stiffmap: interrupted after" in stderr
-    assert "pose evaluations; nothing was written" in stderr
+    os.close(slave)
+    seen: list[str] = []
+    try:
+        started = re.compile(r"evaluating: +\d+%\|[^|]*\| *[1-9][0-9.]*[kMG]?/")
+        assert _read_until(master, started, seen, limit_s=300), "".join(seen)
+        proc.send_signal(signal.SIGINT)
+        _read_until(master, re.compile(r"half-written\)"), seen, limit_s=300)
+        assert proc.wait(timeout=300) == 130, "".join(seen)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+        os.close(master)
+    stderr = "".join(seen)
+    done = re.search(r"stiffmap: interrupted after ([\d,]+) of ([\d,]+) pose evaluations; "
+                     r"nothing was written \(no file is half-written\)", stderr)  # fmt: skip
+    assert done, stderr
+    n_done, total = (int(g.replace(",", "")) for g in done.groups())
+    assert total == (800 // 4) * (400 // 4) * (400 // 4) * 4 * 48  # 4 mm cubes, 4 angles, 48 points
+    assert 0 < n_done < total
     assert "Traceback" not in stderr
     assert sorted(p.name for p in out.iterdir()) == [LOCK_NAME]

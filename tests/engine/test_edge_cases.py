@@ -1,7 +1,7 @@
 """Numerical edge cases of the Nachi SC300F-02: each pose has a defined status and defined values.
 
-Every case is checked in the NumPy route (``robot.ik`` -> ``robot.jacobian`` ->
-``stiffmap.cartesian_stiffness`` / ``stiffmap.compliance``), in the compiled route
+Every case is checked in the NumPy route (``reference.ik.ik`` -> ``reference.kinematics.jacobian``
+-> ``reference.stiffness.cartesian_stiffness`` / ``compliance``), in the compiled route
 (``evaluate_poses``) and inside a study placement (``evaluate_placements``) whose path passes
 the point. At a singular pose the paper's index E is NaN while the compliance-based indices stay
 finite; a placement with any point that is not OK is not reachable and carries the worst status.
@@ -16,6 +16,8 @@ import stiffmap
 from stiffmap import Status, engine
 from stiffmap.engine.evaluate import evaluate_placements, evaluate_poses
 from stiffmap.paths.placement import TOOL_DOWN
+from stiffmap.reference import ik as ref_ik
+from stiffmap.reference import kinematics as ref_kinematics
 
 ROBOT = stiffmap.Robot.preset("nachi-sc300f-02")
 BRANCH = "front-up"
@@ -67,8 +69,8 @@ FAILING_CASES = {
 
 def numpy_route(T: np.ndarray) -> tuple[int, int, float, float, float]:
     """IK status, stiffness status, E, displacement and min_stiffness from the NumPy modules."""
-    sol = engine.ik(ROBOT, T, branch=BRANCH)
-    J = engine.jacobian(ROBOT, sol.q)
+    sol = ref_ik.ik(ROBOT, T, branch=BRANCH)
+    J = ref_kinematics.jacobian(ROBOT, sol.q)
     stiff = stiffmap.reference.stiffness.cartesian_stiffness(J, ROBOT.joint_stiffness)
     C = stiffmap.reference.stiffness.compliance(J, ROBOT.joint_stiffness)
     return (
@@ -169,6 +171,7 @@ def test_unreachable_and_joint_limit_poses(case: str) -> None:
     sol = engine.ik(ROBOT, T, branch=BRANCH)
     assert sol.status == expected
     assert np.all(np.isnan(sol.q))
+    assert numpy_route(T)[0] == expected
     for index in ("paper", "displacement", "min_stiffness"):
         value, status = compiled_route(T, index)
         assert status == expected

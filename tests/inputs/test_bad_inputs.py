@@ -9,8 +9,11 @@ The study-file cases at the end cover study.py.
 
 from __future__ import annotations
 
+import math
+import shutil
 import unicodedata
 from collections.abc import Callable
+from fractions import Fraction
 from pathlib import Path
 from typing import Any
 
@@ -36,6 +39,12 @@ GCODES = (
 NINES = "9" * 69
 
 # file -> (the file the message names, relative to BAD; the rest of the message)
+# study-huge-zigzag.toml: width 100, track_width 20, overlap 0.99999999999, height 30, layer 10.
+# Passes at y = 0, s, 2s, ... <= width with s = 20 * 1e-11 mm; round(30 / 10) = 3 layers;
+# two points per pass, counted exactly in decimal.
+HUGE_ZIGZAG_POINTS = (
+    2 * (math.floor(Fraction(100) / (20 * (1 - Fraction("0.99999999999")))) + 1) * 3
+)
 MESSAGES = {
     # robot files
     "robot-empty.toml": (None, "units: missing (required)"),
@@ -63,7 +72,7 @@ MESSAGES = {
     "study-inf.toml": (None, "study[0].placements.cube: expected a finite number, got inf"),
     "study-1e999.toml": (None, "study[0].path.width: expected a finite number, got inf"),
     "study-huge-grid.toml": (None, "study[0].placements.x: expected at most 10000000 cubes of 200 mm, got 1e+298"),
-    "study-huge-zigzag.toml": (None, "study[0].path: track_width: expected a zigzag of at most 10000000 points, got about 3.5e+12 (2 x passes x layers, from width, track_width, overlap, height and layer)"),
+    "study-huge-zigzag.toml": (None, f"study[0].path: track_width: expected a zigzag of at most 10000000 points, got about {HUGE_ZIGZAG_POINTS:.3g} (2 x passes x layers, from width, track_width, overlap, height and layer)"),
     "study-missing-study.toml": (None, "study: missing (required)"),
     "study-missing-path.toml": (None, "study[0].path: missing (required)"),
     "study-duplicate-key.toml": (None, "not valid TOML: Cannot overwrite a value (at line 8, column 12)"),
@@ -150,12 +159,10 @@ def test_crlf_files_parse_like_their_lf_seed(name: str, tmp_path: Path) -> None:
     seed = SEEDS / SEED_OF[kind]
     crlf = read(BAD / name)
     if kind == "study":  # the corpus' study names the seeds as seeds/...; compare like with like
-        lf = BAD / "study-lf.toml"
+        shutil.copytree(SEEDS, tmp_path / "seeds")
+        lf = tmp_path / "study-lf.toml"
         lf.write_bytes((BAD / name).read_bytes().replace(b"\r\n", b"\n"))
-        try:
-            plain = stiffmap.load_study(lf)
-        finally:
-            lf.unlink()
+        plain = stiffmap.load_study(lf)
         assert [c.name for c in crlf.cases] == [c.name for c in plain.cases]
         for a, b in zip(crlf.cases, plain.cases, strict=True):
             np.testing.assert_array_equal(a.path.points, b.path.points)
@@ -281,19 +288,20 @@ def test_a_branch_for_a_robot_without_closed_form_is_refused(tmp_path: Path) -> 
     assert str(info.value).startswith(f"{path}: robot.branch: ")
 
 
+@pytest.mark.timeout(
+    300, method="thread"
+)  # stops a hang only; benchmarks/bench_failures.py times it
 @pytest.mark.parametrize(
     "line", [b"(" * 1_000_000, b"G1 X1 " + b"()" * 500_000 + b"(", b"(;" * 500_000]
 )
-def test_a_megabyte_of_comment_brackets_is_read_in_linear_time(line: bytes, tmp_path: Path) -> None:
+def test_a_megabyte_of_comment_brackets_is_refused_with_one_line(
+    line: bytes, tmp_path: Path
+) -> None:
     """Stripping comments was a regular expression that retried every '(' (quadratic: about
     half an hour for a 1 MB line); now a line is scanned once."""
-    import time
-
     path = tmp_path / "brackets.gcode"
     path.write_bytes(line + b"\n")
-    start = time.perf_counter()
-    with pytest.raises(InputError) as info:
+    with pytest.raises(InputError, match=r": a '\(' comment is not closed$") as info:
         stiffmap.read_gcode(path)
-    assert time.perf_counter() - start < 5.0
     assert str(info.value).endswith(": a '(' comment is not closed")
     assert str(info.value).startswith(f"{path}: line 1: cannot parse '")

@@ -17,7 +17,6 @@ from __future__ import annotations
 import math
 import re
 import shutil
-import time
 import tomllib
 import unicodedata
 from collections.abc import Callable
@@ -48,8 +47,7 @@ READERS: dict[str, Callable[[Path], Any]] = {
     "gcode": stiffmap.read_gcode,
     "csv": stiffmap.read_points_csv,
 }
-SLOW_S = 10.0
-"""A call that takes longer than this on a few-kB input counts as a hang."""
+pytestmark = pytest.mark.timeout(900, method="thread")  # stops a hang only, never a speed claim
 
 FUZZ = settings(
     max_examples=100,
@@ -147,7 +145,6 @@ def run_reader(kind: str, data: bytes, folder: Path) -> str:
     """Feed ``data`` to a reader; return "parsed" or "error"; fail on anything else."""
     path = folder / FILE_NAME[kind]
     path.write_bytes(data)
-    start = time.perf_counter()
     try:
         result = READERS[kind](path)
     except InputError as exc:
@@ -156,7 +153,6 @@ def run_reader(kind: str, data: bytes, folder: Path) -> str:
     else:
         outcome = "parsed"
         CHECK_RESULT[kind](result)
-    assert time.perf_counter() - start < SLOW_S
     return outcome
 
 

@@ -2,17 +2,18 @@
 
 from __future__ import annotations
 
+import re
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 import pytest
 
-from stiffmap import engine
 from stiffmap.errors import InputError
 from stiffmap.indices import INDICES
 from stiffmap.paths.placement import TOOL_DOWN, place_points, tcp_poses
 from stiffmap.reference.ik import ik_path
+from stiffmap.reference.kinematics import jacobian
 from stiffmap.reference.stiffness import cartesian_stiffness, paper_index
 from stiffmap.report import save_study, tables
 from stiffmap.study import default_study_text, load_study, paper_study, parse_study, run_study
@@ -72,7 +73,7 @@ def test_values_match_an_independent_numpy_pipeline(paper_result) -> None:
         base = place_points(case.path.turning_points, row[["x", "y", "z"]].to_numpy(float),
                             np.radians(row["angle_deg"]))  # fmt: skip
         ik = ik_path(study.robot, tcp_poses(base, TOOL_DOWN), branch=study.branch)
-        K = cartesian_stiffness(engine.jacobian(study.robot, ik.q), study.robot.joint_stiffness).K
+        K = cartesian_stiffness(jacobian(study.robot, ik.q), study.robot.joint_stiffness).K
         expected = paper_index(K).sum()
         assert row["value"] == pytest.approx(expected, rel=1e-9)
         assert row["worst"] == pytest.approx(paper_index(K).min(), rel=1e-9)
@@ -223,7 +224,7 @@ BAD = [
 @pytest.mark.parametrize(("text", "message"), BAD)
 def test_bad_study_files(text: str, message: str, tmp_path: Path) -> None:
     path = _write_study(tmp_path, text)
-    with pytest.raises(InputError) as info:
+    with pytest.raises(InputError, match=re.escape(message)) as info:
         load_study(path)
     assert str(path) in str(info.value)
     assert message in str(info.value)
@@ -239,11 +240,12 @@ def test_grid_and_missing_files(tmp_path: Path) -> None:
     )
     with pytest.raises(InputError, match=r"study\[0\]\.placements\.x: expected a length"):
         load_study(_write_study(tmp_path, grid))
-    gcode = SMALL.replace(
-        'kind = "zigzag"\nlength = 100.0', 'kind = "gcode"\nfile = "missing.gcode"\nlength = 100.0'
-    )
-    with pytest.raises(InputError):
+    zigzag = SMALL[SMALL.index('kind = "zigzag"') : SMALL.index("[study.placements]")]
+    gcode = SMALL.replace(zigzag, 'kind = "gcode"\nfile = "missing.gcode"\n')
+    with pytest.raises(InputError, match=r"missing\.gcode: cannot open the file") as info:
         load_study(_write_study(tmp_path, gcode))
+    missing = tmp_path / "missing.gcode"
+    assert str(info.value) == f"{missing}: cannot open the file: No such file or directory"
     with pytest.raises(InputError, match="no such study file"):
         load_study(tmp_path / "absent.toml")
 

@@ -107,7 +107,9 @@ def brute_force(value, status, aggregate, larger, max_steps, circular):
 @pytest.mark.parametrize("larger", [True, False])
 @pytest.mark.parametrize(("max_steps", "circular"), [(0, False), (1, False), (1, True), (2, True)])
 def test_dynamic_programme_matches_brute_force(aggregate, larger, max_steps, circular) -> None:
-    rng = np.random.default_rng(hash((aggregate, larger, max_steps, circular)) % 2**32)
+    # A fixed integer per case (hash() of a str changes with PYTHONHASHSEED).
+    case = ["sum", "mean", "min", "max"].index(aggregate) * 16 + larger * 8 + max_steps * 2
+    rng = np.random.default_rng(case + circular)
     M, N, G = 10, 5, 5
     value = rng.uniform(1.0, 10.0, (M, N, G))
     status = np.where(rng.random((M, N, G)) < 0.2, Status.UNREACHABLE, Status.OK).astype(np.int8)

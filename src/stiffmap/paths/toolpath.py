@@ -356,7 +356,8 @@ def zigzag(
     spacing = track_width * (1.0 - overlap)
     passes = width / spacing + _PASS_TOL if spacing > 0.0 else math.inf
     layers = height / layer + 0.5
-    size = 2.0 * (passes + 1.0) * layers  # at least the number of points
+    n_pass_f = math.floor(passes) + 1.0 if math.isfinite(passes) else math.inf
+    size = 2.0 * n_pass_f * max(math.floor(layers), 1)  # the number of points
     if not size <= _MAX_ZIGZAG_POINTS:
         raise InputError(
             source,
