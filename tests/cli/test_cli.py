@@ -13,7 +13,7 @@ from stiffmap.cli import main
 
 
 def test_version(capsys: pytest.CaptureFixture[str]) -> None:
-    with pytest.raises(SystemExit) as info:
+    with pytest.raises(SystemExit, match=r"^0$") as info:
         main(["--version"])
     assert info.value.code == 0
     assert stiffmap.__version__ in capsys.readouterr().out
@@ -65,7 +65,7 @@ def test_user_mistakes_give_one_line(tmp_path: Path, capsys: pytest.CaptureFixtu
     assert "Traceback" not in err
     assert main(["evaluate", "--at", "0", "1500", "1000", "--study", "nope"]) == 2
     assert "expected one of paper-small, paper-large" in capsys.readouterr().err
-    with pytest.raises(InputErrorType):
+    with pytest.raises(InputErrorType, match=r"robot\.preset: expected a string"):
         main(["--debug", "study", str(bad)])
 
 

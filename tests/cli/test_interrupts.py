@@ -60,10 +60,10 @@ def test_atomic_write_interrupted_leaves_old_file_and_no_temporary(
     target.write_text("old")
 
     def interrupted(*args: object) -> None:
-        raise KeyboardInterrupt
+        raise KeyboardInterrupt("Ctrl-C in os.replace")
 
     monkeypatch.setattr(os, "replace", interrupted)
-    with pytest.raises(KeyboardInterrupt):
+    with pytest.raises(KeyboardInterrupt, match=r"Ctrl-C in os\.replace"):
         atomic_write(target, "new contents")
     assert target.read_text() == "old"
     assert [p.name for p in tmp_path.iterdir()] == ["results.csv"]

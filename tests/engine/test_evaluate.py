@@ -285,13 +285,21 @@ def test_placement_chunks(nachi: Robot, monkeypatch: pytest.MonkeyPatch) -> None
 
 
 def test_robot_without_closed_form_uses_numeric_ik(bent: Robot) -> None:
-    T = fk(bent, bent.home + np.random.default_rng(25).normal(scale=0.05, size=(8, 6)))
+    q_true = bent.home + np.random.default_rng(25).normal(scale=0.05, size=(8, 6))
+    T = fk(bent, q_true)
+    # Both routes share the numeric IK, so the values are also checked at the configurations
+    # the poses were made from: J, K and the index assembled by hand from the NumPy modules.
+    J = jacobian(bent, q_true)
+    K = stiffness.cartesian_stiffness(J, bent.joint_stiffness).K
+    C = stiffness.compliance(J, bent.joint_stiffness)
+    truth = {"paper": stiffness.paper_index(K), "displacement": stiffness.displacement_index(C)}
     for index in ("paper", "displacement"):
         got = ev.evaluate_poses(bent, T, index=index)
         want = pipeline.evaluate_poses_reference(bent, T, index=index)
         np.testing.assert_array_equal(got[1], want[1])
         assert_values(got[0], want[0])
-        assert (got[1] == Status.OK).sum() >= 6
+        assert got[1].tolist() == [Status.OK] * 8
+        np.testing.assert_allclose(got[0], truth[index], rtol=1e-7)
     origin = fk(bent, bent.home)[:3, 3]
     pts = zigzag_points(length=40.0, passes=2, pitch=10.0, layers=1)
     kwargs = dict(rotation=fk(bent, bent.home)[:3, :3], branch=None, per_point=True)

@@ -203,7 +203,7 @@ def test_ik_with_references(nachi: Robot) -> None:
         assert_same_q(got.q, want.q, np.broadcast_to(r, got.q.shape))
 
 
-def test_ik_shapes_and_non_closed_form_delegation(nachi: Robot, bent: Robot) -> None:
+def test_ik_shapes_and_the_general_arm(nachi: Robot, bent: Robot) -> None:
     T = fk(nachi, random_configurations(nachi, 24, seed=8)).reshape(2, 3, 4, 4, 4)
     res = engine.ik(nachi, T)
     assert res.q.shape == (2, 3, 4, 6) and res.status.shape == (2, 3, 4)
@@ -211,11 +211,16 @@ def test_ik_shapes_and_non_closed_form_delegation(nachi: Robot, bent: Robot) -> 
     one = engine.ik(nachi, T[1, 2, 3])
     assert one.q.shape == (6,) and one.status.shape == ()
     np.testing.assert_array_equal(one.q, res.q[1, 2, 3])
+    # An arm without the closed form: the solution is checked against the configurations the
+    # poses were made from (known ground truth), not against another IK.
     qb = random_configurations(bent, 5, seed=9, margin=0.5)
     Tb = fk(bent, qb)
-    got, want = engine.ik(bent, Tb, q_prev=qb + 0.01), ik(bent, Tb, q_prev=qb + 0.01)
-    np.testing.assert_array_equal(got.status, want.status)
-    np.testing.assert_array_equal(got.q, want.q)
+    got = engine.ik(bent, Tb, q_prev=qb + 0.01)
+    assert got.status.tolist() == [Status.OK] * 5
+    np.testing.assert_allclose(got.q, qb, atol=1e-8)
+    back = fk(bent, got.q)
+    np.testing.assert_allclose(back[:, :3, 3], Tb[:, :3, 3], atol=1e-7)  # mm
+    np.testing.assert_allclose(back[:, :3, :3], Tb[:, :3, :3], atol=1e-10)
 
 
 def test_wrap_is_bitwise_the_reference() -> None:

@@ -10,6 +10,7 @@ The study-file cases at the end cover study.py.
 from __future__ import annotations
 
 import math
+import re
 import shutil
 import unicodedata
 from collections.abc import Callable
@@ -146,7 +147,7 @@ def test_the_corpus_is_complete_and_up_to_date(tmp_path: Path) -> None:
 @pytest.mark.parametrize("name", MESSAGES)
 def test_bad_file_message(name: str) -> None:
     named, rest = MESSAGES[name]
-    with pytest.raises(InputError) as info:
+    with pytest.raises(InputError, match=re.escape(rest)) as info:
         read(BAD / name)
     message = str(info.value)
     assert message == f"{BAD / (named or name)}: {rest}"
@@ -186,7 +187,7 @@ def test_an_arc_of_huge_radius_is_cut_into_at_most_a_million_chords() -> None:
     centre = np.array([1.0 + 999_999_999.0, 0.0])
     radius = np.linalg.norm(toolpath.points[1:, :2] - centre, axis=1)
     np.testing.assert_allclose(radius, 999_999_999.0, rtol=1e-12)
-    with pytest.raises(InputError) as info:
+    with pytest.raises(InputError, match="needs more than 1000000 chords") as info:
         stiffmap.read_gcode(path, chord_tol=0.001)
     assert str(info.value) == (
         f"{path}: line 2: cannot parse 'G2 X1 Y0 I999999999': the arc (radius 1e+09 mm) needs "
@@ -226,7 +227,7 @@ def test_a_10mb_line(kind: str, make: Callable[[bytes], bytes], expected: str | 
     if expected is None:
         assert READERS[kind](path).name == "nachi-sc300f-02"
         return
-    with pytest.raises(InputError) as info:
+    with pytest.raises(InputError, match=re.escape(expected)) as info:
         READERS[kind](path)
     assert str(info.value) == f"{path}: {expected}"
     assert_one_line(str(info.value))
@@ -237,7 +238,7 @@ def test_a_10mb_line(kind: str, make: Callable[[bytes], bytes], expected: str | 
 def test_a_file_name_with_control_characters_stays_on_one_line(kind: str, tmp_path: Path) -> None:
     path = tmp_path / "bad\nname\x1b.txt"
     path.write_bytes(b"\x00")
-    with pytest.raises(InputError) as info:
+    with pytest.raises(InputError, match=re.escape("bad\\nname\\x1b.txt")) as info:
         READERS[kind](path)
     assert_one_line(str(info.value))
     assert "bad\\nname\\x1b.txt" in str(info.value)
@@ -245,7 +246,7 @@ def test_a_file_name_with_control_characters_stays_on_one_line(kind: str, tmp_pa
 
 @pytest.mark.parametrize("kind", READERS)
 def test_a_file_name_with_a_nul_is_an_input_error(kind: str, tmp_path: Path) -> None:
-    with pytest.raises(InputError) as info:
+    with pytest.raises(InputError, match=re.escape("a\\x00b")) as info:
         READERS[kind](str(tmp_path / "a\x00b"))
     assert_one_line(str(info.value))
     assert "a\\x00b" in str(info.value)
@@ -283,7 +284,7 @@ def test_a_study_of_a_robot_without_closed_form_and_no_branch_parses(tmp_path: P
 
 def test_a_branch_for_a_robot_without_closed_form_is_refused(tmp_path: Path) -> None:
     path = _not_closed_form_study(tmp_path, "front-up")
-    with pytest.raises(InputError) as info:
+    with pytest.raises(InputError, match=r": robot\.branch: ") as info:
         stiffmap.load_study(path)
     assert str(info.value).startswith(f"{path}: robot.branch: ")
 

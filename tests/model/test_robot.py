@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import re
 from pathlib import Path
 
 import numpy as np
@@ -42,7 +43,7 @@ def test_nachi_preset_matches_paper_table_1(nachi: Robot) -> None:
 def test_robot_is_immutable(nachi: Robot) -> None:
     with pytest.raises(ValueError, match="read-only"):
         nachi.d[0] = 1.0
-    with pytest.raises(AttributeError):
+    with pytest.raises(AttributeError, match="cannot assign to field 'name'"):
         nachi.name = "other"  # type: ignore[misc]
 
 
@@ -133,7 +134,7 @@ def test_bad_robot_file_names_file_field_and_expectation(
     assert old in NACHI_TEXT
     path = tmp_path / "bad.toml"
     path.write_text(NACHI_TEXT.replace(old, new, 1))
-    with pytest.raises(InputError) as info:
+    with pytest.raises(InputError, match=re.escape(message)) as info:
         Robot.from_file(path)
     text = str(info.value)
     assert text.startswith(str(path)), text
@@ -183,7 +184,7 @@ def test_base_table_rpy_zyx_and_round_trip(tmp_path: Path) -> None:
     again = Robot.from_file(tmp_path / "again.toml")
     np.testing.assert_allclose(again.base, rpy.base, atol=1e-12)
     assert again.stiffness_source == rpy.stiffness_source
-    with pytest.raises(InputError) as info:
+    with pytest.raises(InputError, match="expected one of 'rpy' or 'zyx', not both") as info:
         robot_with("rpy = [0.0, 0.0, 0.0]\nzyx = [0.0, 0.0, 0.0]")
     assert (
         str(info.value)

@@ -3,6 +3,7 @@ with a wrist offset (not), stiffness side files, bad files, and studies with a U
 
 from __future__ import annotations
 
+import re
 from dataclasses import replace
 from pathlib import Path
 
@@ -178,7 +179,8 @@ def _six_revolute(n: int = 6, kinds: dict[int, str] | None = None) -> list[dict]
 
 def _message(path: Path, **kw) -> str:
     kw.setdefault("stiffness", K_NM)
-    with pytest.raises(InputError) as info:
+    # Every message starts with where the bad value came from: the file or the argument.
+    with pytest.raises(InputError, match=f"^({re.escape(str(path))}|argument): ") as info:
         robot_from_urdf(path, **kw)
     text = str(info.value)
     assert "\n" not in text
@@ -233,14 +235,14 @@ def test_bad_urdfs_have_exact_one_line_messages(nachi_file: Path, tmp_path: Path
 def test_bad_stiffness_file(nachi_file: Path, tmp_path: Path) -> None:
     side = tmp_path / "k.toml"
     side.write_text('units = "N*m/rad"\n[stiffness]\njoint_a1 = 1.0\njoint_b2 = 2.0\n')
-    with pytest.raises(InputError) as info:
+    with pytest.raises(InputError, match=r"stiffness\.joint_b2: unknown key") as info:
         robot_from_urdf(nachi_file, *LINKS, stiffness_file=side)
     assert str(info.value) == (
         f"{side}: stiffness.joint_b2: unknown key; expected one of joint_a1, joint_a2, "
         "joint_a3, joint_a4, joint_a5, joint_a6"
     )
     side.write_text('units = "N*m/rad"\n')
-    with pytest.raises(InputError) as info:
+    with pytest.raises(InputError, match="stiffness: missing: one value per joint") as info:
         robot_from_urdf(nachi_file, *LINKS, stiffness_file=side)
     assert str(info.value) == (
         f"{side}: stiffness: missing: one value per joint (joint_a1, joint_a2, joint_a3, "
@@ -253,7 +255,7 @@ def test_study_file_urdf_errors(nachi_file: Path) -> None:
     no_k = SMALL_STUDY.replace("URDF", "nachi.urdf").replace(
         "stiffness = [1.0e6, 1.0e6, 1.0e6, 1.0e6, 1.0e6, 1.0e6]\n", ""
     )
-    with pytest.raises(InputError) as info:
+    with pytest.raises(InputError, match=r"robot\.stiffness: missing: a URDF robot needs") as info:
         parse_study(no_k, source="s.toml", base=base)
     assert str(info.value) == (
         "s.toml: robot.stiffness: missing: a URDF robot needs its joint stiffness, as "

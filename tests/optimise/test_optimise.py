@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 import math
+import re
 from dataclasses import replace
 from pathlib import Path
 
@@ -182,7 +183,9 @@ def test_unknown_study_name(capsys) -> None:
 def test_bad_bounds() -> None:
     # Appended, the table belongs to the last [[study]] (paper-large).
     text = paper_study().text + "\n[study.optimise]\nz = [900.0, 800.0]\n"
-    with pytest.raises(InputError) as exc:
+    with pytest.raises(
+        InputError, match=r"study\[1\]\.optimise\.z: expected \[lower, upper\]"
+    ) as exc:
         parse_study(text, source="s.toml", base=None)
     assert str(exc.value) == (
         "s.toml: study[1].optimise.z: expected [lower, upper] with lower <= upper, got [900, 800]"
@@ -200,7 +203,7 @@ def test_bad_bounds() -> None:
     ],
 )  # fmt: skip
 def test_bad_optimiser_settings(table: str, message: str) -> None:
-    with pytest.raises(InputError) as exc:
+    with pytest.raises(InputError, match=re.escape(message)) as exc:
         parse_study(paper_study().text + f"\n[optimise]\n{table}\n", source="s.toml", base=None)
     assert str(exc.value) == message
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import re
 import tracemalloc
 from pathlib import Path
 
@@ -33,7 +34,7 @@ def read(tmp_path: Path, text: str | bytes, **kwargs):
 
 def error_of(tmp_path: Path, text: str | bytes, **kwargs) -> InputError:
     path = write(tmp_path, text)
-    with pytest.raises(InputError) as err:
+    with pytest.raises(InputError, match=f"^{re.escape(str(path))}: ") as err:
         read_gcode(path, **kwargs)
     assert "\n" not in str(err.value)
     return err.value

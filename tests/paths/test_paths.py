@@ -164,7 +164,7 @@ def test_zigzag_layers_round_to_nearest() -> None:
 )
 def test_zigzag_rejects_bad_parameters_naming_them(name: str, value: object) -> None:
     params = {**PAPER_SMALL, name: value}
-    with pytest.raises(InputError) as err:
+    with pytest.raises(InputError, match=f"^study\\.toml: {name}: expected") as err:
         zigzag(**params, source="study.toml")
     assert err.value.location == name
     assert str(err.value).startswith(f"study.toml: {name}: expected")
@@ -281,7 +281,7 @@ def test_toolpath_arrays_are_read_only_and_input_is_copied() -> None:
         with pytest.raises(ValueError, match="read-only"):
             array[...] = 0
     np.testing.assert_array_equal(path.turning_points, path.points[path.turning_index])
-    with pytest.raises(AttributeError):
+    with pytest.raises(AttributeError, match="cannot assign to field 'points'"):
         path.points = pts  # type: ignore[misc]
 
 

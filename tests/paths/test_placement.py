@@ -79,7 +79,7 @@ def test_one_position_many_angles_broadcast() -> None:
     ],
 )
 def test_place_points_rejects_bad_arguments(points, position, angle, name: str) -> None:
-    with pytest.raises(InputError) as err:
+    with pytest.raises(InputError, match=f"^argument: {name}: ") as err:
         place_points(points, position, angle)
     assert err.value.location == name
 

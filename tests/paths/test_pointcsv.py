@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import re
 from pathlib import Path
 
 import numpy as np
@@ -26,7 +27,7 @@ def write(tmp_path: Path, text: str | bytes, name: str = "points.csv") -> Path:
 
 def error_of(tmp_path: Path, text: str | bytes) -> InputError:
     path = write(tmp_path, text)
-    with pytest.raises(InputError) as err:
+    with pytest.raises(InputError, match=f"^{re.escape(str(path))}: ") as err:
         read_points_csv(path)
     assert str(err.value).startswith(str(path))
     assert "\n" not in str(err.value)

@@ -129,7 +129,7 @@ def test_wrench_moves_the_weight_from_the_cog_to_the_tcp(
     ],
 )
 def test_invalid_loads_name_the_field(kwargs: dict, field: str) -> None:
-    with pytest.raises(InputError) as err:
+    with pytest.raises(InputError, match=f"^load: {field}: expected") as err:
         ToolLoad(**kwargs)
     assert err.value.source == "load"
     assert err.value.location == field
@@ -139,11 +139,11 @@ def test_load_is_frozen_and_normalised() -> None:
     load = ToolLoad(mass_kg=1, cog=np.array([1, 2, 3]))
     assert load.cog == (1.0, 2.0, 3.0) and isinstance(load.cog[0], float)
     assert load == ToolLoad(mass_kg=1.0, cog=(1.0, 2.0, 3.0))
-    with pytest.raises(dataclasses.FrozenInstanceError):
+    with pytest.raises(dataclasses.FrozenInstanceError, match="cannot assign to field 'mass_kg'"):
         load.mass_kg = 2.0  # type: ignore[misc]
 
 
 def test_pose_shape_is_checked() -> None:
-    with pytest.raises(InputError) as err:
+    with pytest.raises(InputError, match=": T_tcp: expected") as err:
         ToolLoad(mass_kg=1.0).wrench(np.eye(3))
     assert err.value.location == "T_tcp"

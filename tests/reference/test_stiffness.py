@@ -75,7 +75,7 @@ def test_joint_stiffness_matrix_is_diagonal_batched() -> None:
 
 @pytest.mark.parametrize("bad", [[1.0, 2, 3, 4, 5, 0], [1.0, 2, 3, 4, 5, -1], [1.0, 2, 3, 4, 5]])
 def test_joint_stiffness_must_be_positive_six(bad: list[float]) -> None:
-    with pytest.raises(InputError) as err:
+    with pytest.raises(InputError, match=": kq: expected") as err:
         sm.joint_stiffness_matrix(bad)
     assert err.value.location == "kq"
 
@@ -222,7 +222,9 @@ def test_condition_number_is_dimensionless(nachi_q: np.ndarray) -> None:
     Js = J * np.array([1 / 2000.0] * 3 + [1.0] * 3)[:, None]
     s = np.linalg.svd(Js, compute_uv=False)
     assert sm.condition_number(J, 2000.0) == pytest.approx(s[0] / s[-1], rel=1e-12)
-    with pytest.raises(InputError):
+    with pytest.raises(
+        InputError, match=r": length: expected a finite length > 0 \(mm\), got 0\.0$"
+    ):
         sm.condition_number(J, 0.0)
 
 
@@ -351,7 +353,7 @@ def test_directional_stiffness_hand_example() -> None:
     assert sm.min_translational_stiffness(C) == pytest.approx(250.0)
     assert sm.displacement_index(C) == pytest.approx(4e-3)
     for bad in ([0.0, 0, 0], [np.nan, 1, 0]):
-        with pytest.raises(InputError):
+        with pytest.raises(InputError, match=": u: expected"):
             sm.directional_stiffness(C, bad)
 
 
@@ -536,9 +538,9 @@ def test_loaded_stiffness_without_load_is_the_plain_one(nachi_q: np.ndarray) -> 
 
 
 def test_shape_errors_name_the_argument() -> None:
-    with pytest.raises(InputError) as err:
+    with pytest.raises(InputError, match=": J: expected") as err:
         sm.compliance(np.eye(5), np.ones(6))
     assert err.value.location == "J"
-    with pytest.raises(InputError) as err:
+    with pytest.raises(InputError, match=": wrench: expected") as err:
         sm.joint_torques(np.eye(6), np.ones(3))
     assert err.value.location == "wrench"

@@ -3,6 +3,7 @@ comparison table agrees with single-robot runs."""
 
 from __future__ import annotations
 
+import re
 from pathlib import Path
 
 import numpy as np
@@ -92,7 +93,7 @@ def test_comparison_outputs(compared, tmp_path: Path) -> None:
     ],
 )  # fmt: skip
 def test_bad_robot_lists(head: str, message: str) -> None:
-    with pytest.raises(InputError) as exc:
+    with pytest.raises(InputError, match=re.escape(message)) as exc:
         parse_study(head + BODY, source="c.toml", base=None)
     assert str(exc.value) == message
 

@@ -176,7 +176,7 @@ def test_bad_input_is_rejected_before_anything_is_sent(client, dense) -> None:
     bad[-1, 0] = np.nan
     with pytest.raises(InputError, match="positions") as exc:
         sd.evaluate_placements_distributed(client, **{**inputs, "positions": bad})
-    with pytest.raises(InputError) as local_exc:
+    with pytest.raises(InputError, match="positions") as local_exc:
         evaluate_placements(**{**inputs, "positions": bad})
     assert str(exc.value) == str(local_exc.value)
     with pytest.raises(InputError, match="chunk"):
@@ -277,7 +277,7 @@ def test_bad_connect_arguments(kwargs, match) -> None:
 
 def test_without_dask_says_how_to_install(monkeypatch) -> None:
     monkeypatch.setitem(sys.modules, "distributed", None)  # import distributed -> ImportError
-    with pytest.raises(InputError) as exc, sd.connect(workers=2):
+    with pytest.raises(InputError, match="needs Dask") as exc, sd.connect(workers=2):
         pass
     assert str(exc.value) == "--scheduler: needs Dask: pip install 'stiffmap[dask]'"
 

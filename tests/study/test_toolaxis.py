@@ -4,6 +4,7 @@ freedom never makes a placement worse than the fixed orientation."""
 from __future__ import annotations
 
 import itertools
+import re
 import warnings
 from dataclasses import replace
 
@@ -61,7 +62,7 @@ def test_angles_unwrap_across_the_half_turn() -> None:
     ],
 )
 def test_bad_tool_axis(kwargs: dict, location: str) -> None:
-    with pytest.raises(InputError) as exc:
+    with pytest.raises(InputError, match=f"^argument: {location}: ") as exc:
         ToolAxis(**kwargs)
     assert exc.value.location == location
 
@@ -269,7 +270,7 @@ def test_study_file_tool_axis_table() -> None:
         ("spin = 1", "s.toml: tool_axis.spin: unknown key; expected one of max_change, mode, "
                      "range, step"),
     ]:  # fmt: skip
-        with pytest.raises(InputError) as exc:
+        with pytest.raises(InputError, match=re.escape(message)) as exc:
             parse_study(text + f"\n[tool_axis]\n{extra}\n", source="s.toml", base=None)
         assert str(exc.value).startswith(message), str(exc.value)
 
