@@ -3,16 +3,20 @@
 from __future__ import annotations
 
 import os
+import tempfile
 
 import numpy as np
 import pytest
 from hypothesis import settings
+from hypothesis.configuration import set_hypothesis_home_dir
 
 from stiffmap.model.robot import Robot, presets
 
-# Hypothesis draws the same examples in every run (derandomize) and keeps no database, so a
-# run writes nothing into the work tree. `STIFFMAP_HYPOTHESIS=ci` raises the default number of
-# examples from 100 to 500 (tests that set max_examples keep theirs).
+# Hypothesis draws the same examples in every run (derandomize), keeps no database and puts
+# its constants cache in the temporary folder, so a run writes nothing into the work tree.
+# `STIFFMAP_HYPOTHESIS=ci` raises the default number of examples from 100 to 500 (tests that
+# set max_examples keep theirs).
+set_hypothesis_home_dir(os.path.join(tempfile.gettempdir(), "stiffmap-hypothesis"))
 settings.register_profile("default", derandomize=True, database=None, deadline=None)
 settings.register_profile("ci", settings.get_profile("default"), max_examples=500)
 settings.load_profile(os.environ.get("STIFFMAP_HYPOTHESIS", "default"))
