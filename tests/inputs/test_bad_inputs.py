@@ -9,8 +9,12 @@ The study-file cases at the end cover study.py.
 
 from __future__ import annotations
 
+import math
+import re
+import shutil
 import unicodedata
 from collections.abc import Callable
+from fractions import Fraction
 from pathlib import Path
 from typing import Any
 
@@ -37,6 +41,12 @@ GCODES = (
 NINES = "9" * 69
 
 # file -> (the file the message names, relative to BAD; the rest of the message)
+# study-huge-zigzag.toml: width 100, track_width 20, overlap 0.99999999999, height 30, layer 10.
+# Passes at y = 0, s, 2s, ... <= width with s = 20 * 1e-11 mm; round(30 / 10) = 3 layers;
+# two points per pass, counted exactly in decimal.
+HUGE_ZIGZAG_POINTS = (
+    2 * (math.floor(Fraction(100) / (20 * (1 - Fraction("0.99999999999")))) + 1) * 3
+)
 MESSAGES = {
     # robot files
     "robot-empty.toml": (None, "units: missing (required)"),
@@ -70,7 +80,7 @@ MESSAGES = {
     "study-huge-force.toml": (None, "load.process_force: expected a force within [-1e+07, 1e+07] N, got 1e+305 N"),
     "study-1e999.toml": (None, "study[0].path.width: expected a finite number, got inf"),
     "study-huge-grid.toml": (None, "study[0].placements.x: expected at most 10000000 cubes of 200 mm, got 1e+298"),
-    "study-huge-zigzag.toml": (None, "study[0].path: track_width: expected a zigzag of at most 10000000 points, got about 3.5e+12 (2 x passes x layers, from width, track_width, overlap, height and layer)"),
+    "study-huge-zigzag.toml": (None, f"study[0].path: track_width: expected a zigzag of at most 10000000 points, got about {HUGE_ZIGZAG_POINTS:.3g} (2 x passes x layers, from width, track_width, overlap, height and layer)"),
     "study-missing-study.toml": (None, "study: missing (required)"),
     "study-missing-path.toml": (None, "study[0].path: missing (required)"),
     "study-duplicate-key.toml": (None, "not valid TOML: Cannot overwrite a value (at line 8, column 12)"),
@@ -147,7 +157,7 @@ def test_the_corpus_is_complete_and_up_to_date(tmp_path: Path) -> None:
 @pytest.mark.parametrize("name", MESSAGES)
 def test_bad_file_message(name: str) -> None:
     named, rest = MESSAGES[name]
-    with pytest.raises(InputError) as info:
+    with pytest.raises(InputError, match=re.escape(rest)) as info:
         read(BAD / name)
     message = str(info.value)
     assert message == f"{BAD / (named or name)}: {rest}"
@@ -160,12 +170,10 @@ def test_crlf_files_parse_like_their_lf_seed(name: str, tmp_path: Path) -> None:
     seed = SEEDS / SEED_OF[kind]
     crlf = read(BAD / name)
     if kind == "study":  # the corpus' study names the seeds as seeds/...; compare like with like
-        lf = BAD / "study-lf.toml"
+        shutil.copytree(SEEDS, tmp_path / "seeds")
+        lf = tmp_path / "study-lf.toml"
         lf.write_bytes((BAD / name).read_bytes().replace(b"\r\n", b"\n"))
-        try:
-            plain = stiffmap.load_study(lf)
-        finally:
-            lf.unlink()
+        plain = stiffmap.load_study(lf)
         assert [c.name for c in crlf.cases] == [c.name for c in plain.cases]
         for a, b in zip(crlf.cases, plain.cases, strict=True):
             np.testing.assert_array_equal(a.path.points, b.path.points)
@@ -189,7 +197,7 @@ def test_an_arc_of_huge_radius_is_cut_into_at_most_a_million_chords() -> None:
     centre = np.array([1.0 + 999_999_999.0, 0.0])
     radius = np.linalg.norm(toolpath.points[1:, :2] - centre, axis=1)
     np.testing.assert_allclose(radius, 999_999_999.0, rtol=1e-12)
-    with pytest.raises(InputError) as info:
+    with pytest.raises(InputError, match="needs more than 1000000 chords") as info:
         stiffmap.read_gcode(path, chord_tol=0.001)
     assert str(info.value) == (
         f"{path}: line 2: cannot parse 'G2 X1 Y0 I999999999': the arc (radius 1e+09 mm) needs "
@@ -229,7 +237,7 @@ def test_a_10mb_line(kind: str, make: Callable[[bytes], bytes], expected: str | 
     if expected is None:
         assert READERS[kind](path).name == "nachi-sc300f-02"
         return
-    with pytest.raises(InputError) as info:
+    with pytest.raises(InputError, match=re.escape(expected)) as info:
         READERS[kind](path)
     assert str(info.value) == f"{path}: {expected}"
     assert_one_line(str(info.value))
@@ -240,7 +248,7 @@ def test_a_10mb_line(kind: str, make: Callable[[bytes], bytes], expected: str | 
 def test_a_file_name_with_control_characters_stays_on_one_line(kind: str, tmp_path: Path) -> None:
     path = tmp_path / "bad\nname\x1b.txt"
     path.write_bytes(b"\x00")
-    with pytest.raises(InputError) as info:
+    with pytest.raises(InputError, match=re.escape("bad\\nname\\x1b.txt")) as info:
         READERS[kind](path)
     assert_one_line(str(info.value))
     assert "bad\\nname\\x1b.txt" in str(info.value)
@@ -248,7 +256,7 @@ def test_a_file_name_with_control_characters_stays_on_one_line(kind: str, tmp_pa
 
 @pytest.mark.parametrize("kind", READERS)
 def test_a_file_name_with_a_nul_is_an_input_error(kind: str, tmp_path: Path) -> None:
-    with pytest.raises(InputError) as info:
+    with pytest.raises(InputError, match=re.escape("a\\x00b")) as info:
         READERS[kind](str(tmp_path / "a\x00b"))
     assert_one_line(str(info.value))
     assert "a\\x00b" in str(info.value)
@@ -286,24 +294,25 @@ def test_a_study_of_a_robot_without_closed_form_and_no_branch_parses(tmp_path: P
 
 def test_a_branch_for_a_robot_without_closed_form_is_refused(tmp_path: Path) -> None:
     path = _not_closed_form_study(tmp_path, "front-up")
-    with pytest.raises(InputError) as info:
+    with pytest.raises(InputError, match=r": robot\.branch: ") as info:
         stiffmap.load_study(path)
     assert str(info.value).startswith(f"{path}: robot.branch: ")
 
 
+@pytest.mark.timeout(
+    300, method="thread"
+)  # stops a hang only; benchmarks/bench_failures.py times it
 @pytest.mark.parametrize(
     "line", [b"(" * 1_000_000, b"G1 X1 " + b"()" * 500_000 + b"(", b"(;" * 500_000]
 )
-def test_a_megabyte_of_comment_brackets_is_read_in_linear_time(line: bytes, tmp_path: Path) -> None:
+def test_a_megabyte_of_comment_brackets_is_refused_with_one_line(
+    line: bytes, tmp_path: Path
+) -> None:
     """Stripping comments was a regular expression that retried every '(' (quadratic: about
     half an hour for a 1 MB line); now a line is scanned once."""
-    import time
-
     path = tmp_path / "brackets.gcode"
     path.write_bytes(line + b"\n")
-    start = time.perf_counter()
-    with pytest.raises(InputError) as info:
+    with pytest.raises(InputError, match=r": a '\(' comment is not closed$") as info:
         stiffmap.read_gcode(path)
-    assert time.perf_counter() - start < 5.0
     assert str(info.value).endswith(": a '(' comment is not closed")
     assert str(info.value).startswith(f"{path}: line 1: cannot parse '")

@@ -176,7 +176,7 @@ def test_bad_input_is_rejected_before_anything_is_sent(client, dense) -> None:
     bad[-1, 0] = np.nan
     with pytest.raises(InputError, match="positions") as exc:
         sd.evaluate_placements_distributed(client, **{**inputs, "positions": bad})
-    with pytest.raises(InputError) as local_exc:
+    with pytest.raises(InputError, match="positions") as local_exc:
         evaluate_placements(**{**inputs, "positions": bad})
     assert str(exc.value) == str(local_exc.value)
     with pytest.raises(InputError, match="chunk"):
@@ -213,18 +213,24 @@ def test_killed_worker_gives_complete_identical_results(dense) -> None:
     # Closing the cluster leaves no worker process behind.
     import psutil
 
-    deadline = time.monotonic() + 10
+    deadline = time.monotonic() + 120  # a safety limit on the wait, not a speed claim
     while any(psutil.pid_exists(p) for p in pids.values()) and time.monotonic() < deadline:
         time.sleep(0.1)
     assert not any(psutil.pid_exists(p) for p in pids.values())
 
 
 # ---------------------------------------------------------------------------- connecting
-def test_unreachable_scheduler_fails_fast_with_one_line() -> None:
-    start = time.monotonic()
-    with pytest.raises(InputError) as exc, sd.connect(scheduler="tcp://127.0.0.1:1"):
+@pytest.mark.timeout(
+    300, method="thread"
+)  # stops a hang only; benchmarks/bench_failures.py times it
+def test_unreachable_scheduler_fails_with_one_line() -> None:
+    with (
+        pytest.raises(
+            InputError, match=r"cannot reach the Dask scheduler at tcp://127\.0\.0\.1:1: "
+        ) as exc,
+        sd.connect(scheduler="tcp://127.0.0.1:1"),
+    ):
         pass
-    assert time.monotonic() - start < 10
     message = str(exc.value)
     assert "\n" not in message
     assert message.startswith("--scheduler: cannot reach the Dask scheduler at tcp://127.0.0.1:1: ")
@@ -271,7 +277,7 @@ def test_bad_connect_arguments(kwargs, match) -> None:
 
 def test_without_dask_says_how_to_install(monkeypatch) -> None:
     monkeypatch.setitem(sys.modules, "distributed", None)  # import distributed -> ImportError
-    with pytest.raises(InputError) as exc, sd.connect(workers=2):
+    with pytest.raises(InputError, match="needs Dask") as exc, sd.connect(workers=2):
         pass
     assert str(exc.value) == "--scheduler: needs Dask: pip install 'stiffmap[dask]'"
 

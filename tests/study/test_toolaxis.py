@@ -4,6 +4,7 @@ freedom never makes a placement worse than the fixed orientation."""
 from __future__ import annotations
 
 import itertools
+import re
 import warnings
 from dataclasses import replace
 
@@ -61,7 +62,7 @@ def test_angles_unwrap_across_the_half_turn() -> None:
     ],
 )
 def test_bad_tool_axis(kwargs: dict, location: str) -> None:
-    with pytest.raises(InputError) as exc:
+    with pytest.raises(InputError, match=f"^argument: {location}: ") as exc:
         ToolAxis(**kwargs)
     assert exc.value.location == location
 
@@ -107,7 +108,9 @@ def brute_force(value, status, aggregate, larger, max_steps, circular):
 @pytest.mark.parametrize("larger", [True, False])
 @pytest.mark.parametrize(("max_steps", "circular"), [(0, False), (1, False), (1, True), (2, True)])
 def test_dynamic_programme_matches_brute_force(aggregate, larger, max_steps, circular) -> None:
-    rng = np.random.default_rng(hash((aggregate, larger, max_steps, circular)) % 2**32)
+    # A fixed integer per case (hash() of a str changes with PYTHONHASHSEED).
+    case = ["sum", "mean", "min", "max"].index(aggregate) * 16 + larger * 8 + max_steps * 2
+    rng = np.random.default_rng(case + circular)
     M, N, G = 10, 5, 5
     value = rng.uniform(1.0, 10.0, (M, N, G))
     status = np.where(rng.random((M, N, G)) < 0.2, Status.UNREACHABLE, Status.OK).astype(np.int8)
@@ -267,7 +270,7 @@ def test_study_file_tool_axis_table() -> None:
         ("spin = 1", "s.toml: tool_axis.spin: unknown key; expected one of max_change, mode, "
                      "range, step"),
     ]:  # fmt: skip
-        with pytest.raises(InputError) as exc:
+        with pytest.raises(InputError, match=re.escape(message)) as exc:
             parse_study(text + f"\n[tool_axis]\n{extra}\n", source="s.toml", base=None)
         assert str(exc.value).startswith(message), str(exc.value)
 
