@@ -398,7 +398,9 @@ def _cmd_compensate(args: argparse.Namespace) -> int:
             point_loads=point_loads, branch=study.branch,
             tool_angle=np.radians(tool_deg or 0.0), geometric=study.geometric,
         )  # fmt: skip
-        written, arc = write_compensation(comp, study.robot, case.name, out, case.gcode)
+        written, arc = write_compensation(
+            comp, study.robot, case.name, out, case.gcode, extent=case.extent
+        )
         note = ("G-code: moves keep their lines, only coordinates change; arcs stay arcs, their "
                 f"ends corrected (correction differs by up to {arc:.2g} mm along an arc)."
                 if arc is not None else "")  # fmt: skip

@@ -401,6 +401,7 @@ def test_a_million_lines_stream_in_bounded_memory(tmp_path: Path) -> None:
             path.direction_before,
             path.direction_after,
             path.turning_points,
+            path.lines,
         )
     )
     # Holding the text of the file costs at least its size on top of the result; the reader

@@ -18,6 +18,7 @@ import math
 import re
 from array import array
 from collections.abc import Iterable, Iterator, Mapping
+from dataclasses import dataclass
 from os import PathLike
 from typing import BinaryIO, Literal
 
@@ -35,7 +36,7 @@ from stiffmap.paths.toolpath import (
 )
 from stiffmap.validate import display_name
 
-__all__ = ["FEED_MODES", "read_gcode"]
+__all__ = ["FEED_MODES", "GcodeTrace", "LineStep", "read_gcode", "trace_gcode"]
 
 FEED_MODES = ("auto", "extrusion", "motion")
 """Values of ``read_gcode(feed=...)``."""
@@ -62,6 +63,8 @@ _LINE = re.compile(
 ``N.. G0/G1 X.. Y.. Z.. E.. F.. ;...`` (ASCII, upper case, words in this order) gives groups
 1-5: motion digit, X, Y, Z, E; any other line gives group 6, its text. Possessive quantifiers
 spare the regular expression engine from saving backtracking state."""
+_ANY_LINE = re.compile(rb"(){0}(){0}(){0}(){0}(){0}([^\n]*)\n")
+"""Every line and its newline as group 6 (groups 1-5 never match): all go the general way."""
 
 _HEAD = re.compile(rb"[ \t]*+(?:N[ \t]*+[0-9]++[ \t]*+)?+([MT])[ \t]*+([0-9]++(?:\.[0-9]*+)?+)?")
 """A line whose command is an M or T code: its letter and number."""
@@ -228,35 +231,15 @@ def read_gcode(
         raise InputError("argument", "feed", f"expected one of {list(FEED_MODES)}, got {feed!r}")
     box = _clip_box(clip)
     source = display_name(path)
-    try:
-        handle = open(path, "rb")
-    except OSError as exc:
-        raise InputError(source, None, f"cannot open the file: {exc.strerror or exc}") from None
-    except ValueError:  # a NUL character in the name
-        raise InputError(source, None, "cannot open the file: its name holds a NUL") from None
-    reader = _Reader(chord_tol)
-    with handle:
-        head = handle.read(len(_BOM))
-        if head.startswith((b"\xff\xfe", b"\xfe\xff", b"\x00\x00\xfe")):
-            raise InputError(
-                source, "line 1", "UTF-16 or UTF-32 text (byte-order mark), expected UTF-8 or ASCII"
-            )
-        if head != _BOM:
-            handle.seek(0)
-        try:
-            reader.read(_blocks(handle))
-        except _LineError as exc:
-            raise InputError(source, f"line {exc.number}", exc.problem) from None
-    if not reader.saw_code:
-        raise InputError(source, None, "no G-code in the file: it is empty or holds only comments")
-    points, kinds = reader.moves()
+    reader = _read(path, source, _Reader(chord_tol))
+    points, kinds, line_of = reader.moves()
     if feed == "auto":
         feed = "extrusion" if np.any(kinds & _EXTRUDES) else "motion"
     is_feed = (kinds[1:] & (_EXTRUDES if feed == "extrusion" else _FEED)) != 0
     if box is not None:
         inside = np.all((points >= box[0]) & (points <= box[1]), axis=1)
         is_feed &= inside[:-1] & inside[1:]
-    feed_points, run_starts, travel = _runs(points, kinds, is_feed)
+    feed_points, run_starts, travel, lines = _runs(points, kinds, is_feed, line_of)
     if len(run_starts) == 0:
         what = {
             "motion": "no feed move (G1/G2/G3) that moves the tool",
@@ -271,8 +254,113 @@ def read_gcode(
         direction_before=before,
         direction_after=after,
         travel=travel,
+        lines=lines,
         source=source,
     )
+
+
+def _read(path: str | PathLike[str], source: str, reader: _Reader) -> _Reader:
+    """``reader`` after it read the file ``path`` (named ``source`` in errors)."""
+    try:
+        handle = open(path, "rb")
+    except OSError as exc:
+        raise InputError(source, None, f"cannot open the file: {exc.strerror or exc}") from None
+    except ValueError:  # a NUL character in the name
+        raise InputError(source, None, "cannot open the file: its name holds a NUL") from None
+    with handle:
+        head = handle.read(len(_BOM))
+        if head.startswith((b"\xff\xfe", b"\xfe\xff", b"\x00\x00\xfe")):
+            raise InputError(
+                source, "line 1", "UTF-16 or UTF-32 text (byte-order mark), expected UTF-8 or ASCII"
+            )
+        if head != _BOM:
+            handle.seek(0)
+        try:
+            reader.read(_blocks(handle))
+        except _LineError as exc:
+            raise InputError(source, f"line {exc.number}", exc.problem) from None
+    if not reader.saw_code:
+        raise InputError(source, None, "no G-code in the file: it is empty or holds only comments")
+    return reader
+
+
+@dataclass(frozen=True)
+class LineStep:
+    """One line of a G-code file that moves the tool or sets its position, as read.
+
+    Attributes
+    ----------
+    line : int
+        Line number in the file, from 1.
+    first, stop : int
+        Its moves are ``GcodeTrace.points[first:stop]`` (none for a G92).
+    what : str
+        ``"line"`` (G0/G1), ``"arc"`` (G2/G3), ``"home"`` (G28), ``"set"`` (G92, G92.1-3),
+        ``"canned"`` (a canned cycle) or ``"lost"`` (G29 or Prusa's G80: position unknown).
+    code : float
+        The G-code number (0, 1, 2, 3, 28, 92, 92.1, 81, ...).
+    absolute, scale, offset, plane, centre_absolute
+        The modes the line ran in: G90 (True) or G91; mm per file unit (1 or 25.4); the G92
+        offset (mm, ``position = word * scale + offset``), after the line; G17/G18/G19 as
+        17.0/18.0/19.0; G90.1 (True) or G91.1.
+    named : str
+        The axes among X, Y, Z the line names.
+    """
+
+    line: int
+    first: int
+    stop: int
+    what: str
+    code: float
+    absolute: bool
+    scale: float
+    offset: tuple[float, ...]
+    plane: float
+    centre_absolute: bool
+    named: str
+
+
+@dataclass(frozen=True)
+class GcodeTrace:
+    """Every move of a G-code file and the line that made it, as :func:`trace_gcode` read it.
+
+    Attributes
+    ----------
+    points : ndarray, shape (P, 3)
+        The start position (the origin) and every move's end point (mm), in file order, in
+        the file's coordinates; an arc's chord points and a canned cycle's moves included.
+    kinds : ndarray, shape (P,)
+        Whether each move is a feed move (bit 1), extrudes (bit 2), ends an arc's inner chord
+        (bit 4).
+    lines : ndarray, shape (P,)
+        The file line (from 1) of each move; 0 for the start position.
+    steps : list of LineStep
+        The lines that move the tool or set its position, in file order.
+    """
+
+    points: np.ndarray
+    kinds: np.ndarray
+    lines: np.ndarray
+    steps: list[LineStep]
+
+
+def trace_gcode(path: str | PathLike[str], *, chord_tol: float = 0.01) -> GcodeTrace:
+    """Every move of a G-code file with the line and the modes that made it.
+
+    The same interpretation as :func:`read_gcode` (the same moves, the same refusals), every
+    line read the general way so that each line's modes are known: a few times slower than
+    :func:`read_gcode`. :mod:`stiffmap.paths.gcode_rewrite` writes a file's lines from it.
+
+    Raises
+    ------
+    InputError
+        As :func:`read_gcode`.
+    """
+    chord_tol = check_number("chord_tol", chord_tol, "argument")
+    reader = _read(path, display_name(path), _Reader(chord_tol, trace=True))
+    points, kinds, lines = reader.moves()
+    assert reader.trace is not None
+    return GcodeTrace(points, kinds, lines, reader.trace)
 
 
 def _clip_box(clip: Mapping[str, tuple[float, float]] | None) -> np.ndarray | None:
@@ -296,13 +384,14 @@ def _clip_box(clip: Mapping[str, tuple[float, float]] | None) -> np.ndarray | No
 
 
 def _runs(
-    points: np.ndarray, kinds: np.ndarray, is_feed: np.ndarray
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Feed points (N, 3), run starts (R,) and travel end points (M, 3) of the moves.
+    points: np.ndarray, kinds: np.ndarray, is_feed: np.ndarray, line_of: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Feed points (N, 3), run starts (R,), travel end points (M, 3) and the feed points' file
+    lines (N,) of the moves.
 
-    ``points (P, 3)`` are the start point and every move's end, ``kinds (P,)`` their kind bits
-    and ``is_feed (P - 1,)`` whether the move ending at ``points[k + 1]`` is feed. Runs that do
-    not move are dropped.
+    ``points (P, 3)`` are the start point and every move's end, ``kinds (P,)`` their kind bits,
+    ``is_feed (P - 1,)`` whether the move ending at ``points[k + 1]`` is feed and ``line_of
+    (P,)`` the line of each. Runs that do not move are dropped.
     """
     n = len(points)
     moved = np.zeros(n - 1, bool)
@@ -329,12 +418,14 @@ def _runs(
         )
     travel = points[1:][is_travel]
     if len(first) and np.all(first[1:] == last[:-1] + 1):  # one stretch: a view, no copy
-        return points[first[0] : last[-1] + 1], first - first[0], travel
+        stretch = slice(first[0], last[-1] + 1)
+        return points[stretch], first - first[0], travel, line_of[stretch]
     keep = np.zeros(n, bool)
     keep[:-1] |= is_feed
     keep[1:] |= is_feed
     index = np.flatnonzero(keep)
-    return points[index], np.searchsorted(index, first).astype(np.int64), travel
+    starts = np.searchsorted(index, first).astype(np.int64)
+    return points[index], starts, travel, line_of[index]
 
 
 class _LineError(Exception):
@@ -378,7 +469,7 @@ def _blocks(handle: BinaryIO) -> Iterator[bytes]:
 class _Reader:
     """The machine's state while a file is read, and the moves so far."""
 
-    def __init__(self, chord_tol: float) -> None:
+    def __init__(self, chord_tol: float, trace: bool = False) -> None:
         self.chord_tol = chord_tol
         self.points = array("d", (0.0, 0.0, 0.0))
         self.kinds = bytearray(1)
@@ -397,11 +488,38 @@ class _Reader:
         self.lost = [False, False, False]  # axes whose position is unknown (after G29)
         self.printer = False
         self.saw_code = False
+        self.line_of = array("q", (0,))  # file line of each move (0: the start position)
+        self.line = 0  # the line being read
+        self.trace: list[LineStep] | None = [] if trace else None
+        self.step: tuple[str, float] | None = None  # what a traced line did
+        self.named: dict[int, None] = {}  # the letters of the last G line
 
-    def moves(self) -> tuple[np.ndarray, np.ndarray]:
-        """Start point and move end points ``(P, 3)`` (mm), and their kind bits ``(P,)``."""
+    def moves(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Start point and move end points ``(P, 3)`` (mm), their kind bits ``(P,)`` and the
+        file line of each ``(P,)`` (0 for the start point)."""
         points = np.frombuffer(self.points, dtype=np.float64).reshape(-1, 3)
-        return points, np.frombuffer(self.kinds, dtype=np.uint8)
+        lines = np.frombuffer(self.line_of, dtype=np.int64)
+        return points, np.frombuffer(self.kinds, dtype=np.uint8), lines
+
+    def traced(self, raw: bytes) -> None:
+        """:meth:`general`, then a :class:`LineStep` for a line that moves or sets the
+        position, with the modes it ran in."""
+        first = len(self.kinds)
+        self.step = None
+        self.named = {}
+        self.general(raw)
+        if self.step is None and len(self.kinds) == first:
+            return
+        what, code = self.step or ("line", float(self.motion or 0.0))
+        assert self.trace is not None
+        self.trace.append(
+            LineStep(
+                line=self.line, first=first, stop=len(self.kinds), what=what, code=code,
+                absolute=self.absolute, scale=self.scale, offset=tuple(self.offset),
+                plane=self.plane, centre_absolute=self.centre_absolute,
+                named="".join(a for a in "XYZ" if ord(a) in self.named),
+            )
+        )  # fmt: skip
 
     def read(self, blocks: Iterable[bytes]) -> None:
         """Read every line of ``blocks``; raises :class:`_LineError` with the line number.
@@ -410,9 +528,10 @@ class _Reader:
         :meth:`general`, with the state written back before and read again after it.
         """
         lines_before = 0
-        scan = _LINE.finditer
+        scan = (_ANY_LINE if self.trace is not None else _LINE).finditer
         extend = self.points.extend
         append = self.kinds.append
+        append_line = self.line_of.append
         top = MAX_COORDINATE_MM
         x, y, z = self.pos
         motion, e = self.motion, self.e
@@ -422,7 +541,7 @@ class _Reader:
         for block in blocks:
             line = None
             try:
-                for line in scan(block):
+                for number, line in enumerate(scan(block), lines_before + 1):
                     g, xs, ys, zs, es, raw = line.groups()
                     if raw is None:
                         if g is None and xs is None and ys is None and zs is None and es is None:
@@ -469,10 +588,15 @@ class _Reader:
                                 raise _LineError(line[0], _BEYOND)
                             extend((x, y, z))
                             append(kind)
+                            append_line(number)
                             continue
                         raw = line[0][:-1]
                     self.pos, self.motion, self.e = [x, y, z], motion, e
-                    self.general(raw)
+                    self.line = number
+                    if self.trace is None:
+                        self.general(raw)
+                    else:
+                        self.traced(raw)
                     x, y, z = self.pos
                     motion, e = self.motion, self.e
                     scale, absolute, e_relative = self.scale, self.absolute, self.e_relative
@@ -508,6 +632,7 @@ class _Reader:
             kind = 0
         self.points.extend(end)
         self.kinds.append(kind)
+        self.line_of.append(self.line)
         self.pos = end
 
     def general(self, raw: bytes) -> None:
@@ -603,6 +728,7 @@ class _Reader:
         found: list,
     ) -> None:
         """A line with G-codes (or with words only, repeating the modal motion)."""
+        self.named = named
         motion: float | None = None
         command: float | None = None  # a non-modal code that takes the axis words
         for value in gs:
@@ -652,6 +778,7 @@ class _Reader:
             end = [0.0 if h else p for h, p in zip(homed, self.pos, strict=True)]
             self.lost = [lost and not h for lost, h in zip(self.lost, homed, strict=True)]
             self.move(end, 0)
+            self.step = ("home", 28.0)
             return
         if command is not None:
             self.set_position(raw, command, words)
@@ -712,7 +839,9 @@ class _Reader:
         self.points.frombytes(chords.tobytes())
         self.kinds.extend(bytes([kind | _INNER]) * (len(chords) - 1))
         self.kinds.append(kind)
+        self.line_of.extend(array("q", (self.line,)) * len(chords))
         self.pos = end
+        self.step = ("arc", motion)
 
     def arc_centre(self, u: int, v: int) -> tuple[float, float] | None:
         """In G90.1, the (u, v) offset that turns absolute I J K into mm; None in G91.1."""
@@ -758,9 +887,11 @@ class _Reader:
         """After bed levelling the position is unknown until X, Y and Z are given."""
         self.lost = [True, True, True]
         self.move(self.pos, 0)
+        self.step = ("lost", 29.0)
 
     def set_position(self, raw: bytes, command: float, words: dict[int, float]) -> None:
         """G92 X Y Z (E is taken already), G92.1, G92.2, G92.3."""
+        self.step = ("set", command)
         if command == 92.1:
             self.offset = [0.0, 0.0, 0.0]
             self.saved_offset = [0.0, 0.0, 0.0]
@@ -785,6 +916,7 @@ class _Reader:
 
     def canned(self, raw: bytes, cycle: float, words: dict[int, float]) -> None:
         """One hole (or L holes) of a canned cycle, as its rapids and feeds."""
+        self.step = ("canned", cycle)
         if self.plane != 17.0:
             raise _LineError(raw, "canned cycles are supported in the XY plane (G17) only")
         for key in b"RZQ":

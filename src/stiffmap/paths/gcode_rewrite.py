@@ -1,31 +1,34 @@
 """Rewrite a G-code file with new coordinates for the points :func:`read_gcode` read from it.
 
-Only coordinate words change: X, Y, Z of every motion line (and I, J of arcs); comments, E,
-F, M-codes, line order and everything else are kept byte for byte. A coordinate that changes
-is written with the decimals of the original word, at least :data:`MIN_DECIMALS`; an axis
-that a line leaves out but whose new value differs from the current one is added after the
-line's last coordinate word. Relative (G91) lines get the new increments; inches (G20) are
-kept.
+Which line supplies which path point comes from the reader itself: ``Toolpath.lines`` names
+the line of every point, and :func:`~stiffmap.paths.gcode.trace_gcode` reads the file again
+with the same rules (``feed``, ``clip``, G92, G91, G20, arc planes, M-codes read past) and
+gives every moving line's modes. A path point is *supplied* by the G0/G1/G2/G3 line whose
+move ends at it: each feed move's line, and the line of the move that leads into a run (the
+run starts where that move ends). Those lines get the new coordinates; every other moving
+line keeps the position it reached (in G91 its increments change when the line before it
+moved; after a G92 X/Y/Z that followed a moved point, its words change so that it still ends
+where it did). So travel keeps its course except its last move before each run, which ends
+at the run's new first point: the material is laid from where the compensation wants it.
 
-Which line supplies which path point is decided once, by :func:`match_lines`, from the
-reader's rules: a feed run starts where the tool stands (the end of the travel move before
-it, or the origin / a G28 position), and every feed line (G1/G2/G3) appends its end point; an
-arc appends its chord points first. The lines are matched to the points in order and by
-position (within :data:`MATCH_TOL_MM`), so a reader that keeps other points fails loudly
-(:class:`~stiffmap.errors.InputError`) rather than move the wrong line.
+Only X, Y, Z words (and an arc's centre words) change; comments, E, F, M-codes, line order
+and everything else are kept byte for byte. A coordinate that changes is written with the
+decimals of the original word, at least :data:`MIN_DECIMALS` (one more in inches); an axis
+that a line leaves out but whose new value differs is added after the line's last G or
+coordinate word.
 
-Arcs (G2/G3) are kept as arcs, not re-emitted as chords: the end point takes its new
-coordinates and the centre (I, J) is put where the arc of the original radius passes through
-the new start and end (R arcs keep R), so the controller accepts it; the chord points between
-are corrected only as far as the two ends are. :func:`rewrite_gcode` returns the largest
-difference of the corrections at an arc's two ends, a measure of what that leaves out.
+Arcs (G2/G3, in G17, G18 or G19) are kept as arcs: the end point takes its new coordinates
+and the centre is put where the arc of the original radius passes through the new start and
+end (R arcs keep R); a full circle stays a full circle through its new start. The chord
+points between are corrected only as far as the two ends are: :func:`rewrite_gcode` returns
+the largest difference of the corrections at an arc's two ends. Canned cycles are refused:
+one line makes several moves that no coordinate words could move one by one.
 """
 
 from __future__ import annotations
 
 import math
 import re
-from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 from os import PathLike
 
@@ -33,17 +36,22 @@ import numpy as np
 from numpy.typing import NDArray
 
 from stiffmap.errors import InputError
+from stiffmap.paths.gcode import GcodeTrace, trace_gcode
+from stiffmap.paths.partframe import PartExtent, file_from_part
 from stiffmap.paths.toolpath import Toolpath
 from stiffmap.validate import display_name
 
 __all__ = ["MATCH_TOL_MM", "MIN_DECIMALS", "Rewritten", "match_lines", "rewrite_gcode"]
 
 MIN_DECIMALS = 4
-"""Fewest decimals of a rewritten coordinate (0.1 µm steps in mm)."""
+"""Fewest decimals of a rewritten coordinate in mm (0.1 µm steps; 5 in inches)."""
 MATCH_TOL_MM = 1e-6
 """Largest difference (mm, per axis) between a line's end and the path point it supplies."""
 _WORD = re.compile(r"([A-Za-z])[ \t]*([+-]?(?:[0-9]+(?:\.[0-9]*)?|\.[0-9]+))")
 _COMMENT = re.compile(r"\([^)]*\)|;.*")
+_CENTRE = "IJK"
+_PLANES = {17.0: (0, 1, 2), 18.0: (2, 0, 1), 19.0: (1, 2, 0)}
+"""Arc plane: indices (u, v, w) of its axes and its normal, as the reader's."""
 
 
 @dataclass(frozen=True)
@@ -55,8 +63,8 @@ class Rewritten:
     text
         The new file.
     lines
-        ``(N,)`` 0-based index of the file line that supplies each path point
-        (:func:`match_lines`), -1 where none does.
+        ``(N,)`` the file line (from 1) that supplies each path point, 0 where none does (an
+        arc's chord points; a run that starts at the origin or where G28 put the tool).
     arc_mismatch_mm
         Largest difference of the corrections at the two ends of an arc, mm (0 without arcs).
     """
@@ -68,207 +76,140 @@ class Rewritten:
     @property
     def matched(self) -> NDArray[np.bool_]:
         """``(N,)`` True for each path point a line supplied."""
-        return self.lines >= 0
+        return self.lines > 0
 
 
-@dataclass(frozen=True)
-class _Move:
-    """A line that moves the tool: its words, the modal state and its start and end (mm)."""
-
-    index: int
-    words: list[re.Match[str]]
-    letters: dict[str, re.Match[str]]
-    motion: int  # 0-3; -1 for a G28 home move
-    absolute: bool
-    scale: float
-    start: NDArray[np.float64]
-    end: NDArray[np.float64]
+def _close(a: NDArray, b: NDArray) -> bool:
+    return bool(np.all(np.abs(a - b) <= MATCH_TOL_MM * np.maximum(1.0, np.abs(b) * 1e-3)))
 
 
-def _code_spans(line: str) -> list[tuple[int, int]]:
-    """Spans of ``line`` outside comments."""
-    spans, start = [], 0
-    for m in _COMMENT.finditer(line):
-        spans.append((start, m.start()))
-        start = m.end()
-    spans.append((start, len(line)))
-    return spans
-
-
-def _words(line: str) -> list[re.Match[str]]:
-    found = []
-    for a, b in _code_spans(line):
-        found += list(_WORD.finditer(line, a, b))
-    return found
-
-
-def _home_axes(letters: dict[str, re.Match[str]]) -> NDArray[np.bool_]:
-    """``(3,)`` the axes a G28 line sends home: those it names, all if it names none."""
-    named = np.array([a in letters for a in "XYZ"])
-    return named if named.any() else np.ones(3, bool)
-
-
-def _moves(lines: Sequence[str]) -> Iterator[_Move]:
-    """The lines of a file that move the tool, in order, with the file's positions (mm)."""
-    position = np.zeros(3)
-    scale, absolute, motion = 1.0, True, None
-    for index, line in enumerate(lines):
-        words = _words(line)
-        letters = {}
-        gs = []
-        for w in words:
-            letter = w.group(1).upper()
-            if letter == "G":
-                gs.append(float(w.group(2)))
-            else:
-                letters[letter] = w
-        for g in gs:
-            if g in (0.0, 1.0, 2.0, 3.0):
-                motion = int(g)
-            elif g == 90.0:
-                absolute = True
-            elif g == 91.0:
-                absolute = False
-            elif g == 20.0:
-                scale = 25.4
-            elif g == 21.0:
-                scale = 1.0
-        if 28.0 in gs:
-            end = np.where(_home_axes(letters), 0.0, position)
-            yield _Move(index, words, letters, -1, absolute, scale, position, end)
-            position = end
-            continue
-        if 92.0 in gs or motion is None:
-            continue
-        if not any(a in letters for a in "XYZ") and not (
-            motion in (2, 3) and any(a in letters for a in "IJR")
+def _supply(
+    trace: GcodeTrace, toolpath: Toolpath, nominal: NDArray, source: str
+) -> tuple[dict[int, int], NDArray[np.int64]]:
+    """Which path point each line supplies (line -> point index), and ``(N,)`` the line that
+    supplies each point (0: none). Raises InputError when the path is not this file's."""
+    if toolpath.lines is None:
+        raise InputError(
+            source, None, "the path does not say which file line each point came from: "
+            "compensate a path read from this file by read_gcode"
+        )  # fmt: skip
+    steps = {step.line: step for step in trace.steps}
+    for step in trace.steps:
+        if step.what == "canned":
+            raise InputError(
+                source, f"line {step.line}", f"canned cycle G{step.code:g} cannot be "
+                "compensated: one line makes several moves; expand it into G0/G1 moves"
+            )  # fmt: skip
+    supplies: dict[int, int] = {}
+    line_of = np.zeros(len(nominal), np.int64)
+    for k, line in enumerate(toolpath.lines.tolist()):
+        step = steps.get(line)
+        end = trace.points[step.stop - 1] if step is not None and step.stop > step.first else None
+        at_end = end is not None and _close(nominal[k], end)
+        if step is not None and step.what == "arc" and not at_end:
+            continue  # a chord point inside the arc
+        if (line == 0 and _close(nominal[k], trace.points[0])) or (
+            at_end and step is not None and step.what in ("home", "lost")
         ):
-            continue
-        end = position.copy()
-        for i, a in enumerate("XYZ"):
-            if a in letters:
-                v = float(letters[a].group(2)) * scale
-                end[i] = v if absolute else position[i] + v
-        yield _Move(index, words, letters, motion, absolute, scale, position, end)
-        position = end
+            continue  # where the file put the tool with no coordinates to change
+        if not at_end or step is None or step.what not in ("line", "arc"):
+            raise InputError(
+                source, None, f"the file's moves do not match the path read from it (point "
+                f"{k + 1} of {len(nominal)}, line {line})"
+            )  # fmt: skip
+        supplies[line] = k
+        line_of[k] = line
+    return supplies, line_of
 
 
-def _at(a: NDArray, b: NDArray) -> bool:
-    return bool(np.all(np.abs(a - b) <= MATCH_TOL_MM))
-
-
-def match_lines(lines: Sequence[str], toolpath: Toolpath) -> NDArray[np.int64]:
-    """``(N,)`` 0-based index of the line of ``lines`` (a G-code file's lines) whose move ends
-    at each point of ``toolpath``, the path :func:`~stiffmap.paths.read_gcode` read from it;
-    -1 where no line does (an arc's chord points; a run that starts at the origin or at a G28
-    position).
-
-    A run's first point is supplied by the travel (G0) line that ends there, just before the
-    run; every other point by the next feed (G1/G2/G3) line that ends at it, after the chord
-    points of an arc. A feed line that does not end at the next point (a run that does not
-    move, which the reader drops) supplies nothing.
+def match_lines(
+    path: str | PathLike[str], toolpath: Toolpath, extent: PartExtent | None = None
+) -> NDArray[np.int64]:
+    """``(N,)`` the line (from 1) of the G-code file ``path`` that supplies each point of
+    ``toolpath``, the path :func:`~stiffmap.paths.read_gcode` read from it (in the part
+    frame ``extent`` when given, else in the file's coordinates); 0 where no line does.
 
     Raises
     ------
     InputError
-        When some path point is left after the last line: the file's moves are not the path.
+        The path does not come from this file (a point is not where its line's move ends),
+        or the file has a canned cycle.
     """
-    pts = toolpath.points
-    n = len(pts)
-    run_start = np.zeros(n, bool)
-    run_start[toolpath.run_starts] = True
-    line_of = np.full(n, -1, dtype=np.int64)
-    k = 0  # next path point
-    for move in _moves(lines):
-        if k >= n or move.motion < 0:
-            continue
-        if move.motion == 0:
-            if run_start[k] and _at(pts[k], move.end):
-                line_of[k] = move.index
-                k += 1
-            continue
-        if run_start[k] and _at(pts[k], move.start):
-            k += 1  # the run began where no travel line put the tool (the origin, a G28)
-        step = 0
-        if move.motion in (2, 3):  # the arc's chords, then its end point
-            while k + step < n - 1 and not _at(pts[k + step], move.end):
-                step += 1
-        if k + step < n and _at(pts[k + step], move.end):
-            k += step
-            line_of[k] = move.index
-            k += 1
-    if k < n:
-        raise InputError(
-            toolpath.source, None, f"the file's moves do not match the path read from it "
-            f"(point {k + 1} of {n} has no line)"
-        )  # fmt: skip
-    return line_of
+    source = display_name(path)
+    nominal = toolpath.points if extent is None else file_from_part(toolpath.points, extent)
+    return _supply(trace_gcode(path), toolpath, nominal, source)[1]
 
 
-def _format(value: float, original: str | None) -> str:
-    decimals = MIN_DECIMALS
+def _words(line: str) -> dict[str, re.Match[str]]:
+    """The words of ``line`` outside comments, by upper-case letter (G: the last one)."""
+    found: dict[str, re.Match[str]] = {}
+    start = 0
+    spans = []
+    for m in _COMMENT.finditer(line):
+        spans.append((start, m.start()))
+        start = m.end()
+    spans.append((start, len(line)))
+    for a, b in spans:
+        for w in _WORD.finditer(line, a, b):
+            found[w.group(1).upper()] = w
+    return found
+
+
+def _format(value: float, original: str | None, decimals: int) -> str:
+    """``value`` with the decimals of ``original``, at least ``decimals``; no "-0"."""
     if original is not None and "." in original:
         decimals = max(decimals, len(original.split(".")[1]))
     text = f"{value:.{decimals}f}"
-    return "0." + "0" * decimals if text.lstrip("-") == "0." + "0" * decimals else text
+    return text.lstrip("-") if float(text) == 0.0 else text
 
 
-def rewrite_gcode(
-    path: str | PathLike[str], toolpath: Toolpath, new_points: NDArray[np.float64]
-) -> Rewritten:
-    """The G-code file ``path``, which :func:`~stiffmap.paths.read_gcode` read as
-    ``toolpath``, with its points moved to ``new_points (N, 3)`` (mm, the file's frame).
+class _Line:
+    """Edits of one line's words, and the values the reader will take from them."""
 
-    A point whose new coordinates are NaN keeps its old ones.
-    """
-    source = display_name(path)
-    pts = toolpath.points
-    new = np.where(np.isfinite(new_points), new_points, pts)
-    try:
-        with open(path, encoding="utf-8-sig", newline="") as handle:
-            lines = handle.read().splitlines(keepends=True)
-    except (OSError, UnicodeDecodeError) as exc:
-        raise InputError(source, None, f"cannot read the file again: {exc}") from None
-    line_of = match_lines(lines, toolpath)
-    supplies = {int(line): k for k, line in enumerate(line_of) if line >= 0}
-    current = np.zeros(3)  # the rewritten file's position, mm
-    mismatch = 0.0
-    out = list(lines)
-    for move in _moves(lines):
-        if move.motion < 0:  # G28: the named axes go home in both files
-            current = np.where(_home_axes(move.letters), 0.0, current)
-            continue
-        goal = move.end.copy()
-        k = supplies.get(move.index)
-        if k is not None:
-            goal = new[k]
-            if move.motion in (2, 3):
-                if _at(move.start, move.end):
-                    goal = current.copy()  # a full circle stays one: it ends where it starts
-                shift_end = new[k] - pts[k]
-                shift_start = current - move.start
-                mismatch = max(mismatch, float(np.linalg.norm((shift_end - shift_start)[:2])))
-        out[move.index] = _rewrite_line(lines[move.index], move, goal, current)
-        current = goal
-    return Rewritten("".join(out), line_of, mismatch)
+    def __init__(self, text: str, scale: float) -> None:
+        self.text = text
+        self.words = _words(text)
+        self.scale = scale
+        self.decimals = MIN_DECIMALS + (scale != 1.0)
+        self.edits: list[tuple[int, int, str]] = []
+        after = [w.end() for a, w in self.words.items() if a in "GXYZIJK"]
+        self.after = max(after, default=len(text.rstrip("\r\n")))
+
+    def put(self, letter: str, value: float, default: float) -> float | None:
+        """Write ``value`` (file units) as ``letter``, which left out means ``default``; the
+        value the reader will take, None if the word stays left out."""
+        w = self.words.get(letter)
+        if w is not None:
+            old = float(w.group(2))
+            if math.isclose(value, old, rel_tol=0.0, abs_tol=1e-12):
+                return old
+            text = _format(value, w.group(2), self.decimals)
+            self.edits.append((w.start(2), w.end(2), text))
+            return float(text)
+        if math.isclose(value, default, rel_tol=0.0, abs_tol=1e-12):
+            return None
+        text = _format(value, None, self.decimals)
+        self.edits.append((self.after, self.after, f" {letter}{text}"))
+        return float(text)
+
+    def value(self, letter: str) -> float | None:
+        w = self.words.get(letter)
+        return None if w is None else float(w.group(2))
+
+    def result(self) -> str:
+        line = self.text
+        order = sorted(range(len(self.edits)), key=lambda n: (*self.edits[n][:2], n))
+        for n in reversed(order):
+            a, b, text = self.edits[n]
+            line = line[:a] + text + line[b:]
+        return line
 
 
-def _centre(
-    letters: dict[str, re.Match[str]],
-    start_nominal: NDArray,
-    start: NDArray,
-    target: NDArray,
-    end: NDArray,
-    scale: float,
-) -> NDArray:
-    """Centre (x, y) of the arc of the original radius through the new ``start`` and ``end``,
-    on the side of the original centre (moved by the mean correction)."""
-    offset = np.array([float(letters[a].group(2)) if a in letters else 0.0 for a in "IJ"])
-    old_centre = start_nominal[:2] + offset * scale
-    radius = float(np.linalg.norm(offset * scale))
-    guess = old_centre + (start[:2] - start_nominal[:2] + end[:2] - target[:2]) / 2.0
-    mid = (start[:2] + end[:2]) / 2.0
-    chord = end[:2] - start[:2]
+def _centre(start: NDArray, end: NDArray, radius: float, guess: NDArray) -> NDArray:
+    """Centre ``(2,)`` of the circle of ``radius`` through ``start`` and ``end`` (2-vectors)
+    nearest ``guess``; ``guess`` itself when no such circle exists."""
+    mid = (start + end) / 2.0
+    chord = end - start
     half = float(np.linalg.norm(chord)) / 2.0
     if half <= 1e-9 or half >= radius:
         return guess
@@ -278,28 +219,114 @@ def _centre(
     return a if np.linalg.norm(a - guess) <= np.linalg.norm(b - guess) else b
 
 
-def _rewrite_line(line: str, move: _Move, goal: NDArray, current: NDArray) -> str:
-    """``line`` with X Y Z (and I J of an arc) set to reach ``goal`` from ``current``."""
-    words, letters, scale = move.words, move.letters, move.scale
-    edits: list[tuple[int, int, str]] = []
-    for i, a in enumerate("XYZ"):
-        value = goal[i] if move.absolute else goal[i] - current[i]
-        if a in letters:
-            w = letters[a]
-            old = float(w.group(2))
-            if not math.isclose(value / scale, old, rel_tol=0.0, abs_tol=1e-12):
-                edits.append((w.start(2), w.end(2), _format(value / scale, w.group(2))))
-        elif abs(goal[i] - current[i]) > 1e-12:
-            after = max((w.end() for w in words if w.group(1).upper() in "GXYZ"), default=len(line))
-            edits.append((after, after, f" {a}{_format(value / scale, None)}"))
-    if move.motion in (2, 3) and ("I" in letters or "J" in letters):
-        centre = _centre(letters, move.start, current, move.end, goal, scale)
-        for i, a in enumerate("IJ"):
-            if a in letters:
-                w = letters[a]
-                value = (centre[i] - current[i]) / scale
-                if not math.isclose(value, float(w.group(2)), rel_tol=0.0, abs_tol=1e-12):
-                    edits.append((w.start(2), w.end(2), _format(value, w.group(2))))
-    for a, b, text in sorted(edits, reverse=True):
-        line = line[:a] + text + line[b:]
-    return line
+def rewrite_gcode(
+    path: str | PathLike[str],
+    toolpath: Toolpath,
+    new_points: NDArray[np.float64],
+    extent: PartExtent | None = None,
+) -> Rewritten:
+    """The G-code file ``path``, which :func:`~stiffmap.paths.read_gcode` read as
+    ``toolpath``, with its points moved to ``new_points (N, 3)`` (mm).
+
+    ``toolpath`` and ``new_points`` are in the part frame ``extent``
+    (:func:`~stiffmap.paths.partframe.part_frame`) when it is given, else in the file's
+    coordinates; the file is written in its own coordinates, units and modes. A point whose
+    new coordinates are NaN keeps its old ones.
+
+    Raises
+    ------
+    InputError
+        As :func:`match_lines`; the file cannot be read again.
+    """
+    source = display_name(path)
+    if extent is None:
+        nominal, new = toolpath.points, np.asarray(new_points, dtype=np.float64)
+    else:
+        nominal = file_from_part(toolpath.points, extent)
+        new = file_from_part(new_points, extent)
+    new = np.where(np.isfinite(new), new, nominal)
+    trace = trace_gcode(path)
+    supplies, line_of = _supply(trace, toolpath, nominal, source)
+    try:
+        with open(path, encoding="utf-8", newline="") as handle:
+            text = handle.read()
+    except (OSError, UnicodeDecodeError) as exc:
+        raise InputError(source, None, f"cannot read the file again: {exc}") from None
+    lines = [line + "\n" for line in text.split("\n")]
+    lines[-1] = lines[-1][:-1]
+    old = np.zeros(3)  # position in the original file, mm (the reader's frame)
+    now = np.zeros(3)  # position in the rewritten file
+    delta = np.zeros(3)  # G92 offset of the rewritten file minus the original's
+    saved = np.zeros(3)
+    mismatch = 0.0
+    for step in trace.steps:
+        end = trace.points[step.stop - 1] if step.stop > step.first else old
+        if step.what == "set":
+            if step.code == 92.0:
+                for a in step.named:
+                    i = "XYZ".index(a)
+                    delta[i] = now[i] - old[i]
+            elif step.code in (92.1, 92.2):
+                saved = delta.copy() if step.code == 92.2 else np.zeros(3)
+                delta = np.zeros(3)
+            else:
+                delta = saved.copy()
+            continue
+        if step.what == "home":
+            homed = np.array([a in step.named for a in "XYZ"]) if step.named else np.ones(3, bool)
+            now = np.where(homed, end, now)
+        if step.what not in ("line", "arc"):
+            old = end.copy()
+            continue
+        k = supplies.get(step.line)
+        edit = _Line(lines[step.line - 1], step.scale)
+        base = np.asarray(step.offset) + delta  # the rewritten file's G92 offset
+        if k is None:  # the line keeps its words: where they take the tool now
+            goal = now.copy()
+            for i, a in enumerate("XYZ"):
+                word = edit.value(a) if a in step.named else None
+                if word is not None:
+                    goal[i] = word * step.scale + (base[i] if step.absolute else now[i])
+        else:
+            goal = new[k]
+        full_circle = step.what == "arc" and _close(old, end)
+        if full_circle:
+            goal = now.copy()
+        reached = now.copy()
+        for i, a in enumerate("XYZ"):
+            if step.absolute:
+                here = (now[i] - base[i]) / step.scale
+                word = edit.put(a, (goal[i] - base[i]) / step.scale, here)
+                if word is not None:
+                    reached[i] = word * step.scale + base[i]
+            else:
+                word = edit.put(a, (goal[i] - now[i]) / step.scale, 0.0)
+                if word is not None:
+                    reached[i] = now[i] + word * step.scale
+        if step.what == "arc" and edit.value("R") is None:
+            u, v, _w = _PLANES[step.plane]
+            letters = _CENTRE[u], _CENTRE[v]
+            given = [edit.value(c) for c in letters]
+            offset = np.asarray(step.offset)
+            if step.centre_absolute:
+                c_old = np.array([old[j] if g is None else g * step.scale + offset[j]
+                                  for g, j in zip(given, (u, v), strict=True)])  # fmt: skip
+            else:
+                c_old = old[[u, v]] + np.array([g or 0.0 for g in given]) * step.scale
+            radius = float(np.linalg.norm(old[[u, v]] - c_old))
+            shift_start, shift_end = now - old, reached - end
+            guess = c_old + (shift_start[[u, v]] + shift_end[[u, v]]) / 2.0
+            if full_circle:
+                guess = c_old + shift_start[[u, v]]
+            c_new = _centre(now[[u, v]], reached[[u, v]], radius, guess)
+            for c, j, value in zip(letters, (u, v), c_new, strict=True):
+                if step.centre_absolute:  # a centre word left out is the start's coordinate
+                    edit.put(c, (value - base[j]) / step.scale, (now[j] - base[j]) / step.scale)
+                else:
+                    edit.put(c, (value - now[j]) / step.scale, 0.0)
+            if k is not None:
+                gap = (shift_end - shift_start)[[u, v]]
+                mismatch = max(mismatch, float(np.linalg.norm(gap)))
+        lines[step.line - 1] = edit.result()
+        old, now = end.copy(), reached
+    return Rewritten("".join(lines), line_of, mismatch)

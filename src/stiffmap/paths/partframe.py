@@ -27,7 +27,7 @@ import numpy as np
 from stiffmap.errors import InputError
 from stiffmap.paths.toolpath import MAX_COORDINATE_MM, Toolpath
 
-__all__ = ["ORIGINS", "PartExtent", "describe", "part_frame"]
+__all__ = ["ORIGINS", "PartExtent", "describe", "file_from_part", "part_frame"]
 
 ORIGINS = ("centre", "file")
 """Named origins; an ``[x, y, z]`` point is the third form."""
@@ -131,9 +131,18 @@ def part_frame(
         travel=travel,
         tool_axis=None if path.tool_axis is None else path.tool_axis @ R.T,
         source=path.source,
+        lines=path.lines,
     )
     extent = PartExtent(moved.min(axis=0), moved.max(axis=0), at, turn, factor)
     return framed, extent
+
+
+def file_from_part(points: np.ndarray, extent: PartExtent) -> np.ndarray:
+    """Points ``(..., 3)`` of the part frame (mm) in the file's coordinates (mm): the inverse
+    of :func:`part_frame`, ``p_file = Rz(rotate)ᵀ · p_part / scale + origin``."""
+    c, s = math.cos(math.radians(extent.rotate_deg)), math.sin(math.radians(extent.rotate_deg))
+    R = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+    return (np.asarray(points, dtype=np.float64) @ R) / extent.scale + extent.origin_file
 
 
 def _finite(value: object, name: str, source: str, expected: str) -> np.ndarray:

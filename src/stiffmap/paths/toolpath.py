@@ -75,6 +75,10 @@ class Toolpath:
         End points of travel (G0) moves (mm), in file order; M may be 0.
     tool_axis : ndarray, shape (N, 3) or None
         Unit tool axis at each point when the source gives one (points CSV), else None.
+    lines : ndarray, shape (N,) or None
+        For a path read from G-code, the file line (from 1) of the move that ends at each
+        point (an arc's chord points carry the arc's line; 0: the start position before any
+        move), else None.
     source : str
         Where the path came from (a file path or a description).
     turning_points : ndarray, shape (K, 3)
@@ -89,6 +93,7 @@ class Toolpath:
     travel: np.ndarray = field(default_factory=lambda: np.empty((0, 3)))
     tool_axis: np.ndarray | None = None
     source: str = "<array>"
+    lines: np.ndarray | None = None
     turning_points: np.ndarray = field(init=False)
 
     def __post_init__(self) -> None:
@@ -105,6 +110,8 @@ class Toolpath:
         put("travel", _frozen(self.travel, np.float64, (None, 3), "travel"))
         if self.tool_axis is not None:
             put("tool_axis", _frozen(self.tool_axis, np.float64, (len(points), 3), "tool_axis"))
+        if self.lines is not None:
+            put("lines", _frozen(self.lines, np.int64, (len(points),), "lines"))
         turning = points[self.turning_index]
         turning.setflags(write=False)
         put("turning_points", turning)

@@ -18,6 +18,7 @@ from scipy.spatial.transform import Rotation
 from stiffmap.compensate import Compensation
 from stiffmap.model.robot import Robot
 from stiffmap.paths.gcode_rewrite import rewrite_gcode
+from stiffmap.paths.partframe import PartExtent
 from stiffmap.report.cell import cell_figure
 from stiffmap.report.writer import atomic_write
 from stiffmap.status import status_labels
@@ -186,10 +187,13 @@ def write_compensation(
     out: Path,
     gcode: Path | None = None,
     on_written: Callable[[Path], None] | None = None,
+    extent: PartExtent | None = None,
 ) -> tuple[list[Path], float | None]:
     """Write ``compensated-NAME.gcode`` (for a G-code path), ``compensated-NAME.csv``,
     ``joints-NAME.csv``, ``compensation-NAME.csv`` and ``compensation-NAME.png`` into ``out``.
 
+    The path is in the part frame ``extent`` (the study's ``origin``, ``rotate``, ``scale``;
+    None: the file's own coordinates); the G-code is written back in the file's coordinates.
     Returns the paths and, for G-code, the largest correction mismatch along an arc (mm).
     """
     written: list[Path] = []
@@ -202,7 +206,7 @@ def write_compensation(
     arc = None
     if gcode is not None:
         points, _ = comp.in_part(comp.commanded)
-        rewritten = rewrite_gcode(gcode, comp.toolpath, points)
+        rewritten = rewrite_gcode(gcode, comp.toolpath, points, extent)
         arc = rewritten.arc_mismatch_mm
         put(f"compensated-{name}.gcode", rewritten.text)
     put(f"compensated-{name}.csv", compensated_csv(comp))
