@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import re
 from pathlib import Path
 
 import numpy as np
@@ -14,7 +15,7 @@ from stiffmap.compensate import compensate
 from stiffmap.errors import InputError
 from stiffmap.model.robot import Robot
 from stiffmap.paths import read_gcode
-from stiffmap.paths.gcode_rewrite import rewrite_gcode
+from stiffmap.paths.partframe import part_frame
 from stiffmap.paths.placement import Placement
 from stiffmap.paths.processload import PathLoad, feed_directions, read_point_loads
 from stiffmap.paths.toolpath import zigzag
@@ -24,6 +25,7 @@ from stiffmap.reference.loads import ToolLoad
 from stiffmap.report.compensation import joints_csv
 
 DATA = Path(__file__).parents[1] / "data" / "paths"
+CORPUS = Path(__file__).parents[1] / "data" / "gcode"
 G = 9.80665
 
 
@@ -128,28 +130,37 @@ def test_cli_writes_every_output(tmp_path, capsys) -> None:
     assert "Compensation: paper-small" in html and "robot at path point" in html
 
 
-def test_cli_gcode_study_reads_back_as_the_commanded_path(tmp_path, robot) -> None:
+@pytest.mark.parametrize("sliced", ["disc-20mm-prusaslicer.gcode", "plate-20mm-cura.gcode"])
+def test_cli_sliced_gcode_reads_back_as_the_commanded_path(tmp_path, sliced) -> None:
+    """A sliced file under feed = "auto" in a centred, turned and scaled part frame: the
+    compensated G-code differs only in coordinates, and read back and put in the same part
+    frame it gives the commanded path of compensated-g.csv (part frame), line by line."""
+    src = CORPUS / sliced
     study = tmp_path / "s.toml"
     study.write_text(
         f'[robot]\npreset = "nachi-sc300f-02"\nbranch = "front-up"\n'
         f"[load]\nmass_kg = 100.0\n"
-        f'[[study]]\nname = "g"\n[study.path]\nkind = "gcode"\nfile = "{DATA / "sample.gcode"}"\n'
+        f'[[study]]\nname = "g"\n[study.path]\nkind = "gcode"\nfile = "{src}"\n'
+        f'origin = "centre"\nrotate = 30.0\nscale = 1.5\n'
         f"[study.process]\nforce = [-100.0, 0.0, 0.0]\n"
         f'[study.placements]\nkind = "list"\npositions = [[0.0, 1500.0, 1000.0]]\n'
     )
     assert main(["compensate", str(study), "--out", str(tmp_path / "o"), "--at", "0", "1500",
                  "1000", "--angle", "0"]) == 0  # fmt: skip
-    back = read_gcode(tmp_path / "o" / "compensated-g.gcode")
+    tp, extent = part_frame(read_gcode(src), "centre", 30.0, 1.5)
+    out = (tmp_path / "o" / "compensated-g.gcode").read_text()
+    before, after = src.read_text().split("\n"), out.split("\n")
+    assert len(before) == len(after)
+    words = re.compile(r"[XYZ]-?[0-9.]+")
+    for a, b in zip(before, after, strict=True):
+        if a != b:
+            assert words.sub("", a).split() == [t for t in words.sub("", b).split()], (a, b)
+    back, _ = part_frame(read_gcode(tmp_path / "o" / "compensated-g.gcode"),
+                         extent.origin_file, 30.0, 1.5)  # fmt: skip
     table = pd.read_csv(tmp_path / "o" / "compensated-g.csv")
-    tp = read_gcode(DATA / "sample.gcode")
-    assert back.points.shape == tp.points.shape
-    want_all = table[["x", "y", "z"]].to_numpy()
-    ends = rewrite_gcode(DATA / "sample.gcode", tp, want_all).matched  # line ends, not chords
-    assert ends.sum() == 8
-    got = back.points[ends]
-    want = table[["x", "y", "z"]].to_numpy()[ends]
-    # The full circle's end is its start (kept a full circle), so compare the other ends.
-    last = len(tp.points) - 1
-    keep = np.flatnonzero(ends) != last
-    assert np.max(np.abs(got[keep] - want[keep])) <= 0.5e-4 + 1e-12
-    assert np.max(np.abs(want - tp.points[ends])) > 1e-3  # the path did move
+    want = table[["x", "y", "z"]].to_numpy()
+    assert len(want) == len(tp.points) and (table["status"] == "ok").all()
+    np.testing.assert_array_equal(back.lines, tp.lines)
+    # 4 decimals in the file's mm, times the scale, turned about z.
+    np.testing.assert_allclose(back.points, want, atol=1.5 * 0.5e-4 * np.sqrt(2) + 1e-9)
+    assert np.max(np.abs(want - tp.points)) > 1e-3  # the path did move

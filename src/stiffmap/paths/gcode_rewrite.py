@@ -19,7 +19,7 @@ coordinate word.
 
 Arcs (G2/G3, in G17, G18 or G19) are kept as arcs: the end point takes its new coordinates
 and the centre is put where the arc of the original radius passes through the new start and
-end (R arcs keep R); a full circle stays a full circle through its new start. The chord
+end (a half circle whose chord grew: the chord's middle; R arcs keep R); a full circle stays a full circle through its new start. The chord
 points between are corrected only as far as the two ends are: :func:`rewrite_gcode` returns
 the largest difference of the corrections at an arc's two ends. Canned cycles are refused:
 one line makes several moves that no coordinate words could move one by one.
@@ -207,12 +207,15 @@ class _Line:
 
 def _centre(start: NDArray, end: NDArray, radius: float, guess: NDArray) -> NDArray:
     """Centre ``(2,)`` of the circle of ``radius`` through ``start`` and ``end`` (2-vectors)
-    nearest ``guess``; ``guess`` itself when no such circle exists."""
+    nearest ``guess``; the chord's middle when the chord is longer than the diameter (a half
+    circle stretched), ``guess`` when the ends coincide (a full circle)."""
     mid = (start + end) / 2.0
     chord = end - start
     half = float(np.linalg.norm(chord)) / 2.0
-    if half <= 1e-9 or half >= radius:
+    if half <= 1e-9:
         return guess
+    if half >= radius:
+        return mid
     normal = np.array([-chord[1], chord[0]]) / (2.0 * half)
     h = math.sqrt(radius * radius - half * half)
     a, b = mid + h * normal, mid - h * normal
