@@ -19,10 +19,12 @@ coordinate word.
 
 Arcs (G2/G3, in G17, G18 or G19) are kept as arcs: the end point takes its new coordinates
 and the centre is put where the arc of the original radius passes through the new start and
-end (a half circle whose chord grew: the chord's middle; R arcs keep R); a full circle stays a full circle through its new start. The chord
-points between are corrected only as far as the two ends are: :func:`rewrite_gcode` returns
-the largest difference of the corrections at an arc's two ends. Canned cycles are refused:
-one line makes several moves that no coordinate words could move one by one.
+end (a half circle whose chord grew: the chord's middle; R arcs keep R); a full circle stays
+a full circle through its new start. A travel arc whose start moved gets its centre moved
+likewise. The chord points between are corrected only as far as the two ends are:
+:func:`rewrite_gcode` returns the largest difference of the corrections at an arc's two ends.
+Canned cycles are refused: one line makes several moves that no coordinate words could move
+one by one.
 """
 
 from __future__ import annotations
