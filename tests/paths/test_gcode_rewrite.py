@@ -13,6 +13,7 @@ import pytest
 
 from stiffmap.errors import InputError
 from stiffmap.paths import read_gcode
+from stiffmap.paths.gcode import trace_gcode
 from stiffmap.paths.gcode_rewrite import match_lines, rewrite_gcode
 from stiffmap.paths.partframe import file_from_part, part_frame
 from stiffmap.paths.toolpath import Toolpath, zigzag
@@ -68,6 +69,25 @@ def test_reader_names_each_points_line() -> None:
     np.testing.assert_allclose(ends[20], [20.0, 20.0, 0.2], atol=1e-12)
     np.testing.assert_allclose(ends[31], [0.0, 0.0, 0.4], atol=1e-12)
     assert 32 not in ends and np.sum(tp.lines == 20) > 2  # the arc's chords carry its line
+
+
+@pytest.mark.parametrize(
+    "src", [*SLICED, CORPUS / "cam-arcs.nc", CORPUS / "printer-dialects.gcode"], ids=str
+)
+def test_trace_reads_every_line_as_the_reader_does(src: Path) -> None:
+    """trace_gcode reads every line the general way; the common lines' fast way of
+    read_gcode must give the same moves: every path point is a traced move of its line."""
+    tp = read_gcode(src, feed="motion")
+    trace = trace_gcode(src)
+    assert np.all(np.diff(trace.lines) >= 0) and trace.lines[0] == 0
+    lo = np.searchsorted(trace.lines, tp.lines, side="left")
+    hi = np.searchsorted(trace.lines, tp.lines, side="right")
+    for k, (a, b) in enumerate(zip(lo, hi, strict=True)):
+        assert b > a, (k, tp.lines[k])
+        assert np.min(np.max(np.abs(trace.points[a:b] - tp.points[k]), axis=1)) == 0.0
+    steps = {step.line: step for step in trace.steps}
+    kinds = {steps[int(line)].what for line in tp.lines if line}
+    assert kinds <= {"line", "arc", "home"} and "line" in kinds  # a run may start at a G28
 
 
 def test_sample_lines_by_hand() -> None:
