@@ -8,9 +8,9 @@ LinuxCNC, Mach3, GRBL style). What is read, read past and refused is listed in
 The file is read in blocks of whole lines. A common line (``G0``/``G1`` with X Y Z E F words
 in that order, or a ``;`` comment) costs one step of a precompiled regular expression; other
 lines are split into words. Every move's end point goes to a flat ``array('d')`` buffer, with
-one byte saying what kind of move it was and its line number; which moves are feed (``feed``,
-``clip``) is decided at the end with NumPy. Memory grows with the number of moves, not with
-the file.
+one byte saying what kind of move it was and one integer, its line; which moves are feed
+(``feed``, ``clip``) is decided at the end with NumPy. Memory grows with the number of moves,
+not with the file.
 """
 
 from __future__ import annotations
