@@ -2,14 +2,22 @@
 
 from __future__ import annotations
 
+import re
 import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
+import pandas as pd
 import pytest
 
 import stiffmap
+from hand_routes import by_hand
 from stiffmap.cli import main
+from stiffmap.paths.toolpath import zigzag
+
+NACHI = stiffmap.Robot.preset("nachi-sc300f-02")
+SMALL_PATH = zigzag(100.0, 100.0, 30.0, 10.0, 20.0, 0.3).turning_points  # the paper's small path
 
 
 def test_version(capsys: pytest.CaptureFixture[str]) -> None:
@@ -48,7 +56,20 @@ def test_study_writes_outputs_and_refuses_to_overwrite(
     text = capsys.readouterr().out
     assert "paper-small: best position" in text and "paper-large: best position" in text
     assert "spread across angles" in text and "evaluated in" in text
-    assert (out / "report.html").exists() and (out / "results.csv").exists()
+    # The best placement printed is the table's, and its value is the NumPy hand route's.
+    table = pd.read_csv(out / "results.csv")
+    small = table[table["study"] == "paper-small"]
+    best = re.search(r"paper-small: best position (\d+) at \(([-\d.]+), ([-\d.]+), ([-\d.]+)\) "
+                     r"mm, angle ([-\d.]+) deg, value ([\d.e+]+)", text)  # fmt: skip
+    assert best is not None, text
+    row = small.loc[small["value"].idxmax()]
+    assert int(best[1]) == row["position"] and float(best[5]) == row["angle_deg"]
+    at = [float(best[k]) for k in (2, 3, 4)]
+    np.testing.assert_allclose(at, row[["x", "y", "z"]].to_numpy(float))
+    values, _ = by_hand(NACHI, SMALL_PATH, at, float(best[5]), 0.0)
+    assert float(best[6]) == pytest.approx(values.sum(), rel=1e-5)
+    assert row["value"] == pytest.approx(values.sum(), rel=1e-9)
+    assert "paper-small" in (out / "report.html").read_text()
     assert main(["study", "--out", str(out)]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "pass --force" in err
@@ -70,15 +91,6 @@ def test_user_mistakes_give_one_line(tmp_path: Path, capsys: pytest.CaptureFixtu
 
 
 InputErrorType = stiffmap.InputError
-
-
-def test_evaluate_prints_a_point_table(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
-    csv = tmp_path / "points.csv"
-    assert main(["evaluate", "--at", "0", "1500", "1000", "--angle", "60", "--csv", str(csv)]) == 0
-    out = capsys.readouterr().out
-    assert "j1_deg" in out and "status" in out
-    assert "paper-small at (0, 1500, 1000) mm, 60 deg, tool angle 0 deg: sum =" in out
-    assert len(csv.read_text().splitlines()) == 48 + 1
 
 
 def test_robots_and_robot_show(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:

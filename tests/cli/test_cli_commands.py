@@ -7,7 +7,6 @@ from __future__ import annotations
 
 import hashlib
 import json
-import math
 import re
 from pathlib import Path
 
@@ -15,39 +14,19 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from conftest import zigzag_study
+from hand_routes import by_hand
 from stiffmap import cli
 from stiffmap.cli import main
 from stiffmap.model.robot import Robot
-from stiffmap.model.rotations import matrix_from_axis_angle
-from stiffmap.paths.placement import TOOL_DOWN
 from stiffmap.paths.toolpath import zigzag
-from stiffmap.reference.ik import ik_path
-from stiffmap.reference.kinematics import jacobian
-from stiffmap.reference.stiffness import cartesian_stiffness, paper_index
 from stiffmap.report import LOCK_NAME
 from stiffmap.study import load_study, run_study
 from urdf_writer import FLIP, dh_joints, nachi_urdf
 
+from conftest import zigzag_study
+
 NACHI = Robot.preset("nachi-sc300f-02")
 SUM = re.compile(r": sum = ([0-9.e+-]+) ")
-
-
-def by_hand(
-    robot: Robot, points: np.ndarray, at: list[float], angle_deg: float, tool_deg: float
-) -> tuple[np.ndarray, np.ndarray]:
-    """Per-point paper index and controller joints (deg) at one placement: the points turned
-    about z by complex multiplication, the tool TOOL_DOWN then turned about its own z, the
-    NumPy IK, J, K = J⁻ᵀ Kq J⁻¹ and the index."""
-    w = (points[:, 0] + 1j * points[:, 1]) * np.exp(1j * math.radians(angle_deg))
-    xyz = np.column_stack([w.real, w.imag, points[:, 2]]) + at
-    T = np.tile(np.eye(4), (len(points), 1, 1))
-    T[:, :3, :3] = TOOL_DOWN @ matrix_from_axis_angle([0.0, 0.0, 1.0], math.radians(tool_deg))
-    T[:, :3, 3] = xyz
-    sol = ik_path(robot, T, branch="front-up")
-    assert sol.ok.all()
-    K = cartesian_stiffness(jacobian(robot, sol.q), robot.joint_stiffness).K
-    return paper_index(K), robot.controller_from_joints(sol.q)
 
 
 def printed_sum(out: str) -> float:
@@ -62,10 +41,12 @@ def test_evaluate_sum_and_table_match_a_hand_route(
     csv = tmp_path / "points.csv"
     assert main(["evaluate", "--at", "0", "1500", "1000", "--angle", "60", "--csv", str(csv)]) == 0
     out = capsys.readouterr().out
+    assert "paper-small at (0, 1500, 1000) mm, 60 deg, tool angle 0 deg: sum =" in out
     points = zigzag(100.0, 100.0, 30.0, 10.0, 20.0, 0.3).turning_points  # the paper's small path
     values, joints = by_hand(NACHI, points, [0.0, 1500.0, 1000.0], 60.0, 0.0)
     assert printed_sum(out) == pytest.approx(values.sum(), rel=1e-5)  # printed to 6 digits
     table = pd.read_csv(csv)
+    assert len(table) == 48
     np.testing.assert_allclose(table["value"], values, rtol=1e-9)
     np.testing.assert_allclose(table[[f"j{j}_deg" for j in range(1, 7)]], joints, atol=1e-9)
     assert (table["status"] == "ok").all()
