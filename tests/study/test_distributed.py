@@ -16,14 +16,17 @@ import pytest
 
 import stiffmap
 from stiffmap.engine.evaluate import evaluate_placements
-from stiffmap.errors import InputError
+from stiffmap.errors import InputError, StiffmapError
 from stiffmap.indices import INDICES
 from stiffmap.status import Status
 from stiffmap.study import run as st_run
 
+from conftest import zigzag_study
+
 distributed = pytest.importorskip("distributed")
 
 from stiffmap import distributed as sd  # noqa: E402
+from stiffmap.cli import main  # noqa: E402
 
 FIELDS = ("value", "worst", "status", "n_failed", "first_failed")
 
@@ -290,3 +293,66 @@ def test_repeated_calls_on_one_client(client) -> None:
     want = engine(study, case, study.index, study.aggregate)
     for _ in range(5):
         assert_identical(engine(study, case, study.index, study.aggregate, client=client), want)
+
+
+# ---------------------------------------------------------------------------- studies
+def chunks_run(ts) -> int:
+    """The number of the engine's chunk tasks in a task stream."""
+    return sum("stiffmap-chunk-" in str(t["key"]) for t in ts.data)
+
+
+def test_study_file_scheduler_and_cli_scheduler_match_the_local_run(
+    scheduler: str, tmp_path, capsys
+) -> None:
+    """``[evaluation] scheduler`` in the study file, and ``study --scheduler``, run on the live
+    scheduler (its task stream shows the chunks) and give the local run's results.csv, byte
+    for byte."""
+    plain = tmp_path / "plain.toml"
+    plain.write_text(zigzag_study())
+    remote = tmp_path / "remote.toml"
+    head = f'[robot]\npreset = "nachi-sc300f-02"\n[evaluation]\nscheduler = "{scheduler}"\n'
+    remote.write_text(zigzag_study(head=head))
+    assert stiffmap.load_study(remote).scheduler == scheduler
+    assert main(["study", str(plain), "--out", str(tmp_path / "local")]) == 0
+    with distributed.Client(scheduler) as watcher:
+        with distributed.get_task_stream(client=watcher) as from_file:
+            assert main(["study", str(remote), "--out", str(tmp_path / "file")]) == 0
+        with distributed.get_task_stream(client=watcher) as from_flag:
+            assert main(["study", str(plain), "--out", str(tmp_path / "flag"), "--scheduler",
+                         scheduler]) == 0  # fmt: skip
+    capsys.readouterr()
+    assert chunks_run(from_file) > 0 and chunks_run(from_flag) > 0
+    local = (tmp_path / "local" / "results.csv").read_bytes()
+    assert (tmp_path / "file" / "results.csv").read_bytes() == local
+    assert (tmp_path / "flag" / "results.csv").read_bytes() == local
+
+
+def test_a_chunk_dask_cannot_evaluate_is_a_stiffmap_error(monkeypatch) -> None:
+    """An evaluation that raises on the workers (here: in-process workers whose engine fails
+    on the second chunk) is a StiffmapError naming the chunk's positions, not Dask's error."""
+    study = stiffmap.paper_study()
+    case = study.cases[0]
+    real = sd.evaluate_placements
+
+    def failing(robot, points, positions, angles, **options):
+        if len(positions) and np.array_equal(positions[0], case.positions[7]):
+            raise MemoryError("no room for the chunk")
+        return real(robot, points, positions, angles, **options)
+
+    monkeypatch.setattr(sd, "evaluate_placements", failing)
+    with (
+        distributed.LocalCluster(
+            n_workers=1, threads_per_worker=1, processes=False, dashboard_address=None
+        ) as cluster,
+        distributed.Client(cluster) as client,
+    ):
+        with pytest.raises(
+            StiffmapError,
+            match=r"^Dask could not evaluate positions 8\.\.14: MemoryError: "
+            r"no room for the chunk$",
+        ) as exc:
+            sd.evaluate_placements_distributed(
+                client, study.robot, case.path.turning_points, case.positions,
+                np.radians(case.angles_deg), chunk=7, retries=0,
+            )  # fmt: skip
+    assert not isinstance(exc.value, InputError)
