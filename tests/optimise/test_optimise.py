@@ -9,7 +9,9 @@ import re
 from dataclasses import replace
 from pathlib import Path
 
+import matplotlib.image
 import numpy as np
+import pandas as pd
 import pytest
 
 from stiffmap.cli import main
@@ -168,7 +170,21 @@ def test_cli_on_a_gcode_path_with_tool_angle(tmp_path: Path) -> None:
     assert want.value == opt["value"]
     assert tool["c_deg"] == pytest.approx(180.0) and tool["b_deg"] == pytest.approx(0.0, abs=1e-9)
     assert tool["a_deg"] == pytest.approx(-opt["tool_angle_deg"])  # Rz(γ) after Rx(180°)
-    assert (out / "deflection-part.png").exists() and (out / "points-part.csv").exists()
+    # The points file is the grid's best placement: its per-point values are the deflection,
+    # their maximum the best value of results.csv, its points the path placed there.
+    table = pd.read_csv(out / "results.csv")
+    best = table.loc[table["value"].idxmin()]
+    points = pd.read_csv(out / "points-part.csv")
+    np.testing.assert_array_equal(points["deflection_mm"], points["value"])
+    assert points["value"].max() == pytest.approx(best["value"], rel=1e-12)
+    turning = study.cases[0].path.turning_points
+    w = (turning[:, 0] + 1j * turning[:, 1]) * np.exp(1j * math.radians(best["angle_deg"]))
+    placed = np.column_stack([w.real, w.imag, turning[:, 2]]) + best[["x", "y", "z"]].to_numpy(
+        float
+    )
+    np.testing.assert_allclose(points[["x", "y", "z"]], placed, atol=1e-9)
+    image = matplotlib.image.imread(out / "deflection-part.png")
+    assert len(np.unique(image[..., :3].reshape(-1, 3), axis=0)) > 10
 
 
 def test_unknown_study_name(capsys) -> None:

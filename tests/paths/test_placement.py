@@ -64,8 +64,13 @@ def test_batched_placements_match_one_by_one() -> None:
 
 
 def test_one_position_many_angles_broadcast() -> None:
-    out = place_points(np.eye(3), np.array([0.0, 1600.0, 800.0]), np.zeros(5))
+    position = np.array([0.0, 1600.0, 800.0])
+    angles = np.radians([0.0, 30.0, 90.0, 180.0, -45.0])
+    out = place_points(np.eye(3), position, angles)
     assert out.shape == (5, 3, 3)
+    for k, angle in enumerate(angles):
+        np.testing.assert_allclose(out[k], position + rotate_by_complex(np.eye(3), angle),
+                                   atol=1e-12)  # fmt: skip
 
 
 @pytest.mark.parametrize(

@@ -5,6 +5,7 @@ from __future__ import annotations
 import re
 from pathlib import Path
 
+import matplotlib.image
 import numpy as np
 import pandas as pd
 import pytest
@@ -126,8 +127,14 @@ def test_outputs_written_and_reruns_identical(paper_result, tmp_path: Path) -> N
     names = {p.name for p in written}
     assert {"results.csv", "table.md", "report.html", "map-paper-small.png",
             "orientation-paper-large.png", "path-paper-small.png"} <= names  # fmt: skip
-    for path in written:
-        assert path.stat().st_size > 0
+    for path in written:  # every file reads back as what its name says, with content
+        if path.suffix == ".png":
+            image = matplotlib.image.imread(path)
+            assert len(np.unique(image[..., :3].reshape(-1, 3), axis=0)) > 10, path.name
+        elif path.suffix == ".csv":
+            assert len(pd.read_csv(path)) > 0, path.name
+    html = (out / "report.html").read_text()
+    assert "paper-small" in html and "paper-large" in html
     assert not list(out.glob(".*tmp"))  # no temporary file left behind
     again = pd.read_csv(out / "results.csv")
     np.testing.assert_array_equal(again["value"].to_numpy(), paper_result.table["value"].to_numpy())
