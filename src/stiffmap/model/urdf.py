@@ -393,8 +393,9 @@ def robot_from_urdf(
     tool
         ``(4, 4)`` extra transform ``tip_link`` → TCP, translation in mm (default identity).
     home
-        ``(6,)`` home configuration as URDF joint values, radians (default 0, clipped to
-        the limits).
+        ``(6,)`` home configuration as URDF joint values, radians, within the limits
+        (default 0; for a joint whose limits exclude 0, the middle of its range, which
+        the robot's notes name).
     name
         The robot's name (default the URDF's).
     base
@@ -449,8 +450,11 @@ def robot_from_urdf(
     sign = form.sign
     lo, hi = sign * loaded.limits[:, 0], sign * loaded.limits[:, 1]
     limits = np.stack([np.minimum(lo, hi), np.maximum(lo, hi)], axis=1)
-    if home is None:
-        u_home = np.clip(0.0, loaded.limits[:, 0], loaded.limits[:, 1])
+    moved: list[str] = []
+    if home is None:  # 0, or the middle of the range of a joint whose limits exclude 0
+        inside = (loaded.limits[:, 0] <= 0.0) & (loaded.limits[:, 1] >= 0.0)
+        u_home = np.where(inside, 0.0, loaded.limits.mean(axis=1))
+        moved = [f"{names[i]} {np.degrees(u_home[i]):g}°" for i in np.flatnonzero(~inside)]
     else:
         u_home = np.asarray(home, dtype=float).ravel()
         if u_home.shape != (6,) or not np.all(np.isfinite(u_home)):
@@ -467,6 +471,11 @@ def robot_from_urdf(
         f"DH rows, base and tool converted from the URDF chain ({model}); the URDF joint values "
         "are the controller values."
     )
+    if moved:
+        notes += (
+            " No home given and 0 lies outside the limits of some joints: home is the middle "
+            f"of their range ({', '.join(moved)}, URDF values)."
+        )
     if not (form.deviation_mm <= MAX_DEVIATION_MM and form.deviation_rad <= MAX_DEVIATION_RAD):
         raise InputError(
             source, f"chain {loaded.base_link!r} -> {loaded.tip_link!r}",
