@@ -1,12 +1,21 @@
-"""What report.html embeds is capped: a long study file text is cut with a note."""
+"""Bounded outputs: report.html cuts a long study text with a note; the points CSV is
+written in pieces; path figures draw at most a limit of points."""
 
 from __future__ import annotations
 
+import hashlib
 import html
+import io
+import json
 from pathlib import Path
 
+import numpy as np
+import pandas as pd
 import pytest
 
+from stiffmap.report import save_study, tables
+from stiffmap.report.figures import along_path
+from stiffmap.report.files import MANIFEST_NAME, slug
 from stiffmap.report.html import MAX_EMBEDDED_CHARS, report_html
 from stiffmap.study import load_study, run_study
 
@@ -48,3 +57,53 @@ def test_a_text_at_the_cap_is_shown_whole(tmp_path: Path, extra: int) -> None:
     cut = "are shown.</p>" in page
     assert cut == (extra == 1)
     assert (f"<pre>{html.escape(text)}</pre>" in page) == (extra == 0)
+
+
+def test_the_points_csv_in_pieces_is_the_whole_table(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    result = _result_of(tmp_path / "s.toml", zigzag_study())
+    case = result.study.cases[0]
+    detail = result.details[case.name]
+    row = result.table.loc[detail.best_row]
+    # Independently: the whole table at once, placed by hand (Rz(angle) about the vertical).
+    c, s = np.cos(np.radians(row["angle_deg"])), np.sin(np.radians(row["angle_deg"]))
+    local = case.path.turning_points
+    whole = pd.DataFrame(
+        {
+            "point": np.arange(1, len(local) + 1),
+            "x": row["x"] + c * local[:, 0] - s * local[:, 1],
+            "y": row["y"] + s * local[:, 0] + c * local[:, 1],
+            "z": row["z"] + local[:, 2],
+            "tool_angle_deg": detail.best_tool_angles,
+            "value": detail.best_values,
+            "status": "ok",
+        }
+    )
+    expected = pd.read_csv(io.StringIO(whole.to_csv(index=False)))
+    monkeypatch.setattr(tables, "POINTS_CSV_ROWS", 7)  # 48 points: 7 pieces
+    pieces = list(tables.path_points_csv_chunks(result, case))
+    assert len(pieces) == 7 and pieces[0].startswith(b"point,x,y,z,")
+    assert sum(p.startswith(b"point,") for p in pieces) == 1
+    got = pd.read_csv(io.BytesIO(b"".join(pieces)))
+    pd.testing.assert_frame_equal(got, expected, rtol=1e-12, atol=1e-9)
+    # Written through the writer: the same bytes, and the manifest holds their digest.
+    out = tmp_path / "out"
+    written = save_study(result, out)
+    name = f"points-{slug(case.name)}.csv"
+    assert out / name in written
+    raw = (out / name).read_bytes()
+    assert raw == b"".join(pieces)
+    manifest = json.loads((out / MANIFEST_NAME).read_text())
+    assert manifest[name] == hashlib.sha256(raw).hexdigest()
+
+
+@pytest.mark.parametrize(
+    ("n", "limit", "k"), [(5, 10, 1), (10, 10, 1), (11, 10, 2), (10**7, 20_000, 500)]
+)
+def test_along_path_draws_at_most_the_limit(n: int, limit: int, k: int) -> None:
+    values = np.arange(n, dtype=float) * 2.0
+    numbers, drawn, step = along_path(values, limit)
+    assert step == k and len(drawn) <= limit and len(numbers) == len(drawn)
+    assert numbers[0] == 1 and numbers[-1] > n - k
+    np.testing.assert_array_equal(drawn, 2.0 * (numbers - 1))  # point numbers are 1-based

@@ -26,6 +26,7 @@ if TYPE_CHECKING:
 
 __all__ = [
     "all_figures",
+    "along_path",
     "comparison_chart",
     "convergence_chart",
     "cube_map",
@@ -58,6 +59,19 @@ def every_kth(rows: pd.DataFrame, limit: int) -> tuple[pd.DataFrame, int]:
     """Every k-th row, so that at most ``limit`` remain; returns the rows and ``k``."""
     k = max(1, -(-len(rows) // limit))
     return rows.iloc[::k], k
+
+
+def along_path(
+    values: np.ndarray, limit: int = MAX_POINTS_DRAWN
+) -> tuple[np.ndarray, np.ndarray, int]:
+    """Every k-th of the per-point ``values (N,)``, so that at most ``limit`` are drawn: their
+    1-based point numbers, the values and ``k``."""
+    k = max(1, -(-len(values) // limit))
+    return np.arange(1, len(values) + 1, k), values[::k], k
+
+
+def _path_label(k: int) -> str:
+    return "turning point (path order)" + (f"; one point in {k} drawn" if k > 1 else "")
 
 
 def figure_plan(result: StudyResult) -> list[tuple[str, Callable[[], Figure]]]:
@@ -238,9 +252,10 @@ def path_values(result: StudyResult, case: Case, rows: pd.DataFrame) -> Figure:
         ("worst", detail.worst_row, detail.worst_values),
     ):
         row = table.loc[row_id]
-        ax.plot(np.arange(1, len(values) + 1), values, marker=".", ms=3, lw=0.8,
+        n, drawn, k = along_path(values)
+        ax.plot(n, drawn, marker=".", ms=3, lw=0.8,
                 label=f"{label}: position {row['position']}, {row['angle_deg']:g}°")  # fmt: skip
-    ax.set_xlabel("turning point (path order)")
+    ax.set_xlabel(_path_label(k))
     ax.set_ylabel(f"{info.label} [{info.unit}]")
     ax.set_title(f"{plain(case.name)}: value along the path")
     ax.legend(fontsize=8)
@@ -255,13 +270,13 @@ def deflection_chart(result: StudyResult, case: Case) -> Figure:
     row = result.table.loc[detail.best_row]
     fig = Figure(figsize=(8.0, 3.8))
     ax = fig.add_subplot()
-    n = np.arange(1, len(d) + 1)
-    ax.plot(n, d, marker=".", ms=3, lw=0.8, color="tab:red")
+    n, drawn, step = along_path(d)
+    ax.plot(n, drawn, marker=".", ms=3, lw=0.8, color="tab:red")
     if np.isfinite(d).any():
         k = int(np.nanargmax(d))
-        ax.plot(n[k], d[k], "kv", ms=9, label=f"worst: point {k + 1}, {d[k]:.4g} mm")
+        ax.plot(k + 1, d[k], "kv", ms=9, label=f"worst: point {k + 1}, {d[k]:.4g} mm")
         ax.legend(fontsize=8)
-    ax.set_xlabel("turning point (path order)")
+    ax.set_xlabel(_path_label(step))
     ax.set_ylabel("TCP deflection [mm]")
     ax.set_title(f"{plain(case.name)}: deflection under the load at the best placement "
                  f"(position {row['position']}, {row['angle_deg']:g}°)")  # fmt: skip
@@ -275,9 +290,9 @@ def tool_angle_chart(result: StudyResult, case: Case) -> Figure:
     detail = result.details[case.name]
     fig = Figure(figsize=(8.0, 3.2))
     ax = fig.add_subplot()
-    angles = detail.best_tool_angles
-    ax.step(np.arange(1, len(angles) + 1), angles, where="mid", color="tab:purple")
-    ax.set_xlabel("turning point (path order)")
+    n, angles, k = along_path(detail.best_tool_angles)
+    ax.step(n, angles, where="mid", color="tab:purple")
+    ax.set_xlabel(_path_label(k))
     ax.set_ylabel("tool angle [°]")
     ax.set_title(f"{plain(case.name)}: tool angle about the tool axis at the best placement")
     return fig

@@ -21,6 +21,7 @@ import os
 import re
 import stat
 import tempfile
+from collections.abc import Callable, Iterable
 from pathlib import Path
 
 from stiffmap.errors import InputError
@@ -93,10 +94,18 @@ def _refuse_special(path: Path) -> bool:
     return True
 
 
-def write_file(path: Path, raw: bytes, *, inside: Path | None = None) -> Path:
-    """Write ``raw`` to ``path`` atomically, never through a link (see the module doc).
+def write_file(
+    path: Path,
+    raw: bytes | Iterable[bytes],
+    *,
+    inside: Path | None = None,
+    on_digest: Callable[[str], None] | None = None,
+) -> Path:
+    """Write ``raw`` (bytes, or pieces of them) to ``path`` atomically, never through a link
+    (see the module doc).
 
     ``inside``: the folder ``path`` must lie in, directly (checked on the resolved paths).
+    ``on_digest`` is called with the SHA-256 (hex) of what was written, before the rename.
     Returns ``path``.
     """
     path = Path(path)
@@ -110,9 +119,14 @@ def write_file(path: Path, raw: bytes, *, inside: Path | None = None) -> Path:
     try:
         with os.fdopen(fd, "wb") as handle:
             os.fchmod(fd, 0o666 & ~_umask())  # what open() would give, not mkstemp's 0600
-            handle.write(raw)
+            sha = hashlib.sha256()
+            for piece in [raw] if isinstance(raw, bytes) else raw:
+                handle.write(piece)
+                sha.update(piece)
             handle.flush()
             os.fsync(handle.fileno())
+        if on_digest is not None:
+            on_digest(sha.hexdigest())
         os.replace(tmp, path)
     finally:
         if os.path.lexists(tmp):
@@ -170,7 +184,12 @@ class Manifest:
 
     def add(self, name: str, raw: bytes) -> None:
         """Record ``name`` (just written with ``raw``) and rewrite the manifest."""
-        self.files[name] = digest(raw)
+        self.record(name, digest(raw))
+
+    def record(self, name: str, sha256: str) -> None:
+        """Record ``name``, written with content of SHA-256 ``sha256`` (hex), and rewrite the
+        manifest."""
+        self.files[name] = sha256
         self.save()
 
     def remove(self, name: str) -> None:

@@ -11,7 +11,7 @@ import plotly.graph_objects as go
 from plotly.offline import get_plotlyjs
 
 from stiffmap.paths.frames import CONVENTION, placement_frame
-from stiffmap.report.figures import MAX_POINTS_DRAWN, every_kth, position_spacing
+from stiffmap.report.figures import MAX_POINTS_DRAWN, along_path, every_kth, position_spacing
 from stiffmap.report.files import slug
 from stiffmap.report.tables import paper_table
 from stiffmap.version import __version__
@@ -262,21 +262,22 @@ def deflection_figure(result: StudyResult, case: Case) -> go.Figure:
     """The TCP deflection along the path at the best placement, the worst point marked."""
     detail = result.details[case.name]
     d = detail.best_deflection
-    n = np.arange(1, len(d) + 1)
-    fig = go.Figure(go.Scatter(x=n, y=d, mode="lines+markers", name="deflection",
+    n, drawn, step = along_path(d)
+    fig = go.Figure(go.Scatter(x=n, y=drawn, mode="lines+markers", name="deflection",
                                marker={"size": 3}))  # fmt: skip
     if np.isfinite(d).any():
         k = int(np.nanargmax(d))
         fig.add_trace(
             go.Scatter(
-                x=[n[k]], y=[d[k]], mode="markers+text", name="worst point",
+                x=[k + 1], y=[d[k]], mode="markers+text", name="worst point",
                 text=[f"point {k + 1}: {d[k]:.4g} mm"], textposition="top center",
                 marker={"size": 12, "symbol": "triangle-down", "color": "black"},
             )
         )  # fmt: skip
     fig.update_layout(
         title=f"{case.name}: TCP deflection under the load at the best placement",
-        xaxis_title="turning point (path order)",
+        xaxis_title="turning point (path order)"
+        + (f"; one point in {step} drawn" if step > 1 else ""),
         yaxis_title="TCP deflection [mm]",
         height=380,
     )

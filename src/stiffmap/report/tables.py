@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Iterator
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -18,11 +19,14 @@ __all__ = [
     "paper_table",
     "paper_table_markdown",
     "path_points_csv",
+    "path_points_csv_chunks",
     "results_csv",
 ]
 
 MAX_MARKDOWN_POSITIONS = 1000
 """``table.md`` lists at most this many positions per study (``results.csv`` has them all)."""
+POINTS_CSV_ROWS = 100_000
+"""Rows of ``points-STUDY.csv`` formatted at a time: memory stays bounded on long paths."""
 
 
 def results_csv(table: pd.DataFrame) -> str:
@@ -114,24 +118,31 @@ def comparison_markdown(result: StudyResult) -> str:
 def path_points_csv(result: StudyResult, case: Case) -> str:
     """Per turning point of the best placement: base-frame position, the tool angle chosen
     there, the value and status, and the TCP deflection when the study has a load."""
+    return b"".join(path_points_csv_chunks(result, case)).decode()
+
+
+def path_points_csv_chunks(result: StudyResult, case: Case) -> Iterator[bytes]:
+    """:func:`path_points_csv` as UTF-8 pieces of :data:`POINTS_CSV_ROWS` rows (the header
+    first), so that a path of millions of turning points is written in bounded memory."""
     detail = result.details[case.name]
     row = result.table.loc[detail.best_row]
-    xyz = place_points(
-        case.path.turning_points,
-        np.array([row["x"], row["y"], row["z"]]),
-        np.radians(row["angle_deg"]),
-    )
-    frame = pd.DataFrame(
-        {
-            "point": np.arange(1, case.path.n_turning + 1),
-            "x": xyz[:, 0],
-            "y": xyz[:, 1],
-            "z": xyz[:, 2],
-            "tool_angle_deg": detail.best_tool_angles,
-            "value": detail.best_values,
-            "status": status_labels(detail.best_status),
-        }
-    )
-    if detail.best_deflection is not None:
-        frame["deflection_mm"] = detail.best_deflection
-    return frame.to_csv(index=False, lineterminator="\n", na_rep="")
+    position = np.array([row["x"], row["y"], row["z"]])
+    angle = np.radians(row["angle_deg"])
+    for lo in range(0, case.path.n_turning, POINTS_CSV_ROWS):
+        part = slice(lo, lo + POINTS_CSV_ROWS)
+        xyz = place_points(case.path.turning_points[part], position, angle)
+        frame = pd.DataFrame(
+            {
+                "point": np.arange(lo + 1, lo + len(xyz) + 1),
+                "x": xyz[:, 0],
+                "y": xyz[:, 1],
+                "z": xyz[:, 2],
+                "tool_angle_deg": detail.best_tool_angles[part],
+                "value": detail.best_values[part],
+                "status": status_labels(detail.best_status[part]),
+            }
+        )
+        if detail.best_deflection is not None:
+            frame["deflection_mm"] = detail.best_deflection[part]
+        text = frame.to_csv(index=False, header=lo == 0, lineterminator="\n", na_rep="")
+        yield text.encode()

@@ -164,15 +164,16 @@ def _optimum(result: StudyResult) -> str:
     return text + "\n"
 
 
-def _plan(result: StudyResult) -> list[tuple[str, Callable[[], bytes | str]]]:
-    """Every output of ``result``: its file name and how to make it, in order."""
-    plan: list[tuple[str, Callable[[], bytes | str]]] = [
+def _plan(result: StudyResult) -> list[tuple[str, Callable[[], bytes | str | Iterator[bytes]]]]:
+    """Every output of ``result``: its file name and how to make it (its content, or pieces of
+    it for a long one), in order."""
+    plan: list[tuple[str, Callable[[], bytes | str | Iterator[bytes]]]] = [
         ("results.csv", partial(tables.results_csv, result.table)),
         ("table.md", partial(tables.paper_table_markdown, result)),
     ]
     for case in result.study.cases:
         if result.details.get(case.name) is not None:
-            make = partial(tables.path_points_csv, result, case)
+            make = partial(tables.path_points_csv_chunks, result, case)
             plan.append((f"points-{slug(case.name)}.csv", make))
     for other in result.others:
         name = f"results-{slug(other.study.robot.name)}.csv"
@@ -208,10 +209,10 @@ def write_outputs(
         path = out / name
         if os.path.lexists(path) and not manifest.owns(name):
             raise InputError(path, None, "was not written by stiffmap; refusing to overwrite it")
-        raw = _encode(make())
+        made = make()
+        raw = _encode(made) if isinstance(made, bytes | str) else made
         try:
-            manifest.add(name, raw)
-            write_file(path, raw, inside=out)
+            write_file(path, raw, inside=out, on_digest=partial(manifest.record, name))
         except OSError as exc:
             done = [p.name for p in written]
             raise WriteError(path, exc, done, [n for n, _ in plan[k:]]) from exc
