@@ -260,7 +260,16 @@ def find_turning(
             window, window_start, n_context = window[-2:], window_start[-2:], 1
         carry, carry_start = window, window_start
     found.append(_judge(points, carry, carry_start, n_context, len(carry), threshold, source))
-    index, before, after = (np.concatenate(part) for part in zip(*found, strict=True))
+    # Joined piece by piece, each freed once copied: the result's pages are touched only as
+    # they are filled, so the pieces and the result are not held twice over.
+    total = sum(len(part[0]) for part in found)
+    index, before, after = np.empty(total, np.int64), np.empty((total, 3)), np.empty((total, 3))
+    found.reverse()
+    at = 0
+    while found:
+        i, b, a = found.pop()
+        index[at : at + len(i)], before[at : at + len(i)], after[at : at + len(i)] = i, b, a
+        at += len(i)
     return index, before, after
 
 
