@@ -2,14 +2,17 @@
 ``/usr/bin/time -v``:
 
 1. a study on a 1,000,000-line G-code file (one placement, every line a turning point);
-2. a study of 1,000,000 placements of the paper's small zigzag (48 turning points each).
+2. a study of 1,000,000 placements of the paper's small zigzag (48 turning points each);
+3. with ``--lines 10000000``, the G-code study of 1. on that many lines (10⁷ turning points,
+   a 307 MB file) instead of 1,000,000.
 
-Run: ``.venv/bin/python benchmarks/bench_memory.py`` (takes a few minutes). It prints one line
-per run: seconds, peak resident memory (MB), and the size of the inputs.
+Run: ``.venv/bin/python benchmarks/bench_memory.py [--lines N]`` (takes a few minutes). It
+prints one line per run: seconds, peak resident memory (MB), and the size of the inputs.
 """
 
 from __future__ import annotations
 
+import argparse
 import re
 import subprocess
 import sys
@@ -59,22 +62,25 @@ def measure(args: list[str]) -> tuple[float, float]:
 
 
 def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--lines", type=int, default=1_000_000, help="G-code lines")
+    lines = parser.parse_args().lines
     stiffmap = str(Path(sys.executable).with_name("stiffmap"))
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
         gcode = tmp / "big.gcode"
-        write_gcode(gcode, 1_000_000)
+        write_gcode(gcode, lines)
         study = tmp / "gcode.toml"
         study.write_text(
             STUDY.format(
-                name="gcode-1e6",
+                name=f"gcode-{lines}",
                 path=f'kind = "gcode"\nfile = "{gcode}"',
                 placements='kind = "list"\npositions = [[0.0, 1500.0, 900.0]]',
             )
         )
         seconds, mb = measure([stiffmap, "study", str(study), "--out", str(tmp / "o1")])
         size = gcode.stat().st_size / 1e6
-        print(f"G-code, 1,000,000 lines ({size:.0f} MB), 1 placement: {seconds:.1f} s, "
+        print(f"G-code, {lines:,} lines ({size:.0f} MB), 1 placement: {seconds:.1f} s, "
               f"peak RSS {mb:.0f} MB")  # fmt: skip
 
         study = tmp / "dense.toml"
