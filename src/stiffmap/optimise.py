@@ -23,7 +23,7 @@ import pandas as pd
 from numpy.typing import NDArray
 from scipy.optimize import NonlinearConstraint, differential_evolution
 
-from stiffmap.engine.evaluate import evaluate_placements
+from stiffmap.engine.evaluate import branch_selection, evaluate_pairs, evaluate_placements
 from stiffmap.paths.frames import frame_from_matrix, placement_frame
 from stiffmap.status import status_labels
 from stiffmap.study.results import StudyResult
@@ -39,6 +39,10 @@ __all__ = [
     "optimise_study",
     "optimum_json",
 ]
+
+SCREEN_POINTS = 8
+"""Points of the path a candidate placement is checked at before the whole path (see
+:func:`_costs`)."""
 
 
 @dataclass(frozen=True)
@@ -255,19 +259,28 @@ def optimise_case(
         x[free] = v
         return x
 
-    cache: dict[bytes, PlacementValue] = {}
+    cache: dict[bytes, tuple[float, float]] = {}  # (cost, violation) of each candidate
+
+    def evaluate(V: NDArray[np.float64]) -> None:
+        """Cost and violation of every new candidate of ``V (S, len(free))``, in one call."""
+        todo = {v.tobytes(): v for v in V if v.tobytes() not in cache}
+        if todo:
+            X = np.array([full(v) for v in todo.values()]).reshape(len(todo), len(limits))
+            cache.update(zip(todo, _costs(study, case, X, larger), strict=True))
+
+    def cost(V: NDArray[np.float64]) -> NDArray[np.float64]:
+        V = np.atleast_2d(V.T)
+        evaluate(V)
+        return np.array([cache[v.tobytes()][0] for v in V])
+
+    def violation(V: NDArray[np.float64]) -> NDArray[np.float64]:
+        V = np.atleast_2d(V.T)
+        evaluate(V)
+        return np.array([[cache[v.tobytes()][1] for v in V]])
 
     def at(v: NDArray[np.float64]) -> PlacementValue:
-        key = np.asarray(v, dtype=float).tobytes()
-        if key not in cache:
-            x = full(v)
-            tool = x[4] if per_placement else 0.0
-            cache[key] = evaluate_placement(study, case, x[:3], x[3], tool)
-        return cache[key]
-
-    def cost(v: NDArray[np.float64]) -> float:
-        p = at(v)
-        return -p.value if larger else p.value
+        x = full(v)
+        return evaluate_placement(study, case, x[:3], x[3], x[4] if per_placement else 0.0)
 
     history: list[float] = []
 
@@ -296,7 +309,7 @@ def optimise_case(
         res = differential_evolution(
             cost,
             [limits[i] for i in free],
-            constraints=NonlinearConstraint(lambda v: at(v).n_failed, -np.inf, 0.0),
+            constraints=NonlinearConstraint(violation, -np.inf, 0.0),
             x0=x0,
             maxiter=settings.maxiter,
             popsize=settings.popsize,
@@ -304,6 +317,8 @@ def optimise_case(
             rng=np.random.default_rng(settings.seed),
             polish=False,
             callback=callback,
+            vectorized=True,
+            updating="deferred",
         )
         best = at(res.x)
         generations, message = int(res.nit), str(res.message)
@@ -323,6 +338,58 @@ def optimise_case(
         message=message,
         grid_best_in_bounds=grid_in_bounds,
     )
+
+
+def _costs(
+    study: Study, case: Case, X: NDArray[np.float64], larger: bool
+) -> list[tuple[float, float]]:
+    """``(cost, violation)`` of the placements ``X (S, 4 or 5)`` (x, y, z mm, angle and tool
+    angle degrees): the cost is the value to minimise (NaN unless feasible), the violation the
+    number of failed points.
+
+    A whole generation goes to the engine in one call (:func:`~stiffmap.engine.evaluate.
+    evaluate_pairs`), first on a few of the path's points (:func:`_screen`): a placement that
+    fails at one of them is infeasible whatever the rest gives, and its violation is the
+    failures there scaled to the path. Only the others are evaluated on the whole path. In the
+    tool-axis mode ``"point"`` each placement runs the study's dynamic programme in turn."""
+    if study.tool_axis.mode == "point":
+        out = []
+        for x in X:
+            p = evaluate_placement(study, case, x[:3], x[3])
+            out.append((-p.value if larger else p.value, float(p.n_failed)))
+        return out
+    points = case.path.turning_points
+    tools = X[:, 4] if X.shape[1] > 4 else np.zeros(len(X))
+    rotations = np.stack([tool_rotation(math.radians(t)) for t in tools])
+    options = engine_options(study, study.index, study.aggregate)
+    del options["rotation"]
+    angles = np.radians(X[:, 3])
+    screen = _screen(study, len(points))
+    value = np.full(len(X), np.nan)
+    failed = np.zeros(len(X))
+    alive = np.ones(len(X), dtype=bool)
+    if len(screen) < len(points):
+        first = evaluate_pairs(study.robot, points[screen], X[:, :3], angles, rotations, **options)
+        alive = first.n_failed == 0
+        failed = first.n_failed * (len(points) / len(screen))
+    if alive.any():
+        res = evaluate_pairs(
+            study.robot, points, X[alive, :3], angles[alive], rotations[alive], **options
+        )
+        value[alive], failed[alive] = res.value, res.n_failed
+    cost = -value if larger else value
+    return list(zip(cost.tolist(), failed.tolist(), strict=True))
+
+
+def _screen(study: Study, n_points: int) -> NDArray[np.intp]:
+    """The points a placement is screened on before its whole path: :data:`SCREEN_POINTS`
+    spread along the path (first and last included) when no point's status depends on the
+    points before it (:func:`~stiffmap.engine.evaluate.branch_selection`'s shortcut), else the
+    path's first points (their statuses are those of the whole path's first points)."""
+    k = min(n_points, SCREEN_POINTS)
+    if branch_selection(study.robot, study.branch)[2]:
+        return np.unique(np.linspace(0, n_points - 1, k).round().astype(np.intp))
+    return np.arange(k)
 
 
 def _wrap_angle(angle: float, lo: float, hi: float) -> float:

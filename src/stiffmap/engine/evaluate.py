@@ -41,6 +41,8 @@ from stiffmap.engine.kernels.drivers import (
     evaluate_q_batch,
     evaluate_q_stripe,
     evaluate_stripe,
+    pairs_batch,
+    pairs_stripe,
     placements_batch,
     placements_stripe,
 )
@@ -54,6 +56,7 @@ from stiffmap.engine.kernels.layout import (
     pack_options,
 )
 from stiffmap.engine.launch import CHUNK_POSES, as_poses, chunks, kernel_array, launch, packed
+from stiffmap.errors import InputError
 from stiffmap.indices import INDICES
 from stiffmap.paths.placement import TOOL_DOWN, place_points, tcp_poses
 from stiffmap.reference import stiffness
@@ -77,6 +80,7 @@ __all__ = [
     "FIELDS",
     "PlacementResult",
     "branch_selection",
+    "evaluate_pairs",
     "evaluate_placements",
     "evaluate_poses",
     "kernel_options",
@@ -361,4 +365,123 @@ def evaluate_placements(
         first_failed=first_failed.reshape(shape),
         point_value=point_value.reshape(*shape, n_pts) if per_point else None,
         point_status=point_status.reshape(*shape, n_pts) if per_point else None,
+    )
+
+
+def evaluate_pairs(
+    robot: Robot,
+    points: ArrayLike,
+    positions: ArrayLike,
+    angles: ArrayLike,
+    rotations: ArrayLike,
+    *,
+    index: str = "paper",
+    branch: str | None = "front-up",
+    load: ToolLoad | None = None,
+    aggregate: str = "sum",
+    per_point: bool = False,
+    geometric: bool = False,
+) -> PlacementResult:
+    """The index of a path at a list of placements, each with its own position, angle and tool
+    orientation, in one compiled call (an optimiser's whole generation).
+
+    Placement ``s`` is :func:`evaluate_placements` of ``positions[s : s + 1]``,
+    ``angles[s : s + 1]`` with ``rotation=rotations[s]``; the results are those, to the bit.
+
+    Parameters
+    ----------
+    points
+        ``(N, 3)`` the path's turning points in its local frame, mm.
+    positions
+        ``(S, 3)`` where the path's origin goes, base frame, mm.
+    angles
+        ``(S,)`` turns about the vertical, radians.
+    rotations
+        ``(S, 3, 3)`` the tool orientation of each placement in the base frame.
+    index, branch, load, aggregate, per_point, geometric
+        As :func:`evaluate_placements`.
+
+    Returns
+    -------
+    PlacementResult
+        Arrays of shape ``(S,)`` (and ``(S, N)`` per point).
+    """
+    check_index(index, load, geometric)
+    rots = np.asarray(rotations, dtype=float)
+    pos = np.asarray(positions, dtype=float)
+    ang = np.asarray(angles, dtype=float)
+    if pos.ndim != 2 or ang.shape != pos.shape[:1] or rots.shape != (len(pos), 3, 3):
+        raise InputError(
+            "argument",
+            "positions, angles, rotations",
+            f"expected shapes (S, 3), (S,), (S, 3, 3), got {pos.shape}, {ang.shape}, {rots.shape}",
+        )
+    pts, pos, ang, _ = check_placement_inputs(points, pos, ang, np.eye(3), aggregate)
+    with np.errstate(invalid="ignore"):
+        gram = np.einsum("sji,sjk->sik", rots, rots)
+        ok = np.allclose(gram, np.eye(3), atol=1e-9) and bool(np.all(np.linalg.det(rots) > 0.0))
+    if not ok:
+        raise InputError(
+            "argument", "rotations", "expected rotation matrices (orthonormal, det +1)"
+        )
+    if not robot.closed_form:
+        kw = dict(index=index, branch=branch, load=load, aggregate=aggregate, geometric=geometric)
+        parts = [
+            evaluate_placements(
+                robot,
+                pts,
+                pos[s : s + 1],
+                ang[s : s + 1],
+                rotation=rots[s],
+                per_point=per_point,
+                **kw,
+            )
+            for s in range(len(pos))
+        ]
+        return _rows(parts, len(pos), len(pts), per_point)
+    n_pairs, n_pts = len(pos), len(pts)
+    cols = n_pts if per_point else 0
+    out = (
+        np.empty(n_pairs),
+        np.empty(n_pairs),
+        np.empty(n_pairs, dtype=np.int8),
+        np.empty(n_pairs, dtype=np.int32),
+        np.empty(n_pairs, dtype=np.int32),
+        np.empty((n_pairs, cols)),
+        np.empty((n_pairs, cols), dtype=np.int8),
+    )
+    mask, need, fast = branch_selection(robot, branch)
+    opts = kernel_options(index, load, geometric, aggregate=aggregate, fast=fast)
+    angles_cs = np.ascontiguousarray(np.stack([np.cos(ang), np.sin(ang)], axis=-1))
+    flat = kernel_array(np.ascontiguousarray(rots.reshape(n_pairs, 9)))
+    args = (packed(robot), opts, kernel_array(pts), kernel_array(pos), angles_cs, flat)
+    launch(pairs_stripe, pairs_batch, n_pairs * n_pts, *args, mask, need, out)
+    value, worst, status, n_failed, first_failed, point_value, point_status = out
+    return PlacementResult(
+        value=value,
+        worst=worst,
+        status=status,
+        n_failed=n_failed,
+        first_failed=first_failed,
+        point_value=point_value if per_point else None,
+        point_status=point_status if per_point else None,
+    )
+
+
+def _rows(parts: list[PlacementResult], n: int, n_pts: int, per_point: bool) -> PlacementResult:
+    """One-placement results ``(1, 1)`` stacked into a list's ``(S,)`` result."""
+
+    def stack(name: str, shape: tuple[int, ...], dtype: type) -> NDArray:
+        return np.array([getattr(r, name).reshape(shape[1:]) for r in parts], dtype=dtype).reshape(
+            shape
+        )
+
+    return PlacementResult(
+        value=stack("value", (n,), np.float64),
+        worst=stack("worst", (n,), np.float64),
+        status=stack("status", (n,), np.int8),
+        n_failed=stack("n_failed", (n,), np.int32),
+        first_failed=stack("first_failed", (n,), np.int32),
+        point_value=stack("point_value", (n, n_pts), np.float64) if per_point else None,
+        point_status=stack("point_status", (n, n_pts), np.int8) if per_point else None,
     )

@@ -254,3 +254,49 @@ def placements_batch(P, opts, points, positions, angles_cs, mask, need, start, s
         placements_stripe(
             P, opts, points, positions, angles_cs, mask, need, start, stop, out, t, nstripes
         )
+
+
+@njit(**STRIPE)
+def pairs_stripe(P, opts, points, positions, angles_cs, rotations, mask, need, out, first, step):
+    """Placements ``g`` of a list, for ``g = first, first + step, …``: ``points`` at
+    ``positions[g] (S, 3)`` turned by ``angles_cs[g] (S, 2)``, with the tool rotation
+    ``rotations[g] (S, 9)`` (row-major, base frame) in place of ``opts[O_ROT:]``; each is one
+    placement of :func:`placements_stripe` (same types, so no new specialisation). ``out`` as
+    there, with ``S`` rows."""
+    o = opts.copy()
+    pos = np.empty((1, 3))
+    cs = np.empty((1, 2))
+    row = (
+        np.empty(1),
+        np.empty(1),
+        np.empty(1, dtype=np.int8),
+        np.empty(1, dtype=np.int32),
+        np.empty(1, dtype=np.int32),
+        np.empty((1, out[5].shape[1])),
+        np.empty((1, out[6].shape[1]), dtype=np.int8),
+    )
+    per_point = out[5].shape[1] > 0
+    for g in range(first, positions.shape[0], step):
+        for k in range(9):
+            o[O_ROT + k] = rotations[g, k]
+        for k in range(3):
+            pos[0, k] = positions[g, k]
+        cs[0, 0] = angles_cs[g, 0]
+        cs[0, 1] = angles_cs[g, 1]
+        placements_stripe(P, o, points, pos, cs, mask, need, 0, 1, row, 0, 1)
+        out[0][g] = row[0][0]
+        out[1][g] = row[1][0]
+        out[2][g] = row[2][0]
+        out[3][g] = row[3][0]
+        out[4][g] = row[4][0]
+        if per_point:
+            out[5][g, :] = row[5][0, :]
+            out[6][g, :] = row[6][0, :]
+
+
+@njit(**PARALLEL)
+def pairs_batch(P, opts, points, positions, angles_cs, rotations, mask, need, out):
+    """:func:`pairs_stripe` over the whole list, one stripe per placement, in parallel."""
+    n = positions.shape[0]
+    for t in prange(n):
+        pairs_stripe(P, opts, points, positions, angles_cs, rotations, mask, need, out, t, n)
