@@ -37,13 +37,9 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from stiffmap.engine.kernels.drivers import (
-    evaluate_batch,
-    evaluate_q_batch,
     evaluate_q_stripe,
     evaluate_stripe,
-    pairs_batch,
     pairs_stripe,
-    placements_batch,
     placements_stripe,
 )
 from stiffmap.engine.kernels.layout import (
@@ -147,7 +143,7 @@ def _values_at_joints(
         hi = min(n, lo + CHUNK_POSES)
         q_c = kernel_array(np.ascontiguousarray(q[lo:hi]))
         out = (values[lo:hi], status[lo:hi])
-        launch(evaluate_q_stripe, evaluate_q_batch, hi - lo, P, opts, q_c, ik_status[lo:hi], *out)
+        launch(evaluate_q_stripe, hi - lo, P, opts, q_c, ik_status[lo:hi], *out)
     return values, status
 
 
@@ -207,7 +203,7 @@ def evaluate_poses(
         hi = min(n, lo + CHUNK_POSES)
         T_c = kernel_array(flat[lo:hi])
         out = (values[lo:hi], status[lo:hi])
-        launch(evaluate_stripe, evaluate_batch, hi - lo, P, opts, T_c, mask, need, *out)
+        launch(evaluate_stripe, hi - lo, P, opts, T_c, mask, need, *out)
     return values.reshape(batch), status.reshape(batch)
 
 
@@ -354,7 +350,7 @@ def evaluate_placements(
     geometry = (P, opts, kernel_array(pts), kernel_array(pos), angles_cs, mask, need)
     for lo in chunks(pairs, CHUNK_PLACEMENTS):
         hi = min(pairs, lo + CHUNK_PLACEMENTS)
-        launch(placements_stripe, placements_batch, (hi - lo) * n_pts, *geometry, lo, hi, out)
+        launch(placements_stripe, (hi - lo) * n_pts, *geometry, lo, hi, out)
     value, worst, status, n_failed, first_failed, point_value, point_status = out
     shape = (n_pos, n_ang)
     return PlacementResult(
@@ -455,7 +451,7 @@ def evaluate_pairs(
     angles_cs = np.ascontiguousarray(np.stack([np.cos(ang), np.sin(ang)], axis=-1))
     flat = kernel_array(np.ascontiguousarray(rots.reshape(n_pairs, 9)))
     args = (packed(robot), opts, kernel_array(pts), kernel_array(pos), angles_cs, flat)
-    launch(pairs_stripe, pairs_batch, n_pairs * n_pts, *args, mask, need, out)
+    launch(pairs_stripe, n_pairs * n_pts, *args, mask, need, out)
     value, worst, status, n_failed, first_failed, point_value, point_status = out
     return PlacementResult(
         value=value,

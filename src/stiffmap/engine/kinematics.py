@@ -12,8 +12,8 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from stiffmap.engine.kernels.ik import ik_batch, ik_stripe
-from stiffmap.engine.kernels.kinematics import fk_batch, fk_stripe, jacobian_batch, jacobian_stripe
+from stiffmap.engine.kernels.ik import ik_stripe
+from stiffmap.engine.kernels.kinematics import fk_stripe, jacobian_stripe
 from stiffmap.engine.launch import CHUNK_POSES, as_poses, as_q, chunks, kernel_array, launch, packed
 from stiffmap.reference import ik as reference_ik
 from stiffmap.reference.ik import IKResult, branch_mask
@@ -52,7 +52,7 @@ def fk(robot: Robot, q: ArrayLike, *, frames: bool = False) -> NDArray[np.float6
     P = packed(robot)
     for lo in chunks(flat.shape[0], CHUNK_POSES):
         q_c = kernel_array(flat[lo : lo + CHUNK_POSES])
-        launch(fk_stripe, fk_batch, len(q_c), P, q_c, out[lo:])
+        launch(fk_stripe, len(q_c), P, q_c, out[lo:])
     return out.reshape(*batch, 8, 4, 4) if frames else out.reshape(*batch, 4, 4)
 
 
@@ -84,7 +84,7 @@ def jacobian(robot: Robot, q: ArrayLike, frame: Frame = "base") -> NDArray[np.fl
     P = packed(robot)
     for lo in chunks(flat.shape[0], CHUNK_POSES):
         q_c = kernel_array(flat[lo : lo + CHUNK_POSES])
-        launch(jacobian_stripe, jacobian_batch, len(q_c), P, q_c, out[lo:])
+        launch(jacobian_stripe, len(q_c), P, q_c, out[lo:])
     J = out.reshape(*q.shape[:-1], 6, 6)
     if frame == "base":
         return J
@@ -148,5 +148,5 @@ def ik(
         ref_c = ref if shared else kernel_array(ref[lo:hi])
         T_c = kernel_array(flat[lo:hi])
         out = (q[lo:hi], status[lo:hi], br[lo:hi])
-        launch(ik_stripe, ik_batch, hi - lo, P, T_c, mask, ref_c, *out)
+        launch(ik_stripe, hi - lo, P, T_c, mask, ref_c, *out)
     return IKResult(q=q.reshape(*batch, 6), status=status.reshape(batch), branch=br.reshape(batch))

@@ -1,12 +1,19 @@
 """How the Python side calls the kernels: the packed robot (cached per robot), contiguous
-inputs, chunks that bound temporary memory, and serial or parallel launch."""
+inputs, chunks that bound temporary memory, and serial or parallel launch.
+
+A parallel launch runs the kernel's stripes on threads (the stripes release the GIL), as many
+as :func:`numba.get_num_threads` allows: Numba then compiles each kernel once, for one thread,
+and no ``parallel=True`` variant, which had cost more than half of a first run's compile."""
 
 from __future__ import annotations
 
 import weakref
 from collections.abc import Callable
+from concurrent.futures import ThreadPoolExecutor
+from functools import cache
 from typing import TYPE_CHECKING
 
+import numba
 import numpy as np
 
 from stiffmap.engine.kernels.layout import pack_robot
@@ -67,11 +74,24 @@ def chunks(n: int, size: int) -> range:
     return range(0, n, size)
 
 
-def launch(
-    stripe: Callable[..., None], batch: Callable[..., None], work: int, *args: object
-) -> None:
-    """Run a kernel serially (its one stripe ``(0, 1)``) or its parallel driver."""
-    if work < PARALLEL_MIN:
+def launch(stripe: Callable[..., None], work: int, *args: object) -> None:
+    """Run a kernel's stripe function ``stripe(*args, first, step)`` serially (its one stripe
+    ``(0, 1)``) or, from :data:`PARALLEL_MIN` pose evaluations of ``work``, as
+    :func:`numba.get_num_threads` interleaved stripes ``(t, threads)`` on as many threads."""
+    threads = numba.get_num_threads() if work >= PARALLEL_MIN else 1
+    if threads <= 1:
         stripe(*args, 0, 1)
-    else:
-        batch(*args)
+        return
+    pending = [_pool().submit(stripe, *args, t, threads) for t in range(1, threads)]
+    try:
+        stripe(*args, 0, threads)
+    finally:
+        for f in pending:
+            f.result()
+
+
+@cache
+def _pool() -> ThreadPoolExecutor:
+    """The worker threads of parallel launches (the calling thread runs stripe 0)."""
+    workers = max(1, numba.config.NUMBA_NUM_THREADS - 1)
+    return ThreadPoolExecutor(max_workers=workers, thread_name_prefix="stiffmap-kernel")

@@ -2,13 +2,13 @@
 poses or of solved joints, and over placements of a path (poses built in the kernel).
 
 Each ``*_stripe`` runs blocks ``first, first + step, …`` of :data:`~.layout.BLOCK` items
-serially; its ``*_batch`` twin runs the stripes in parallel.
+serially; ``engine.launch`` runs several stripes on threads (they release the GIL).
 """
 
 from __future__ import annotations
 
 import numpy as np
-from numba import njit, prange
+from numba import njit
 
 from stiffmap.engine.kernels.ik import choose, choose_any, ik_solutions, valid_pose
 from stiffmap.engine.kernels.indices import finish_status, pose_value, work_arrays
@@ -25,10 +25,8 @@ from stiffmap.engine.kernels.layout import (
     O_ROT,
     OK,
     P_HOME,
-    PARALLEL,
     SINGULAR,
     STRIPE,
-    STRIPES,
 )
 
 
@@ -81,15 +79,6 @@ def evaluate_stripe(P, opts, T, mask, need, values, status, first, step):
             status[i] = code
 
 
-@njit(**PARALLEL)
-def evaluate_batch(P, opts, T, mask, need, values, status):
-    """:func:`evaluate_stripe` over the whole batch, its stripes in parallel."""
-    nblocks = (T.shape[0] + BLOCK - 1) // BLOCK
-    nstripes = min(nblocks, STRIPES)
-    for t in prange(nstripes):
-        evaluate_stripe(P, opts, T, mask, need, values, status, t, nstripes)
-
-
 @njit(**STRIPE)
 def evaluate_q_stripe(P, opts, q, ik_status, values, status, first, step):
     """The stiffness half of :func:`evaluate_stripe` for solved joints ``q (n, 6)`` with their
@@ -119,15 +108,6 @@ def evaluate_q_stripe(P, opts, q, ik_status, values, status, first, step):
                     value = v
             values[i] = value
             status[i] = code
-
-
-@njit(**PARALLEL)
-def evaluate_q_batch(P, opts, q, ik_status, values, status):
-    """:func:`evaluate_q_stripe` over the whole batch, its stripes in parallel."""
-    nblocks = (q.shape[0] + BLOCK - 1) // BLOCK
-    nstripes = min(nblocks, STRIPES)
-    for t in prange(nstripes):
-        evaluate_q_stripe(P, opts, q, ik_status, values, status, t, nstripes)
 
 
 @njit(**STRIPE)
@@ -245,17 +225,6 @@ def placements_stripe(
             first_failed[g] = first_bad
 
 
-@njit(**PARALLEL)
-def placements_batch(P, opts, points, positions, angles_cs, mask, need, start, stop, out):
-    """:func:`placements_stripe` over the whole batch, its stripes in parallel."""
-    nblocks = (stop - start + BLOCK - 1) // BLOCK
-    nstripes = min(nblocks, STRIPES)
-    for t in prange(nstripes):
-        placements_stripe(
-            P, opts, points, positions, angles_cs, mask, need, start, stop, out, t, nstripes
-        )
-
-
 @njit(**STRIPE)
 def pairs_stripe(P, opts, points, positions, angles_cs, rotations, mask, need, out, first, step):
     """Placements ``g`` of a list, for ``g = first, first + step, …``: ``points`` at
@@ -292,11 +261,3 @@ def pairs_stripe(P, opts, points, positions, angles_cs, rotations, mask, need, o
         if per_point:
             out[5][g, :] = row[5][0, :]
             out[6][g, :] = row[6][0, :]
-
-
-@njit(**PARALLEL)
-def pairs_batch(P, opts, points, positions, angles_cs, rotations, mask, need, out):
-    """:func:`pairs_stripe` over the whole list, one stripe per placement, in parallel."""
-    n = positions.shape[0]
-    for t in prange(n):
-        pairs_stripe(P, opts, points, positions, angles_cs, rotations, mask, need, out, t, n)

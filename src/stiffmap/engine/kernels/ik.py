@@ -5,7 +5,7 @@ joint limits modulo 2π, and the choice of one solution (nearest a reference, or
 from __future__ import annotations
 
 import numpy as np
-from numba import njit, prange
+from numba import njit
 
 from stiffmap.engine.kernels.layout import (
     BLOCK,
@@ -28,10 +28,8 @@ from stiffmap.engine.kernels.layout import (
     P_RX,
     P_SA,
     P_TINV,
-    PARALLEL,
     SINGULAR,
     STRIPE,
-    STRIPES,
     UNREACHABLE,
 )
 from stiffmap.engine.kernels.linalg import cos_sin, dh_rotation, mat3, mul3, wrap_angle
@@ -424,7 +422,7 @@ def ik_stripe(P, T, mask, ref, q_out, st_out, br_out, first, step):
     (n, 6)`` rad, ``st_out (n,)`` status, ``br_out (n,)`` branch index.
 
     Only blocks ``first, first + step, …`` of :data:`BLOCK` poses (one stripe); ``(0, 1)``
-    runs the whole batch serially, :func:`ik_batch` the stripes in parallel.
+    runs the whole batch serially; ``engine.launch`` runs stripes on threads.
     """
     n = T.shape[0]
     shared = ref.shape[0] == 1
@@ -452,12 +450,3 @@ def ik_stripe(P, T, mask, ref, q_out, st_out, br_out, first, step):
                 q_out[i, j] = ql[0, j]
             st_out[i] = status
             br_out[i] = branch
-
-
-@njit(**PARALLEL)
-def ik_batch(P, T, mask, ref, q_out, st_out, br_out):
-    """:func:`ik_stripe` over the whole batch, its stripes in parallel."""
-    nblocks = (T.shape[0] + BLOCK - 1) // BLOCK
-    nstripes = min(nblocks, STRIPES)
-    for t in prange(nstripes):
-        ik_stripe(P, T, mask, ref, q_out, st_out, br_out, t, nstripes)

@@ -8,7 +8,7 @@ frame (pinocchio's LOCAL_WORLD_ALIGNED at the TCP).
 from __future__ import annotations
 
 import numpy as np
-from numba import njit, prange
+from numba import njit
 
 from stiffmap.engine.kernels.layout import (
     BLOCK,
@@ -20,9 +20,7 @@ from stiffmap.engine.kernels.layout import (
     P_OFF,
     P_SA,
     P_TOOL,
-    PARALLEL,
     STRIPE,
-    STRIPES,
 )
 
 
@@ -112,7 +110,7 @@ def fk_stripe(P, q, out, first, step):
     """Frames of ``q (n, 6)``: ``out (n, 8, 4, 4)`` gets all eight, ``out (n, 1, 4, 4)`` the TCP.
 
     Only blocks ``first, first + step, …`` of :data:`BLOCK` poses (one stripe); ``(0, 1)``
-    runs the whole batch serially, :func:`fk_batch` the stripes in parallel.
+    runs the whole batch serially; ``engine.launch`` runs stripes on threads.
     """
     n = q.shape[0]
     every = out.shape[1] == 8
@@ -138,21 +136,12 @@ def fk_stripe(P, q, out, first, step):
                         out[i, 0, r, c] = F[7, r, c]
 
 
-@njit(**PARALLEL)
-def fk_batch(P, q, out):
-    """:func:`fk_stripe` over the whole batch, its stripes in parallel."""
-    nblocks = (q.shape[0] + BLOCK - 1) // BLOCK
-    nstripes = min(nblocks, STRIPES)
-    for t in prange(nstripes):
-        fk_stripe(P, q, out, t, nstripes)
-
-
 @njit(**STRIPE)
 def jacobian_stripe(P, q, out, first, step):
     """Base-frame Jacobians ``out (n, 6, 6)`` of ``q (n, 6)``.
 
     Only blocks ``first, first + step, …`` of :data:`BLOCK` poses (one stripe); ``(0, 1)``
-    runs the whole batch serially, :func:`jacobian_batch` the stripes in parallel.
+    runs the whole batch serially; ``engine.launch`` runs stripes on threads.
     """
     n = q.shape[0]
     nblocks = (n + BLOCK - 1) // BLOCK
@@ -171,12 +160,3 @@ def jacobian_stripe(P, q, out, first, step):
             for r in range(6):
                 for c in range(6):
                     out[i, r, c] = J[r, c]
-
-
-@njit(**PARALLEL)
-def jacobian_batch(P, q, out):
-    """:func:`jacobian_stripe` over the whole batch, its stripes in parallel."""
-    nblocks = (q.shape[0] + BLOCK - 1) // BLOCK
-    nstripes = min(nblocks, STRIPES)
-    for t in prange(nstripes):
-        jacobian_stripe(P, q, out, t, nstripes)

@@ -77,7 +77,7 @@ O_LOAD = 7  # (10,) the load: w_z (N), cog in the TCP frame (mm), force (N), mom
 O_ROT = 17  # (9,) the tool rotation in the base frame, row-major (placements)
 O_SIZE = 26
 
-#: Aggregate codes of ``drivers.placements_batch``.
+#: Aggregate codes of ``drivers.placements_stripe``.
 AGG_SUM, AGG_MEAN, AGG_MIN, AGG_MAX = 0, 1, 2, 3
 
 #: Compilation options. Per-pose helpers allocate nothing and are compiled without Numba's
@@ -87,12 +87,11 @@ AGG_SUM, AGG_MEAN, AGG_MIN, AGG_MAX = 0, 1, 2, 3
 #: a division by zero gives ``inf``/NaN, as in the reference, instead of raising.
 HELPER = dict(cache=True, nogil=True, error_model="numpy", _nrt=False)
 STRIPE = dict(cache=True, nogil=True, error_model="numpy")
-PARALLEL = dict(cache=True, parallel=True, error_model="numpy")
 
-#: Poses per block; a stripe (one parallel task) takes every ``STRIPES``-th block, which
-#: balances the threads when the cost varies along the batch (e.g. unreachable regions).
+#: Poses per block; a stripe (one thread of a parallel launch, ``engine.launch``) takes every
+#: ``threads``-th block, which balances the threads when the cost varies along the batch (e.g.
+#: unreachable regions).
 BLOCK = 256
-STRIPES = 64
 
 
 def pack_robot(robot: Robot) -> NDArray[np.float64]:
