@@ -9,6 +9,11 @@ points, so a feasible placement always beats an infeasible one). The population 
 with the grid's best placement, and the search keeps its best member, so the optimum is never
 worse than the grid's best. In the tool-axis mode ``"point"`` each candidate placement gets
 its per-point tool angles by the study's dynamic programme.
+
+The search is vectorised (``vectorized=True``, so ``updating="deferred"``): a whole generation
+goes to the engine in one call (:func:`~stiffmap.engine.evaluate.evaluate_pairs`), first on
+:data:`SCREEN_POINTS` points of the path; only the placements that pass are evaluated on the
+whole path (:func:`_costs`). The same ``seed`` gives the same search.
 """
 
 from __future__ import annotations
@@ -28,7 +33,7 @@ from stiffmap.paths.frames import frame_from_matrix, placement_frame
 from stiffmap.status import status_labels
 from stiffmap.study.results import StudyResult
 from stiffmap.study.run import choose_tool_angles, engine_options
-from stiffmap.study.spec import Bounds, Case, Study
+from stiffmap.study.spec import Bounds, Case, OptimiserSettings, Study
 from stiffmap.study.toolaxis import fold_points, tool_rotation
 
 __all__ = [
@@ -39,6 +44,13 @@ __all__ = [
     "optimise_study",
     "optimum_json",
 ]
+
+LOCAL_STARTS = 8
+"""The local search starts from the grid's best placements of a case, up to this many."""
+LOCAL_STEP = 0.125
+LOCAL_MIN_STEP = 1e-6
+LOCAL_CULL = 8
+LOCAL_KEEP = 2
 
 SCREEN_POINTS = 8
 """Points of the path a candidate placement is checked at before the whole path (see
@@ -224,18 +236,28 @@ def _grid_best(study: Study, case: Case, result: StudyResult) -> pd.Series | Non
     return None if rows.empty else rows.iloc[0]
 
 
+def _grid_starts(study: Study, case: Case, result: StudyResult) -> pd.DataFrame:
+    """The case's :data:`LOCAL_STARTS` best reachable grid placements, best first."""
+    table = result.table
+    ok = table[(table["study"] == case.name) & table["reachable"]]
+    order = not study.info.larger_is_better
+    return ok.sort_values("value", ascending=order, kind="stable").head(LOCAL_STARTS)
+
+
 def optimise_case(
     study: Study,
     case: Case,
     grid_row: pd.Series | None,
     *,
     on_generation: Callable[[int, float], None] | None = None,
+    starts: pd.DataFrame | None = None,
 ) -> Optimum:
     """The best placement of ``case`` within its bounds (see the module docstring).
 
     ``grid_row`` is the grid's best row of the results table (the seed; ``None`` when no grid
     placement was feasible). ``on_generation(generation, best_value)`` is called after each
-    generation.
+    generation. ``starts`` are further rows of the results table the local search
+    (``method = "local"``) starts from, besides ``grid_row``.
     """
     bounds = _bounds(study, case)
     larger = study.info.larger_is_better
@@ -278,6 +300,12 @@ def optimise_case(
         evaluate(V)
         return np.array([[cache[v.tobytes()][1] for v in V]])
 
+    def costs(V: NDArray[np.float64]) -> NDArray[np.float64]:
+        """Costs of the rows of ``V``, infinite where infeasible."""
+        evaluate(V)
+        got = np.array([cache[v.tobytes()] for v in V]).reshape(len(V), 2)
+        return np.where(got[:, 1] == 0.0, got[:, 0], np.inf)
+
     def at(v: NDArray[np.float64]) -> PlacementValue:
         x = full(v)
         return evaluate_placement(study, case, x[:3], x[3], x[4] if per_placement else 0.0)
@@ -293,19 +321,32 @@ def optimise_case(
     x0 = None
     seed = None
     grid_in_bounds = True
+    lo, hi = np.array(limits, dtype=float).T
+    # A hair inside the bounds: DE checks x0 once scaled to [0, 1], where a value on a
+    # bound can round outside.
+    inset = 1e-9 * (hi - lo)
     if grid_best is not None:
         start = np.array([grid_best.x, grid_best.y, grid_best.z, grid_best.angle_deg, tool])
         start = start[: len(limits)]
         start[3] = _wrap_angle(start[3], *bounds.angle)
-        lo, hi = np.array(limits, dtype=float).T
         grid_in_bounds = bool(np.all((start >= lo) & (start <= hi)))
-        # A hair inside the bounds: DE checks x0 once scaled to [0, 1], where a value on a
-        # bound can round outside.
-        inset = 1e-9 * (hi - lo)
         x0 = np.clip(start, lo + inset, hi - inset)[free]
         seed = at(x0)
     settings = study.optimiser
-    if free:
+    found = None
+    if free and settings.method == "local" and x0 is not None:
+        rows = [] if starts is None else [starts.iloc[i] for i in range(len(starts))]
+        inside = [
+            np.clip(_start_of(r, per_placement, bounds), lo + inset, hi - inset) for r in rows
+        ]
+        points = [x0] + [p[free] for p in inside]
+        found = _compass(
+            costs, np.unique(np.array(points), axis=0), lo[free], hi[free], settings, callback
+        )
+    if found is not None:
+        v, generations, message = found
+        best = at(v)
+    elif free:
         res = differential_evolution(
             cost,
             [limits[i] for i in free],
@@ -392,6 +433,69 @@ def _screen(study: Study, n_points: int) -> NDArray[np.intp]:
     return np.arange(k)
 
 
+def _start_of(row: pd.Series, per_placement: bool, bounds: Bounds) -> NDArray[np.float64]:
+    """A results-table row as the variables ``(x, y, z, angle, tool angle)``."""
+    tool = float(row["tool_angle_deg"]) if per_placement else 0.0
+    angle = _wrap_angle(float(row["angle_deg"]), *bounds.angle)
+    return np.array(
+        [*row[["x", "y", "z"]].to_numpy(float), angle, tool][: 5 if per_placement else 4]
+    )
+
+
+def _compass(
+    costs: Callable[[NDArray[np.float64]], NDArray[np.float64]],
+    starts: NDArray[np.float64],
+    lo: NDArray[np.float64],
+    hi: NDArray[np.float64],
+    settings: OptimiserSettings,
+    callback: Callable[[Any], None],
+) -> tuple[NDArray[np.float64], int, str] | None:
+    """Multi-start compass search within ``[lo, hi]`` from the feasible ``starts (K, d)``.
+
+    Each iteration tries, from every active start, one step up and one down along each
+    variable (clipped to the bounds), all in one call of ``costs`` (infinite when infeasible,
+    so only feasible moves are taken); a start moves to its best trial when that is better and
+    halves its step otherwise. Steps begin at :data:`LOCAL_STEP` of each variable's range and a
+    start stops below :data:`LOCAL_MIN_STEP`; after :data:`LOCAL_CULL` iterations only the
+    :data:`LOCAL_KEEP` best starts go on. Returns the best point, the iterations and a message;
+    ``None`` when no start is feasible.
+    """
+    span = hi - lo
+    d = len(lo)
+    x = starts.copy()
+    f = costs(x)
+    h = np.full(len(x), LOCAL_STEP)
+    active = np.isfinite(f)
+    if not active.any():
+        return None
+    directions = np.concatenate([np.eye(d), -np.eye(d)]) * span
+    iterations = 0
+    while iterations < settings.maxiter and active.any():
+        iterations += 1
+        idx = np.flatnonzero(active)
+        trials = np.clip(x[idx, None, :] + h[idx, None, None] * directions, lo, hi)
+        c = costs(trials.reshape(-1, d)).reshape(len(idx), 2 * d)
+        j = np.argmin(c, axis=1)
+        gain = c[np.arange(len(idx)), j] < f[idx]
+        x[idx[gain]] = trials[gain, j[gain]]
+        f[idx[gain]] = c[gain, j[gain]]
+        h[idx[~gain]] /= 2.0
+        active &= h >= LOCAL_MIN_STEP
+        if iterations == LOCAL_CULL:
+            active[np.argsort(f, kind="stable")[LOCAL_KEEP:]] = False
+        callback(_Best(float(f.min())))
+    done = "every start's step fell below" if not active.any() else "stopped after maxiter"
+    message = f"compass search from {len(starts)} grid placements: {done} {LOCAL_MIN_STEP:g}"
+    return x[int(np.argmin(f))], iterations, message
+
+
+@dataclass(frozen=True)
+class _Best:
+    """The best cost so far, as the callback of the search reads it."""
+
+    fun: float
+
+
 def _wrap_angle(angle: float, lo: float, hi: float) -> float:
     """``angle`` (degrees) moved by whole turns into ``[lo, hi]`` where it fits, else as is."""
     turned = lo + (angle - lo) % 360.0
@@ -428,8 +532,15 @@ def optimise_study(
                     on_generation(label, gen, value)
 
             grid = _grid_best(single, case, res)
-            out.append(optimise_case(single, case, grid, on_generation=report))
+            starts = _grid_starts(single, case, res)
+            out.append(optimise_case(single, case, grid, on_generation=report, starts=starts))
     return tuple(out)
+
+
+_METHODS = {
+    "local": "multi-start compass search",
+    "differential_evolution": "scipy.optimize.differential_evolution",
+}
 
 
 def optimum_json(study: Study, optima: tuple[Optimum, ...]) -> dict[str, Any]:
@@ -450,7 +561,7 @@ def optimum_json(study: Study, optima: tuple[Optimum, ...]) -> dict[str, Any]:
                     "relative": _json_number(relative),
                 },
                 "search": {
-                    "method": "scipy.optimize.differential_evolution",
+                    "method": _METHODS[study.optimiser.method],
                     "generations": opt.generations,
                     "evaluations": opt.evaluations,
                     "message": opt.message,

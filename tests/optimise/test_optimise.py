@@ -196,7 +196,9 @@ def test_bad_bounds() -> None:
         ("popsize = 100000", "s.toml: optimise.popsize: expected an integer <= 1000, got 100000"),
         ("tol = -1.0", "s.toml: optimise.tol: expected a positive number, got -1"),
         ("budget = 3", "s.toml: optimise.budget: unknown key; expected one of margin, maxiter, "
-                       "popsize, seed, tol"),
+                       "method, popsize, seed, tol"),
+        ("method = 'newton'", "s.toml: optimise.method: expected one of local, "
+                              "differential_evolution, got 'newton'"),
     ],
 )  # fmt: skip
 def test_bad_optimiser_settings(table: str, message: str) -> None:

@@ -155,7 +155,7 @@ def _parse_tool_axis(tbl: Fields | None) -> ToolAxis:
 def _parse_optimiser(tbl: Fields | None) -> OptimiserSettings:
     if tbl is None:
         return OptimiserSettings()
-    tbl.reject_unknown({"maxiter", "popsize", "tol", "seed", "margin"})
+    tbl.reject_unknown({"maxiter", "popsize", "tol", "seed", "margin", "method"})
     default = OptimiserSettings()
     sizes = {}
     for key, low, high in (("maxiter", 1, 100_000), ("popsize", 5, 1000)):
@@ -168,6 +168,7 @@ def _parse_optimiser(tbl: Fields | None) -> OptimiserSettings:
         tol=tbl.number("tol", default.tol, positive=True),
         seed=tbl.integer("seed", default.seed),
         margin=tbl.number("margin", default.margin, nonnegative=True),
+        method=tbl.string("method", default.method, choices=("local", "differential_evolution")),
     )
 
 

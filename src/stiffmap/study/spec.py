@@ -66,8 +66,12 @@ class OptimiserSettings:
 
     Attributes
     ----------
+    method
+        ``"local"``: a compass search from the grid's best placements
+        (:func:`stiffmap.optimise.optimise_case`); ``"differential_evolution"``: SciPy's.
     maxiter, popsize, tol, seed
-        As :func:`scipy.optimize.differential_evolution` (``popsize`` per variable).
+        As :func:`scipy.optimize.differential_evolution` (``popsize`` per variable);
+        ``maxiter`` also bounds the local search's iterations.
     margin
         For a list of positions, without bounds in ``[study.optimise]``: how far beyond the
         positions' extent the search goes, mm.
@@ -75,6 +79,7 @@ class OptimiserSettings:
 
     maxiter: int = 150
     popsize: int = 15
+    method: str = "local"
     tol: float = 1e-7
     seed: int = 0
     margin: float = 200.0
