@@ -1,4 +1,5 @@
-"""The ``stiffmap`` command line: ``study``, ``optimise``, ``evaluate``, ``robots``, ``robot show``.
+"""The ``stiffmap`` command line: ``study``, ``optimise``, ``evaluate``, ``warmup``, ``robots``,
+``robot show``.
 
 A user mistake exits with status 2 and one line on stderr; ``--debug`` shows the traceback.
 """
@@ -20,6 +21,7 @@ from tqdm import tqdm
 from stiffmap.distributed import connect
 from stiffmap.engine.evaluate import evaluate_placements
 from stiffmap.engine.kinematics import fk
+from stiffmap.engine.warmup import warm_up
 from stiffmap.errors import InputError, StiffmapError
 from stiffmap.model.robot import STIFFNESS_UNITS, Robot, presets
 from stiffmap.model.rotations import rpy_from_matrix
@@ -76,8 +78,9 @@ def _parser() -> argparse.ArgumentParser:
         aliases=["optimize"],
         help="find the best placement within bounds (after the study's grid) and write it",
         description="Run the study's grid, then search each study's position, turn about the "
-        "vertical (and tool angle) continuously by differential evolution, seeded from the "
-        "grid's best; writes the study's outputs, optimum.json and convergence.png.",
+        "vertical (and tool angle) continuously, from the grid's best placements (a compass "
+        "search, or differential evolution with [optimise] method); writes the study's "
+        "outputs, optimum.json and convergence.png.",
     )
     p.add_argument("file", nargs="?", type=Path, help="study file (default: the paper's)")
     p.add_argument("--out", type=Path, default=Path("stiffmap-out"), help="output folder")
@@ -107,6 +110,14 @@ def _parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--csv", type=Path, help="also write the table to this CSV file")
     p.set_defaults(run=_cmd_evaluate)
+
+    p = sub.add_parser(
+        "warmup",
+        help="compile the kernels now (make install runs it), so a first study does not wait",
+        description="Compile the compiled kernels, or load them from Numba's cache, and say "
+        "how long each took.",
+    )
+    p.set_defaults(run=_cmd_warmup)
 
     p = sub.add_parser("robots", help="list the robot presets with their sources")
     p.set_defaults(run=_cmd_robots)
@@ -306,6 +317,14 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
     )
     if args.csv:
         atomic_write(args.csv, table.to_csv(index=False, lineterminator="\n"))
+    return 0
+
+
+def _cmd_warmup(args: argparse.Namespace) -> int:
+    times = warm_up()
+    for name, seconds in times:
+        print(f"  {name}: {seconds:.2f} s")
+    print(f"kernels ready in {sum(t for _, t in times):.1f} s")
     return 0
 
 

@@ -1,0 +1,48 @@
+"""Compile the kernels ahead of a first run (``stiffmap warmup``; ``make install`` runs it).
+
+Numba compiles a kernel on its first call and caches it on disk (``cache=True``); after that a
+process loads it in milliseconds. :func:`warm_up` makes the first call of each compiled entry
+point on a tiny input, so that a first ``stiffmap study`` or ``optimise`` does not wait on the
+compiler.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from stiffmap.engine.evaluate import evaluate_pairs, evaluate_placements, evaluate_poses
+from stiffmap.engine.kinematics import fk, ik, jacobian
+from stiffmap.model.robot import Robot
+from stiffmap.paths.placement import TOOL_DOWN
+
+__all__ = ["warm_up"]
+
+
+def warm_up() -> list[tuple[str, float]]:
+    """Call every compiled entry point once (an arm with the closed form, the Nachi preset);
+    returns each one's name and wall time, seconds (the compile, or the cache's load)."""
+    robot = Robot.preset("nachi-sc300f-02")
+    q = robot.home[None, :]
+    T = fk(robot, q)
+    points = np.array([[0.0, 0.0, 0.0], [50.0, 0.0, 0.0]])
+    position = np.array([[0.0, 1500.0, 1000.0]])
+    calls = {
+        "evaluate_placements (study)": lambda: evaluate_placements(
+            robot, points, position, np.zeros(1)
+        ),
+        "evaluate_pairs (optimise)": lambda: evaluate_pairs(
+            robot, points, position, np.zeros(1), TOOL_DOWN[None]
+        ),
+        "evaluate_poses": lambda: evaluate_poses(robot, T, branch="front-up"),
+        "fk": lambda: fk(robot, q),
+        "jacobian": lambda: jacobian(robot, q),
+        "ik": lambda: ik(robot, T),
+    }
+    times = []
+    for name, call in calls.items():
+        start = time.perf_counter()
+        call()
+        times.append((name, time.perf_counter() - start))
+    return times
