@@ -2,18 +2,22 @@
 
 For each case of a study, :func:`optimise_case` searches the position ``(x, y, z)``, the turn
 about the vertical and, in the tool-axis mode ``"placement"``, the tool angle, for the best
-value of the study's index and aggregate, with SciPy's :func:`~scipy.optimize.
-differential_evolution`. A placement is feasible when every turning point is OK; unreachable,
-out-of-limit and singular placements are infeasible (a constraint on the number of failed
-points, so a feasible placement always beats an infeasible one). The population is seeded
-with the grid's best placement, and the search keeps its best member, so the optimum is never
-worse than the grid's best. In the tool-axis mode ``"point"`` each candidate placement gets
-its per-point tool angles by the study's dynamic programme.
+value of the study's index and aggregate. A placement is feasible when every turning point is
+OK; unreachable, out-of-limit and singular placements are infeasible, and a feasible placement
+always beats an infeasible one. In the tool-axis mode ``"point"`` each candidate placement
+gets its per-point tool angles by the study's dynamic programme.
 
-The search is vectorised (``vectorized=True``, so ``updating="deferred"``): a whole generation
-goes to the engine in one call (:func:`~stiffmap.engine.evaluate.evaluate_pairs`), first on
-:data:`SCREEN_POINTS` points of the path; only the placements that pass are evaluated on the
-whole path (:func:`_costs`). The same ``seed`` gives the same search.
+``method = "local"`` (the default) is a multi-start compass search (:func:`_compass`) from the
+grid's best placements: it only ever moves to a better feasible placement, so the optimum is
+never worse than the grid's best. ``method = "differential_evolution"`` is SciPy's
+:func:`~scipy.optimize.differential_evolution` with a constraint on the number of failed
+points; its population is seeded with the grid's best placement and it keeps its best member.
+
+Both are vectorised (differential evolution with ``vectorized=True``, so
+``updating="deferred"``): a whole iteration or generation goes to the engine in one call
+(:func:`~stiffmap.engine.evaluate.evaluate_pairs`), first on :data:`SCREEN_POINTS` points of
+the path; only the placements that pass are evaluated on the whole path (:func:`_costs`).
+Differential evolution is reproducible with ``seed``; the compass search is deterministic.
 """
 
 from __future__ import annotations

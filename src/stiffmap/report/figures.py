@@ -295,9 +295,11 @@ def convergence_chart(result: StudyResult) -> Figure:
         if opt.grid_best is not None:
             ax.axhline(opt.grid_best.value, color=colour, ls=":", lw=1,
                        label=f"{label}: grid's best")  # fmt: skip
-    ax.set_xlabel("generation")
+    local = result.study.optimiser.method == "local"
+    ax.set_xlabel("iteration" if local else "generation")
     ax.set_ylabel(f"best {info.label} [{info.unit}]")
-    ax.set_title("Placement optimisation (differential evolution)")
+    method = "compass search from the grid's best" if local else "differential evolution"
+    ax.set_title(f"Placement optimisation ({method})")
     ax.legend(fontsize=8)
     return fig
 

@@ -315,7 +315,9 @@ def _optimisation_section(result: StudyResult) -> list[str]:
 
     return [
         "<h2>Placement optimisation</h2>",
-        "<p>SciPy's differential evolution within the bounds, seeded with the grid's best; "
+        "<p>A compass search from the grid's best placements within the bounds; "
+        if result.study.optimiser.method == "local"
+        else "<p>SciPy's differential evolution within the bounds, seeded with the grid's best; ",
         "placements with a failed point are infeasible. optimum.json has the details.</p>",
         _div(fig),
         "<table><tr><th>study</th><th></th><th>x</th><th>y</th><th>z</th><th>angle °</th>"

@@ -62,7 +62,7 @@ class Bounds:
 
 @dataclass(frozen=True)
 class OptimiserSettings:
-    """Settings of :func:`stiffmap.optimise.optimise_case` (SciPy's differential evolution).
+    """Settings of :func:`stiffmap.optimise.optimise_case`.
 
     Attributes
     ----------
