@@ -209,7 +209,9 @@ def optimise_runs(
     print("\noptimise of the built-in study, warm cache (optimisation phase; steal):")
     for name, runs in opt.items():
         secs = [round(r[0]["optimisation"], 2) for r in runs]
-        gains = {k: round(v, 6) for k, v in runs[0][0].items() if k.startswith(("gain", "eval"))}
+        gains = {
+            k: round(v, 6) for k, v in runs[0][0].items() if k.startswith(("gain", "evaluations"))
+        }
         steal = ", ".join(f"{r[2]:.0%}" for r in runs)
         print(f"  {name:9s} median {med(secs)}  runs {secs}  steal {steal}  {gains}")
     if "baseline" in opt:
@@ -271,7 +273,7 @@ def main() -> None:
             cold_runs(trees, work, a.repeats)
         caches = {name: work / f"warm-{name}" for name in trees}
         for name, src in trees.items():
-            run(src, ["--child", "study", "--out", str(work / "out")], caches[name])  # warm-up
+            run(src, ["--child", "optimise", "--out", str(work / "out")], caches[name])  # warm-up
         if "optimise" in sections:
             optimise_runs(trees, work, caches, a.repeats)
         if "whole" in sections:

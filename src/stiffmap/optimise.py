@@ -52,8 +52,11 @@ __all__ = [
 LOCAL_STARTS = 8
 """The local search starts from the grid's best placements of a case, up to this many."""
 LOCAL_STEP = 0.125
+"""The local search's first step, a share of each variable's range."""
 LOCAL_MIN_STEP = 1e-6
+"""A start stops when its step (a share of the ranges) falls below this."""
 LOCAL_CULL = 8
+"""After this many iterations only the :data:`LOCAL_KEEP` best starts go on."""
 LOCAL_KEEP = 2
 
 SCREEN_POINTS = 8
@@ -488,8 +491,12 @@ def _compass(
         if iterations == LOCAL_CULL:
             active[np.argsort(f, kind="stable")[LOCAL_KEEP:]] = False
         callback(_Best(float(f.min())))
-    done = "every start's step fell below" if not active.any() else "stopped after maxiter"
-    message = f"compass search from {len(starts)} grid placements: {done} {LOCAL_MIN_STEP:g}"
+    done = (
+        f"every start's step fell below {LOCAL_MIN_STEP:g}"
+        if not active.any()
+        else f"stopped after {iterations} iterations (maxiter)"
+    )
+    message = f"compass search from {len(starts)} grid placements: {done}"
     return x[int(np.argmin(f))], iterations, message
 
 

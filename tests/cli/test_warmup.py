@@ -12,10 +12,10 @@ def test_warmup_compiles_every_kernel_a_command_uses(capsys) -> None:
     assert [line.split(":")[0].strip() for line in out[:-1]] == [
         "evaluate_placements (study)",
         "evaluate_pairs (optimise)",
-        "evaluate_poses",
         "fk",
         "jacobian",
         "ik",
+        "evaluate_poses",
     ]
     assert out[-1].startswith("kernels ready in ")
     for kernel in (

@@ -9,6 +9,8 @@ compiler.
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
+from typing import Any
 
 import numpy as np
 
@@ -25,24 +27,23 @@ def warm_up() -> list[tuple[str, float]]:
     returns each one's name and wall time, seconds (the compile, or the cache's load)."""
     robot = Robot.preset("nachi-sc300f-02")
     q = robot.home[None, :]
-    T = fk(robot, q)
     points = np.array([[0.0, 0.0, 0.0], [50.0, 0.0, 0.0]])
     position = np.array([[0.0, 1500.0, 1000.0]])
-    calls = {
-        "evaluate_placements (study)": lambda: evaluate_placements(
-            robot, points, position, np.zeros(1)
-        ),
-        "evaluate_pairs (optimise)": lambda: evaluate_pairs(
-            robot, points, position, np.zeros(1), TOOL_DOWN[None]
-        ),
-        "evaluate_poses": lambda: evaluate_poses(robot, T, branch="front-up"),
-        "fk": lambda: fk(robot, q),
-        "jacobian": lambda: jacobian(robot, q),
-        "ik": lambda: ik(robot, T),
-    }
-    times = []
-    for name, call in calls.items():
+    times: list[tuple[str, float]] = []
+
+    def timed(name: str, call: Callable[[], Any]) -> Any:
         start = time.perf_counter()
-        call()
+        out = call()
         times.append((name, time.perf_counter() - start))
+        return out
+
+    timed(
+        "evaluate_placements (study)", lambda: evaluate_placements(robot, points, position, [0.0])
+    )
+    timed("evaluate_pairs (optimise)",
+          lambda: evaluate_pairs(robot, points, position, [0.0], TOOL_DOWN[None]))  # fmt: skip
+    T = timed("fk", lambda: fk(robot, q))
+    timed("jacobian", lambda: jacobian(robot, q))
+    timed("ik", lambda: ik(robot, T))
+    timed("evaluate_poses", lambda: evaluate_poses(robot, T, branch="front-up"))
     return times
