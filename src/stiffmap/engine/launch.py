@@ -2,8 +2,9 @@
 inputs, chunks that bound temporary memory, and serial or parallel launch.
 
 A parallel launch runs the kernel's stripes on threads (the stripes release the GIL), as many
-as :func:`numba.get_num_threads` allows: Numba then compiles each kernel once, for one thread,
-and no ``parallel=True`` variant, which had cost more than half of a first run's compile."""
+as :func:`numba.get_num_threads` allows: Numba then compiles each kernel once, and no
+``parallel=True`` variant (a first ``stiffmap study`` with an empty cache took 19.3 s of CPU
+with those, 14.9 s without; ``benchmarks/bench_study.py``)."""
 
 from __future__ import annotations
 
