@@ -1,5 +1,5 @@
 """The ``stiffmap`` command line: ``study``, ``optimise``, ``evaluate``, ``compensate``,
-``identify``, ``robots``, ``robot show``.
+``identify``, ``warmup``, ``robots``, ``robot show``.
 
 A user mistake exits with status 2 and one line on stderr; ``--debug`` shows the traceback.
 """
@@ -26,6 +26,7 @@ from stiffmap.compensate import compensate
 from stiffmap.distributed import connect
 from stiffmap.engine.evaluate import evaluate_placements
 from stiffmap.engine.kinematics import fk
+from stiffmap.engine.warmup import warm_up
 from stiffmap.errors import InputError, StiffmapError
 from stiffmap.identification import (
     IdentifiabilityWarning,
@@ -111,8 +112,9 @@ def _parser() -> argparse.ArgumentParser:
         aliases=["optimize"],
         help="find the best placement within bounds (after the study's grid) and write it",
         description="Run the study's grid, then search each study's position, turn about the "
-        "vertical (and tool angle) continuously by differential evolution, seeded from the "
-        "grid's best; writes the study's outputs, optimum.json and convergence.png.",
+        "vertical (and tool angle) continuously, from the grid's best placements (a compass "
+        "search, or differential evolution with [optimise] method); writes the study's "
+        "outputs, optimum.json and convergence.png.",
     )
     p.add_argument("file", nargs="?", type=Path, help="study file (default: the paper's)")
     p.add_argument("--out", type=Path, default=Path("stiffmap-out"), help="output folder")
@@ -195,6 +197,14 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--tip-link", help="URDF: the chain's last link (default: the only end)")
     p.add_argument("--stiffness-file", type=Path, help="URDF: joint stiffness side file (TOML)")
     p.set_defaults(run=_cmd_identify)
+
+    p = sub.add_parser(
+        "warmup",
+        help="compile the kernels now (make install runs it), so a first study does not wait",
+        description="Compile the compiled kernels, or load them from Numba's cache, and say "
+        "how long each took.",
+    )
+    p.set_defaults(run=_cmd_warmup)
 
     p = sub.add_parser("robots", help="list the robot presets with their sources")
     p.set_defaults(run=_cmd_robots)
@@ -664,6 +674,14 @@ def _cmd_identify(args: argparse.Namespace) -> int:
               f"{'yes' if result.identifiable[i] else 'NO'}")  # fmt: skip
     print(f"RMS residual {result.rms_residual_mm:.3g} mm, leave-one-out {result.loo_rms_mm:.3g} mm")
     print(f"wrote {', '.join(p.name for p in written)} to {out}/")
+    return 0
+
+
+def _cmd_warmup(args: argparse.Namespace) -> int:
+    times = warm_up()
+    for name, seconds in times:
+        print(f"  {name}: {seconds:.2f} s")
+    print(f"kernels ready in {sum(t for _, t in times):.1f} s")
     return 0
 
 

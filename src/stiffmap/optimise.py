@@ -2,13 +2,22 @@
 
 For each case of a study, :func:`optimise_case` searches the position ``(x, y, z)``, the turn
 about the vertical and, in the tool-axis mode ``"placement"``, the tool angle, for the best
-value of the study's index and aggregate, with SciPy's :func:`~scipy.optimize.
-differential_evolution`. A placement is feasible when every turning point is OK; unreachable,
-out-of-limit and singular placements are infeasible (a constraint on the number of failed
-points, so a feasible placement always beats an infeasible one). The population is seeded
-with the grid's best placement, and the search keeps its best member, so the optimum is never
-worse than the grid's best. In the tool-axis mode ``"point"`` each candidate placement gets
-its per-point tool angles by the study's dynamic programme.
+value of the study's index and aggregate. A placement is feasible when every turning point is
+OK; unreachable, out-of-limit and singular placements are infeasible, and a feasible placement
+always beats an infeasible one. In the tool-axis mode ``"point"`` each candidate placement
+gets its per-point tool angles by the study's dynamic programme.
+
+``method = "local"`` (the default) is a multi-start compass search (:func:`_compass`) from the
+grid's best placements: it only ever moves to a better feasible placement, so the optimum is
+never worse than the grid's best. ``method = "differential_evolution"`` is SciPy's
+:func:`~scipy.optimize.differential_evolution` with a constraint on the number of failed
+points; its population is seeded with the grid's best placement and it keeps its best member.
+
+Both are vectorised (differential evolution with ``vectorized=True``, so
+``updating="deferred"``): a whole iteration or generation goes to the engine in one call
+(:func:`~stiffmap.engine.evaluate.evaluate_pairs`), first on :data:`SCREEN_POINTS` points of
+the path; only the placements that pass are evaluated on the whole path (:func:`_costs`).
+Differential evolution is reproducible with ``seed``; the compass search is deterministic.
 """
 
 from __future__ import annotations
@@ -23,12 +32,12 @@ import pandas as pd
 from numpy.typing import NDArray
 from scipy.optimize import NonlinearConstraint, differential_evolution
 
-from stiffmap.engine.evaluate import evaluate_placements
+from stiffmap.engine.evaluate import branch_selection, evaluate_pairs, evaluate_placements
 from stiffmap.paths.frames import frame_from_matrix, placement_frame
 from stiffmap.status import status_labels
 from stiffmap.study.results import StudyResult
 from stiffmap.study.run import choose_tool_angles, engine_options
-from stiffmap.study.spec import Bounds, Case, Study
+from stiffmap.study.spec import Bounds, Case, OptimiserSettings, Study
 from stiffmap.study.toolaxis import fold_points, tool_rotation
 
 __all__ = [
@@ -39,6 +48,20 @@ __all__ = [
     "optimise_study",
     "optimum_json",
 ]
+
+LOCAL_STARTS = 8
+"""The local search starts from the grid's best placements of a case, up to this many."""
+LOCAL_STEP = 0.125
+"""The local search's first step, a share of each variable's range."""
+LOCAL_MIN_STEP = 1e-6
+"""A start stops when its step (a share of the ranges) falls below this."""
+LOCAL_CULL = 8
+"""After this many iterations only the :data:`LOCAL_KEEP` best starts go on."""
+LOCAL_KEEP = 2
+
+SCREEN_POINTS = 8
+"""Points of the path a candidate placement is checked at before the whole path (see
+:func:`_costs`)."""
 
 
 @dataclass(frozen=True)
@@ -220,18 +243,28 @@ def _grid_best(study: Study, case: Case, result: StudyResult) -> pd.Series | Non
     return None if rows.empty else rows.iloc[0]
 
 
+def _grid_starts(study: Study, case: Case, result: StudyResult) -> pd.DataFrame:
+    """The case's :data:`LOCAL_STARTS` best reachable grid placements, best first."""
+    table = result.table
+    ok = table[(table["study"] == case.name) & table["reachable"]]
+    order = not study.info.larger_is_better
+    return ok.sort_values("value", ascending=order, kind="stable").head(LOCAL_STARTS)
+
+
 def optimise_case(
     study: Study,
     case: Case,
     grid_row: pd.Series | None,
     *,
     on_generation: Callable[[int, float], None] | None = None,
+    starts: pd.DataFrame | None = None,
 ) -> Optimum:
     """The best placement of ``case`` within its bounds (see the module docstring).
 
     ``grid_row`` is the grid's best row of the results table (the seed; ``None`` when no grid
     placement was feasible). ``on_generation(generation, best_value)`` is called after each
-    generation.
+    generation. ``starts`` are further rows of the results table the local search
+    (``method = "local"``) starts from, besides ``grid_row``.
     """
     bounds = _bounds(study, case)
     larger = study.info.larger_is_better
@@ -255,19 +288,34 @@ def optimise_case(
         x[free] = v
         return x
 
-    cache: dict[bytes, PlacementValue] = {}
+    cache: dict[bytes, tuple[float, float]] = {}  # (cost, violation) of each candidate
+
+    def evaluate(V: NDArray[np.float64]) -> None:
+        """Cost and violation of every new candidate of ``V (S, len(free))``, in one call."""
+        todo = {v.tobytes(): v for v in V if v.tobytes() not in cache}
+        if todo:
+            X = np.array([full(v) for v in todo.values()]).reshape(len(todo), len(limits))
+            cache.update(zip(todo, _costs(study, case, X, larger), strict=True))
+
+    def cost(V: NDArray[np.float64]) -> NDArray[np.float64]:
+        V = np.atleast_2d(V.T)
+        evaluate(V)
+        return np.array([cache[v.tobytes()][0] for v in V])
+
+    def violation(V: NDArray[np.float64]) -> NDArray[np.float64]:
+        V = np.atleast_2d(V.T)
+        evaluate(V)
+        return np.array([[cache[v.tobytes()][1] for v in V]])
+
+    def costs(V: NDArray[np.float64]) -> NDArray[np.float64]:
+        """Costs of the rows of ``V``, infinite where infeasible."""
+        evaluate(V)
+        got = np.array([cache[v.tobytes()] for v in V]).reshape(len(V), 2)
+        return np.where(got[:, 1] == 0.0, got[:, 0], np.inf)
 
     def at(v: NDArray[np.float64]) -> PlacementValue:
-        key = np.asarray(v, dtype=float).tobytes()
-        if key not in cache:
-            x = full(v)
-            tool = x[4] if per_placement else 0.0
-            cache[key] = evaluate_placement(study, case, x[:3], x[3], tool)
-        return cache[key]
-
-    def cost(v: NDArray[np.float64]) -> float:
-        p = at(v)
-        return -p.value if larger else p.value
+        x = full(v)
+        return evaluate_placement(study, case, x[:3], x[3], x[4] if per_placement else 0.0)
 
     history: list[float] = []
 
@@ -280,23 +328,36 @@ def optimise_case(
     x0 = None
     seed = None
     grid_in_bounds = True
+    lo, hi = np.array(limits, dtype=float).T
+    # A hair inside the bounds: DE checks x0 once scaled to [0, 1], where a value on a
+    # bound can round outside.
+    inset = 1e-9 * (hi - lo)
     if grid_best is not None:
         start = np.array([grid_best.x, grid_best.y, grid_best.z, grid_best.angle_deg, tool])
         start = start[: len(limits)]
         start[3] = _wrap_angle(start[3], *bounds.angle)
-        lo, hi = np.array(limits, dtype=float).T
         grid_in_bounds = bool(np.all((start >= lo) & (start <= hi)))
-        # A hair inside the bounds: DE checks x0 once scaled to [0, 1], where a value on a
-        # bound can round outside.
-        inset = 1e-9 * (hi - lo)
         x0 = np.clip(start, lo + inset, hi - inset)[free]
         seed = at(x0)
     settings = study.optimiser
-    if free:
+    found = None
+    if free and settings.method == "local" and x0 is not None:
+        rows = [] if starts is None else [starts.iloc[i] for i in range(len(starts))]
+        inside = [
+            np.clip(_start_of(r, per_placement, bounds), lo + inset, hi - inset) for r in rows
+        ]
+        points = [x0] + [p[free] for p in inside]
+        found = _compass(
+            costs, np.unique(np.array(points), axis=0), lo[free], hi[free], settings, callback
+        )
+    if found is not None:
+        v, generations, message = found
+        best = at(v)
+    elif free:
         res = differential_evolution(
             cost,
             [limits[i] for i in free],
-            constraints=NonlinearConstraint(lambda v: at(v).n_failed, -np.inf, 0.0),
+            constraints=NonlinearConstraint(violation, -np.inf, 0.0),
             x0=x0,
             maxiter=settings.maxiter,
             popsize=settings.popsize,
@@ -304,6 +365,8 @@ def optimise_case(
             rng=np.random.default_rng(settings.seed),
             polish=False,
             callback=callback,
+            vectorized=True,
+            updating="deferred",
         )
         best = at(res.x)
         generations, message = int(res.nit), str(res.message)
@@ -323,6 +386,125 @@ def optimise_case(
         message=message,
         grid_best_in_bounds=grid_in_bounds,
     )
+
+
+def _costs(
+    study: Study, case: Case, X: NDArray[np.float64], larger: bool
+) -> list[tuple[float, float]]:
+    """``(cost, violation)`` of the placements ``X (S, 4 or 5)`` (x, y, z mm, angle and tool
+    angle degrees): the cost is the value to minimise (NaN unless feasible), the violation the
+    number of failed points.
+
+    A whole generation goes to the engine in one call (:func:`~stiffmap.engine.evaluate.
+    evaluate_pairs`), first on a few of the path's points (:func:`_screen`): a placement that
+    fails at one of them is infeasible whatever the rest gives, and its violation is the
+    failures there scaled to the path. Only the others are evaluated on the whole path. In the
+    tool-axis mode ``"point"`` each placement runs the study's dynamic programme in turn."""
+    if study.tool_axis.mode == "point":
+        out = []
+        for x in X:
+            p = evaluate_placement(study, case, x[:3], x[3])
+            out.append((-p.value if larger else p.value, float(p.n_failed)))
+        return out
+    points = case.path.turning_points
+    tools = X[:, 4] if X.shape[1] > 4 else np.zeros(len(X))
+    rotations = np.stack([tool_rotation(math.radians(t)) for t in tools])
+    options = engine_options(study, study.index, study.aggregate)
+    del options["rotation"]
+    angles = np.radians(X[:, 3])
+    screen = _screen(study, len(points))
+    value = np.full(len(X), np.nan)
+    failed = np.zeros(len(X))
+    alive = np.ones(len(X), dtype=bool)
+    if len(screen) < len(points):
+        first = evaluate_pairs(study.robot, points[screen], X[:, :3], angles, rotations, **options)
+        alive = first.n_failed == 0
+        failed = first.n_failed * (len(points) / len(screen))
+    if alive.any():
+        res = evaluate_pairs(
+            study.robot, points, X[alive, :3], angles[alive], rotations[alive], **options
+        )
+        value[alive], failed[alive] = res.value, res.n_failed
+    cost = -value if larger else value
+    return list(zip(cost.tolist(), failed.tolist(), strict=True))
+
+
+def _screen(study: Study, n_points: int) -> NDArray[np.intp]:
+    """The points a placement is screened on before its whole path: :data:`SCREEN_POINTS`
+    spread along the path (first and last included) when no point's status depends on the
+    points before it (:func:`~stiffmap.engine.evaluate.branch_selection`'s shortcut), else the
+    path's first points (their statuses are those of the whole path's first points)."""
+    k = min(n_points, SCREEN_POINTS)
+    if branch_selection(study.robot, study.branch)[2]:
+        return np.unique(np.linspace(0, n_points - 1, k).round().astype(np.intp))
+    return np.arange(k)
+
+
+def _start_of(row: pd.Series, per_placement: bool, bounds: Bounds) -> NDArray[np.float64]:
+    """A results-table row as the variables ``(x, y, z, angle, tool angle)``."""
+    tool = float(row["tool_angle_deg"]) if per_placement else 0.0
+    angle = _wrap_angle(float(row["angle_deg"]), *bounds.angle)
+    return np.array(
+        [*row[["x", "y", "z"]].to_numpy(float), angle, tool][: 5 if per_placement else 4]
+    )
+
+
+def _compass(
+    costs: Callable[[NDArray[np.float64]], NDArray[np.float64]],
+    starts: NDArray[np.float64],
+    lo: NDArray[np.float64],
+    hi: NDArray[np.float64],
+    settings: OptimiserSettings,
+    callback: Callable[[Any], None],
+) -> tuple[NDArray[np.float64], int, str] | None:
+    """Multi-start compass search within ``[lo, hi]`` from the feasible ``starts (K, d)``.
+
+    Each iteration tries, from every active start, one step up and one down along each
+    variable (clipped to the bounds), all in one call of ``costs`` (infinite when infeasible,
+    so only feasible moves are taken); a start moves to its best trial when that is better and
+    halves its step otherwise. Steps begin at :data:`LOCAL_STEP` of each variable's range and a
+    start stops below :data:`LOCAL_MIN_STEP`; after :data:`LOCAL_CULL` iterations only the
+    :data:`LOCAL_KEEP` best starts go on. Returns the best point, the iterations and a message;
+    ``None`` when no start is feasible.
+    """
+    span = hi - lo
+    d = len(lo)
+    x = starts.copy()
+    f = costs(x)
+    h = np.full(len(x), LOCAL_STEP)
+    active = np.isfinite(f)
+    if not active.any():
+        return None
+    directions = np.concatenate([np.eye(d), -np.eye(d)]) * span
+    iterations = 0
+    while iterations < settings.maxiter and active.any():
+        iterations += 1
+        idx = np.flatnonzero(active)
+        trials = np.clip(x[idx, None, :] + h[idx, None, None] * directions, lo, hi)
+        c = costs(trials.reshape(-1, d)).reshape(len(idx), 2 * d)
+        j = np.argmin(c, axis=1)
+        gain = c[np.arange(len(idx)), j] < f[idx]
+        x[idx[gain]] = trials[gain, j[gain]]
+        f[idx[gain]] = c[gain, j[gain]]
+        h[idx[~gain]] /= 2.0
+        active &= h >= LOCAL_MIN_STEP
+        if iterations == LOCAL_CULL:
+            active[np.argsort(f, kind="stable")[LOCAL_KEEP:]] = False
+        callback(_Best(float(f.min())))
+    done = (
+        f"every start's step fell below {LOCAL_MIN_STEP:g}"
+        if not active.any()
+        else f"stopped after {iterations} iterations (maxiter)"
+    )
+    message = f"compass search from {len(starts)} grid placements: {done}"
+    return x[int(np.argmin(f))], iterations, message
+
+
+@dataclass(frozen=True)
+class _Best:
+    """The best cost so far, as the callback of the search reads it."""
+
+    fun: float
 
 
 def _wrap_angle(angle: float, lo: float, hi: float) -> float:
@@ -361,8 +543,15 @@ def optimise_study(
                     on_generation(label, gen, value)
 
             grid = _grid_best(single, case, res)
-            out.append(optimise_case(single, case, grid, on_generation=report))
+            starts = _grid_starts(single, case, res)
+            out.append(optimise_case(single, case, grid, on_generation=report, starts=starts))
     return tuple(out)
+
+
+_METHODS = {
+    "local": "multi-start compass search",
+    "differential_evolution": "scipy.optimize.differential_evolution",
+}
 
 
 def optimum_json(study: Study, optima: tuple[Optimum, ...]) -> dict[str, Any]:
@@ -383,7 +572,7 @@ def optimum_json(study: Study, optima: tuple[Optimum, ...]) -> dict[str, Any]:
                     "relative": _json_number(relative),
                 },
                 "search": {
-                    "method": "scipy.optimize.differential_evolution",
+                    "method": _METHODS[study.optimiser.method],
                     "generations": opt.generations,
                     "evaluations": opt.evaluations,
                     "message": opt.message,

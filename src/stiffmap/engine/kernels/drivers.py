@@ -2,13 +2,13 @@
 poses or of solved joints, and over placements of a path (poses built in the kernel).
 
 Each ``*_stripe`` runs blocks ``first, first + step, …`` of :data:`~.layout.BLOCK` items
-serially; its ``*_batch`` twin runs the stripes in parallel.
+serially; ``engine.launch`` runs several stripes on threads (they release the GIL).
 """
 
 from __future__ import annotations
 
 import numpy as np
-from numba import njit, prange
+from numba import njit
 
 from stiffmap.engine.kernels.ik import choose, choose_any, ik_solutions, valid_pose
 from stiffmap.engine.kernels.indices import finish_status, pose_value, work_arrays
@@ -28,10 +28,8 @@ from stiffmap.engine.kernels.layout import (
     OVERFLOW,
     P_FAMILY,
     P_HOME,
-    PARALLEL,
     SINGULAR,
     STRIPE,
-    STRIPES,
 )
 
 
@@ -84,15 +82,6 @@ def evaluate_stripe(P, opts, T, mask, need, values, status, first, step):
             status[i] = code
 
 
-@njit(**PARALLEL)
-def evaluate_batch(P, opts, T, mask, need, values, status):
-    """:func:`evaluate_stripe` over the whole batch, its stripes in parallel."""
-    nblocks = (T.shape[0] + BLOCK - 1) // BLOCK
-    nstripes = min(nblocks, STRIPES)
-    for t in prange(nstripes):
-        evaluate_stripe(P, opts, T, mask, need, values, status, t, nstripes)
-
-
 @njit(**STRIPE)
 def evaluate_q_stripe(P, opts, q, ik_status, values, status, first, step):
     """The stiffness half of :func:`evaluate_stripe` for solved joints ``q (n, 6)`` with their
@@ -122,15 +111,6 @@ def evaluate_q_stripe(P, opts, q, ik_status, values, status, first, step):
                     value = v
             values[i] = value
             status[i] = code
-
-
-@njit(**PARALLEL)
-def evaluate_q_batch(P, opts, q, ik_status, values, status):
-    """:func:`evaluate_q_stripe` over the whole batch, its stripes in parallel."""
-    nblocks = (q.shape[0] + BLOCK - 1) // BLOCK
-    nstripes = min(nblocks, STRIPES)
-    for t in prange(nstripes):
-        evaluate_q_stripe(P, opts, q, ik_status, values, status, t, nstripes)
 
 
 @njit(**STRIPE)
@@ -256,12 +236,39 @@ def placements_stripe(
             first_failed[g] = first_bad
 
 
-@njit(**PARALLEL)
-def placements_batch(P, opts, points, positions, angles_cs, mask, need, start, stop, out):
-    """:func:`placements_stripe` over the whole batch, its stripes in parallel."""
-    nblocks = (stop - start + BLOCK - 1) // BLOCK
-    nstripes = min(nblocks, STRIPES)
-    for t in prange(nstripes):
-        placements_stripe(
-            P, opts, points, positions, angles_cs, mask, need, start, stop, out, t, nstripes
-        )
+@njit(**STRIPE)
+def pairs_stripe(P, opts, points, positions, angles_cs, rotations, mask, need, out, first, step):
+    """Placements ``g`` of a list, for ``g = first, first + step, …``: ``points`` at
+    ``positions[g] (S, 3)`` turned by ``angles_cs[g] (S, 2)``, with the tool rotation
+    ``rotations[g] (S, 9)`` (row-major, base frame) in place of ``opts[O_ROT:]``; each is one
+    placement of :func:`placements_stripe` (same types, so no new specialisation). ``out`` as
+    there, with ``S`` rows."""
+    o = opts.copy()
+    pos = np.empty((1, 3))
+    cs = np.empty((1, 2))
+    row = (
+        np.empty(1),
+        np.empty(1),
+        np.empty(1, dtype=np.int8),
+        np.empty(1, dtype=np.int32),
+        np.empty(1, dtype=np.int32),
+        np.empty((1, out[5].shape[1])),
+        np.empty((1, out[6].shape[1]), dtype=np.int8),
+    )
+    per_point = out[5].shape[1] > 0
+    for g in range(first, positions.shape[0], step):
+        for k in range(9):
+            o[O_ROT + k] = rotations[g, k]
+        for k in range(3):
+            pos[0, k] = positions[g, k]
+        cs[0, 0] = angles_cs[g, 0]
+        cs[0, 1] = angles_cs[g, 1]
+        placements_stripe(P, o, points, pos, cs, mask, need, 0, 1, row, 0, 1)
+        out[0][g] = row[0][0]
+        out[1][g] = row[1][0]
+        out[2][g] = row[2][0]
+        out[3][g] = row[3][0]
+        out[4][g] = row[4][0]
+        if per_point:
+            out[5][g, :] = row[5][0, :]
+            out[6][g, :] = row[6][0, :]
