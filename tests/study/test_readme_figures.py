@@ -20,8 +20,9 @@ README = (Path(__file__).parents[2] / "README.md").read_text(encoding="utf-8")
 
 
 def quoted(pattern: str) -> tuple[str, ...]:
-    """The groups of the one README passage that matches ``pattern``."""
-    found = re.findall(pattern, README)
+    """The groups of the one README passage that matches ``pattern`` (line breaks in the
+    README count as spaces)."""
+    found = re.findall(pattern, " ".join(README.split()))
     assert len(found) == 1, (pattern, found)
     return found[0] if isinstance(found[0], tuple) else (found[0],)
 

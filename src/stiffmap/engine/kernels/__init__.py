@@ -1,4 +1,4 @@
-"""Numba-compiled kernels: per-pose scalar functions and the parallel batch loops built on them.
+"""Numba-compiled kernels: per-pose scalar functions and the stripe loops built on them.
 
 Everything here is internal; :mod:`stiffmap.engine.evaluate` and :mod:`stiffmap.engine.kinematics`
 are the public face and validate inputs. The scalar functions follow the NumPy reference

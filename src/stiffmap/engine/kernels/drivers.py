@@ -1,4 +1,4 @@
-"""The parallel batch drivers: the fused pipeline pose → IK → J → K → index over a batch of
+"""The batch drivers: the fused pipeline pose → IK → J → K → index over a batch of
 poses or of solved joints, and over placements of a path (poses built in the kernel).
 
 Each ``*_stripe`` runs blocks ``first, first + step, …`` of :data:`~.layout.BLOCK` items
