@@ -69,12 +69,20 @@ def zigzag_study(
     y: tuple[float, float] = (1300.0, 1700.0),
     z: tuple[float, float] = (900.0, 1300.0),
     cube: float = 400.0,
+    height: float = 30.0,
+    placements: str | None = None,
     head: str = '[robot]\npreset = "nachi-sc300f-02"\n',
 ) -> str:
-    """The text of a small study file: the paper's small zigzag on a grid of cubes (the
-    default: 2 × 1 × 1 cubes of 400 mm, two angles), after ``head`` (the robot, and any
-    top-level tables). Names are written as TOML strings, so any name can be given."""
+    """The text of a small study file: the paper's small zigzag (``height`` mm tall) on a grid
+    of cubes (the default: 2 × 1 × 1 cubes of 400 mm, two angles), after ``head`` (the robot,
+    and any top-level tables). ``placements`` replaces the grid by the given
+    ``[study.placements]`` lines (e.g. a list of positions). Names are written as TOML
+    strings, so any name can be given."""
     quoted = name.replace("\\", "\\\\").replace('"', '\\"')
+    grid = (
+        f'kind = "grid"\nx = [{x[0]}, {x[1]}]\ny = [{y[0]}, {y[1]}]\nz = [{z[0]}, {z[1]}]\n'
+        f"cube = {cube}"
+    )
     return f"""{head}
 [[study]]
 name = "{quoted}"
@@ -83,14 +91,10 @@ angles = [{", ".join(f"{a:g}" for a in angles)}]
 kind = "zigzag"
 length = 100.0
 width = 100.0
-height = 30.0
+height = {height}
 layer = 10.0
 track_width = 20.0
 overlap = 0.3
 [study.placements]
-kind = "grid"
-x = [{x[0]}, {x[1]}]
-y = [{y[0]}, {y[1]}]
-z = [{z[0]}, {z[1]}]
-cube = {cube}
+{placements or grid}
 """

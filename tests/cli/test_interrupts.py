@@ -22,27 +22,9 @@ from stiffmap.errors import InputError
 from stiffmap.report import LOCK_NAME, atomic_write, output_folder
 from stiffmap.study import load_study, run_study
 
-DENSE = """
-[robot]
-preset = "nachi-sc300f-02"
-[[study]]
-name = "dense"
-angles = [0, 90, 180, 270]
-[study.path]
-kind = "zigzag"
-length = 100.0
-width = 100.0
-height = 30.0
-layer = 10.0
-track_width = 20.0
-overlap = 0.3
-[study.placements]
-kind = "grid"
-x = [-400.0, 400.0]
-y = [1300.0, 1700.0]
-z = [900.0, 1300.0]
-cube = 4.0
-"""
+from conftest import zigzag_study
+
+DENSE = zigzag_study("dense", angles=(0, 90, 180, 270), cube=4.0)
 
 
 def _small(tmp_path: Path) -> Path:

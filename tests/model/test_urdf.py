@@ -19,7 +19,7 @@ from stiffmap.reference.stiffness import cartesian_stiffness
 from stiffmap.study import load_study, parse_study, run_study
 from urdf_writer import FLIP, dh_joints, nachi_urdf, write_urdf
 
-from conftest import random_configurations
+from conftest import random_configurations, zigzag_study
 
 LINKS = ("link_0", "link_8")
 K_NM = [1.2e6, 1.1e6, 9.0e5, 2.0e5, 1.5e5, 1.0e5]  # N·m/rad
@@ -79,28 +79,16 @@ def test_nachi_urdf_gives_the_presets_study_results(nachi_file: Path) -> None:
     np.testing.assert_allclose(via_urdf["value"], preset["value"], rtol=1e-9)
 
 
-SMALL_STUDY = """
-[robot]
-urdf = "URDF"
-base_link = "link_0"
-tip_link = "link_8"
-stiffness = [1.0e6, 1.0e6, 1.0e6, 1.0e6, 1.0e6, 1.0e6]
-home = [0.0, 90.0, 0.0, 0.0, 0.0, 0.0]
-[[study]]
-name = "small"
-angles = [0, 120]
-[study.path]
-kind = "zigzag"
-length = 100.0
-width = 100.0
-height = 20.0
-layer = 10.0
-track_width = 20.0
-overlap = 0.3
-[study.placements]
-kind = "list"
-positions = [[0.0, 1500.0, 1000.0], [300.0, 1700.0, 600.0], [0.0, 4000.0, 1000.0]]
-"""
+SMALL_STUDY = zigzag_study(
+    "small",
+    angles=(0, 120),
+    height=20.0,
+    placements='kind = "list"\n'
+    "positions = [[0.0, 1500.0, 1000.0], [300.0, 1700.0, 600.0], [0.0, 4000.0, 1000.0]]",
+    head='[robot]\nurdf = "URDF"\nbase_link = "link_0"\ntip_link = "link_8"\n'
+    "stiffness = [1.0e6, 1.0e6, 1.0e6, 1.0e6, 1.0e6, 1.0e6]\n"
+    "home = [0.0, 90.0, 0.0, 0.0, 0.0, 0.0]\n",
+)
 
 
 def load_study_text(text: str, near: Path) -> stiffmap.study.Study:

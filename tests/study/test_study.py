@@ -19,6 +19,8 @@ from stiffmap.reference.stiffness import cartesian_stiffness, paper_index
 from stiffmap.report import save_study, tables
 from stiffmap.study import default_study_text, load_study, paper_study, parse_study, run_study
 
+from conftest import zigzag_study
+
 COLUMNS = [
     "study", "position", "x", "y", "z", "angle_deg", "value", "rank", "normalized", "reachable",
     "n_points", "status", "n_failed", "first_failed", "worst",
@@ -154,25 +156,13 @@ def _write_study(tmp_path: Path, text: str, name: str = "s.toml") -> Path:
     return path
 
 
-SMALL = """
-[robot]
-preset = "nachi-sc300f-02"
-branch = "front-up"
-[[study]]
-name = "reach"
-angles = [0, 90]
-[study.path]
-kind = "zigzag"
-length = 100.0
-width = 100.0
-height = 20.0
-layer = 10.0
-track_width = 20.0
-overlap = 0.3
-[study.placements]
-kind = "list"
-positions = [[0.0, 1500.0, 1000.0], [0.0, 4000.0, 1000.0], [0.0, 2540.0, 1000.0]]
-"""
+SMALL = zigzag_study(
+    "reach",
+    height=20.0,
+    placements='kind = "list"\n'
+    "positions = [[0.0, 1500.0, 1000.0], [0.0, 4000.0, 1000.0], [0.0, 2540.0, 1000.0]]",
+    head='[robot]\npreset = "nachi-sc300f-02"\nbranch = "front-up"\n',
+)
 
 
 def test_unreachable_placements_are_marked_everywhere(tmp_path: Path) -> None:
