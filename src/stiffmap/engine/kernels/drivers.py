@@ -11,7 +11,7 @@ import numpy as np
 from numba import njit
 
 from stiffmap.engine.kernels.ik import choose, choose_any, ik_solutions, valid_pose
-from stiffmap.engine.kernels.indices import finish_status, pose_value, work_arrays
+from stiffmap.engine.kernels.indices import value_at, work_arrays
 from stiffmap.engine.kernels.kinematics import chain_frames, joint_trig
 from stiffmap.engine.kernels.layout import (
     AGG_MAX,
@@ -51,6 +51,7 @@ def evaluate_stripe(P, opts, T, mask, need, values, status, first, step):
     need = need.copy()
     kind = int(opts[O_KIND])
     fast = opts[O_FAST] != 0.0
+    spherical = P[P_FAMILY] != FAMILY_OFFSET_WRIST  # J⁻¹ from 3×3 blocks
     Tl = np.empty((1, 4, 4))
     qs = np.empty((8, 6))
     st = np.empty(8, dtype=np.int64)
@@ -74,10 +75,7 @@ def evaluate_stripe(P, opts, T, mask, need, values, status, first, step):
             value = np.nan
             if code <= SINGULAR:
                 chain_frames(P, trig, branch, F)
-                v, singular = pose_value(P, opts, F, P[P_FAMILY] != FAMILY_OFFSET_WRIST, W)
-                code, keep = finish_status(code, singular, kind, v)
-                if keep:
-                    value = v
+                code, value = value_at(P, opts, F, spherical, W, code, kind)
             values[i] = value
             status[i] = code
 
@@ -105,10 +103,7 @@ def evaluate_q_stripe(P, opts, q, ik_status, values, status, first, step):
                     ql[0, j] = q[i, j]
                 joint_trig(P, ql, 0, cs)
                 chain_frames(P, cs, 0, F)
-                v, singular = pose_value(P, opts, F, False, W)
-                code, keep = finish_status(code, singular, kind, v)
-                if keep:
-                    value = v
+                code, value = value_at(P, opts, F, False, W, code, kind)
             values[i] = value
             status[i] = code
 
@@ -146,6 +141,7 @@ def placements_stripe(
     need = need.copy()
     kind = int(opts[O_KIND])
     fast = opts[O_FAST] != 0.0
+    spherical = P[P_FAMILY] != FAMILY_OFFSET_WRIST  # J⁻¹ from 3×3 blocks
     aggregate = int(opts[O_AGGREGATE])
     larger_is_better = opts[O_LARGER] != 0.0
     qs = np.empty((8, 6))
@@ -195,10 +191,7 @@ def placements_stripe(
                         for j in range(6):
                             prev[0, j] = q[0, j]
                     chain_frames(P, trig, branch, F)
-                    pv, singular = pose_value(P, opts, F, P[P_FAMILY] != FAMILY_OFFSET_WRIST, W)
-                    code, keep = finish_status(code, singular, kind, pv)
-                    if keep:
-                        v = pv
+                    code, v = value_at(P, opts, F, spherical, W, code, kind)
                 if per_point:
                     point_value[g, n] = v
                     point_status[g, n] = code

@@ -35,7 +35,7 @@ from stiffmap.engine.kernels.layout import (
     STRIPE,
     UNREACHABLE,
 )
-from stiffmap.engine.kernels.linalg import cos_sin, dh_rotation, mat3, mul3, wrap_angle
+from stiffmap.engine.kernels.linalg import cos_sin, dh_rotation, mark, mat3, mul3, wrap_angle
 from stiffmap.engine.kernels.offset_wrist import offset_wrist_solutions
 from stiffmap.reference.ik import ELBOW_TOL, SHOULDER_TOL_MM, TWO_PI, WRIST_TOL
 
@@ -103,9 +103,7 @@ def ik_solutions(P, T, n, valid, mask, need, qs, st, trig):
     for k in range(8):
         st[k] = EXCLUDED
     if not valid:
-        for k in range(8):
-            if mask[k]:
-                st[k] = INVALID
+        mark(mask, st, 0, 8, INVALID)
         return
     # T06 = base⁻¹ · T · tool⁻¹ (base⁻¹ only when the base is not the identity).
     R = (
@@ -160,9 +158,7 @@ def ik_solutions(P, T, n, valid, mask, need, qs, st, trig):
     # Joint 1: the wrist centre's distance from the joint-1 axis, less the lateral offset.
     rho2 = px * px + py * py - b * b
     if rho2 < -1e-12:
-        for k in range(8):
-            if mask[k]:
-                st[k] = UNREACHABLE
+        mark(mask, st, 0, 8, UNREACHABLE)
         return
     rho = np.sqrt(0.0 if rho2 < 0.0 else rho2)
     shoulder_sing = rho < SHOULDER_TOL_MM
@@ -193,9 +189,7 @@ def ik_solutions(P, T, n, valid, mask, need, qs, st, trig):
         X = px * c1 + py * s1 - a1
         D = (X * X + Y * Y - a2**2 - l3**2) / (2.0 * a2 * l3)
         if abs(D) > 1.0 + 1e-12:
-            for k in range(4 * s, 4 * s + 4):
-                if mask[k]:
-                    st[k] = UNREACHABLE
+            mark(mask, st, 4 * s, 4 * s + 4, UNREACHABLE)
             continue
         Dc = D
         if D > 1.0:

@@ -36,6 +36,20 @@ from stiffmap.engine.kernels.linalg import (
 
 # ---------------------------------------------------------------------- stiffness and indices
 @njit(**HELPER)
+def cog_lever(F, opts):
+    """The load's lever ``r = R · cog`` (mm, base frame) from the TCP to its centre of gravity,
+    ``R`` the TCP rotation of the frames ``F`` and ``cog`` packed in ``opts``."""
+    c0 = opts[O_LOAD + 1]
+    c1 = opts[O_LOAD + 2]
+    c2 = opts[O_LOAD + 3]
+    return (
+        F[7, 0, 0] * c0 + F[7, 0, 1] * c1 + F[7, 0, 2] * c2,
+        F[7, 1, 0] * c0 + F[7, 1, 1] * c1 + F[7, 1, 2] * c2,
+        F[7, 2, 0] * c0 + F[7, 2, 1] * c1 + F[7, 2, 2] * c2,
+    )
+
+
+@njit(**HELPER)
 def geometric_stiffness(J, F, opts, out):
     """Chen & Kao's ``K_g = ∂(J(q)ᵀ F)/∂q`` of a tool load, ``out (6, 6)``, N·mm/rad.
 
@@ -46,21 +60,7 @@ def geometric_stiffness(J, F, opts, out):
     with ``r = R · cog`` and ``w = (0, 0, w_z)``.
     """
     wz = opts[O_LOAD + 0]
-    rx = (
-        F[7, 0, 0] * opts[O_LOAD + 1]
-        + F[7, 0, 1] * opts[O_LOAD + 2]
-        + F[7, 0, 2] * opts[O_LOAD + 3]
-    )
-    ry = (
-        F[7, 1, 0] * opts[O_LOAD + 1]
-        + F[7, 1, 1] * opts[O_LOAD + 2]
-        + F[7, 1, 2] * opts[O_LOAD + 3]
-    )
-    rz = (
-        F[7, 2, 0] * opts[O_LOAD + 1]
-        + F[7, 2, 1] * opts[O_LOAD + 2]
-        + F[7, 2, 2] * opts[O_LOAD + 3]
-    )
+    rx, ry, rz = cog_lever(F, opts)
     fx = opts[O_LOAD + 4]
     fy = opts[O_LOAD + 5]
     fz = wz + opts[O_LOAD + 6]
@@ -130,16 +130,7 @@ def compliance_value(kind, F, opts, X):
     # DEFLECTION: |C[:3] · F| for the load's wrench at the TCP (frame F[7]), base frame: the
     # weight (0, 0, w_z) at r = R · cog plus the process force and moment (ToolLoad.wrench).
     wz = opts[O_LOAD + 0]
-    rx = (
-        F[7, 0, 0] * opts[O_LOAD + 1]
-        + F[7, 0, 1] * opts[O_LOAD + 2]
-        + F[7, 0, 2] * opts[O_LOAD + 3]
-    )
-    ry = (
-        F[7, 1, 0] * opts[O_LOAD + 1]
-        + F[7, 1, 1] * opts[O_LOAD + 2]
-        + F[7, 1, 2] * opts[O_LOAD + 3]
-    )
+    rx, ry, _ = cog_lever(F, opts)
     w = (
         opts[O_LOAD + 4],
         opts[O_LOAD + 5],
@@ -253,6 +244,15 @@ def finish_status(status, singular, kind, value):
     if keep and not np.isfinite(value):
         return OVERFLOW, False
     return status, keep
+
+
+@njit(**HELPER)
+def value_at(P, opts, F, spherical, W, status, kind):
+    """The index at a solved pose of IK status ``status`` and its final status:
+    :func:`pose_value`, then :func:`finish_status`; the value is NaN where it does not stand."""
+    v, singular = pose_value(P, opts, F, spherical, W)
+    status, keep = finish_status(status, singular, kind, v)
+    return status, (v if keep else np.nan)
 
 
 @njit(**STRIPE)

@@ -23,6 +23,14 @@ def wrap_angle(x):
 
 
 @njit(**HELPER)
+def mark(mask, st, lo, hi, code):
+    """Give the branches ``lo … hi − 1`` that ``mask`` allows the status ``code``."""
+    for k in range(lo, hi):
+        if mask[k]:
+            st[k] = code
+
+
+@njit(**HELPER)
 def cos_sin(y, x):
     """``(cos, sin)`` of ``atan2(y, x)`` from its arguments (trig only if degenerate)."""
     h = np.sqrt(x * x + y * y)

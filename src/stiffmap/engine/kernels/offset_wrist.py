@@ -11,6 +11,7 @@ import numpy as np
 from numba import njit
 
 from stiffmap.engine.kernels.layout import HELPER, OK, P_OW, SINGULAR, UNREACHABLE
+from stiffmap.engine.kernels.linalg import mark
 from stiffmap.reference.ik import ELBOW_TOL, SHOULDER_TOL_MM, WRIST_TOL
 
 
@@ -61,9 +62,7 @@ def offset_wrist_solutions(P, R, p0, p1, p2, mask, qs, st, trig):
 
     rho2 = ox * ox + oy * oy - b * b
     if rho2 < -1e-12:
-        for k in range(8):
-            if mask[k]:
-                st[k] = UNREACHABLE
+        mark(mask, st, 0, 8, UNREACHABLE)
         return
     rho = np.sqrt(0.0 if rho2 < 0.0 else rho2)
     shoulder_sing = rho < SHOULDER_TOL_MM
