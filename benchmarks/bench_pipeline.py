@@ -297,7 +297,7 @@ def profile(robot: Robot, T: np.ndarray) -> None:
         for i in range(T.shape[0]):
             valid = kernel_ik.valid_pose(T, i)
             if upto >= 1:
-                kernel_ik.ik_solutions(P, T, i, valid, mask, need, qs, st, trig)
+                kernel_ik.ik_solutions(P, T, i, valid, mask, need, qs, st, trig, layout.OFF)
                 _, b = kernel_ik.choose_any(P, qs, st, mask, need)
                 acc += trig[b, 0]
             if upto >= 2:
@@ -341,10 +341,11 @@ def profile(robot: Robot, T: np.ndarray) -> None:
         ("whole kernel, all branches", None),
     ):
         m, nd, fast = branch_selection(robot, branch)
-        opts = kernel_options("paper", None, False, fast=fast)
+        opts = kernel_options("paper", None)
+        sw = layout.switches(robot, geometric=False, fast=fast)
 
-        def run(m: np.ndarray = m, nd: np.ndarray = nd, opts: np.ndarray = opts) -> None:
-            drivers.evaluate_stripe(P, opts, Ts, m, nd, v, s, 0, 1)
+        def run(m: np.ndarray = m, nd: np.ndarray = nd, opts: np.ndarray = opts, sw=sw) -> None:
+            drivers.evaluate_stripe(P, opts, *sw, Ts, m, nd, v, s, 0, 1)
 
         run()
         ns = min(cpu_seconds(run) for _ in range(7)) / n * 1e9
@@ -354,7 +355,7 @@ def profile(robot: Robot, T: np.ndarray) -> None:
     all8 = branch_mask(None)
 
     def ik8() -> None:
-        kernel_ik.ik_stripe(P, Ts, all8, home, q_out, st_out, br_out, 0, 1)
+        kernel_ik.ik_stripe(P, layout.OFF, Ts, all8, home, q_out, st_out, br_out, 0, 1)
 
     ik8()
     ns = min(cpu_seconds(ik8) for _ in range(7)) / n * 1e9

@@ -11,6 +11,8 @@ def test_warmup_compiles_every_kernel_a_command_uses(capsys) -> None:
     out = capsys.readouterr().out.splitlines()
     assert [line.split(":")[0].strip() for line in out[:-1]] == [
         "evaluate_placements (study)",
+        "evaluate_placements (study, any branch)",
+        "evaluate_placements (study, load stiffness)",
         "evaluate_pairs (optimise)",
         "fk",
         "jacobian",

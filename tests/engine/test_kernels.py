@@ -350,8 +350,9 @@ def test_shortcut_selection_equals_the_full_one(name: str) -> None:
         out = []
         for fast, nd in ((False, full), (True, need)):
             v, s = np.empty(len(T)), np.empty(len(T), dtype=np.int8)
-            opts = layout.pack_options(layout.PAPER, inv_length=1e-3, max_cond=1e6, fast=fast)
-            drivers.evaluate_stripe(P, opts, T, mask, nd, v, s, 0, 1)
+            opts = layout.pack_options(layout.PAPER, inv_length=1e-3, max_cond=1e6)
+            sw = layout.switches(robot, geometric=False, fast=fast)
+            drivers.evaluate_stripe(P, opts, *sw, T, mask, nd, v, s, 0, 1)
             out.append((v, s))
         np.testing.assert_array_equal(out[0][1], out[1][1])
         np.testing.assert_allclose(out[1][0], out[0][0], rtol=1e-12, equal_nan=True)

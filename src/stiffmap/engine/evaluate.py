@@ -51,6 +51,7 @@ from stiffmap.engine.kernels.layout import (
     FULL_TURN,
     O_LARGER,
     pack_options,
+    switches,
 )
 from stiffmap.engine.launch import CHUNK_POSES, as_poses, chunks, kernel_array, launch, packed
 from stiffmap.errors import InputError
@@ -112,10 +113,8 @@ def branch_selection(
 def kernel_options(
     index: str,
     load: ToolLoad | None,
-    geometric: bool,
     *,
     aggregate: str = "sum",
-    fast: bool = False,
     rotation: NDArray[np.float64] | None = None,
 ) -> NDArray[np.float64]:
     """The packed options of a kernel call: the index's code and direction, the load, the
@@ -123,30 +122,33 @@ def kernel_options(
     spec = INDICES[index]
     return pack_options(
         spec.code,
-        geometric=geometric,
         load=load,
         inv_length=1.0 / stiffness.DEFAULT_LENGTH_MM,
         max_cond=float(stiffness.SINGULAR_COND),
         aggregate=_AGGREGATE_CODES[aggregate],
         larger_is_better=spec.larger_is_better,
-        fast=fast,
         rotation=rotation,
     )
 
 
 def _values_at_joints(
-    robot: Robot, opts: NDArray[np.float64], q: NDArray[np.float64], ik_status: NDArray[np.int8]
+    robot: Robot,
+    opts: NDArray[np.float64],
+    geometric: bool,
+    q: NDArray[np.float64],
+    ik_status: NDArray[np.int8],
 ) -> tuple[NDArray[np.float64], NDArray[np.int8]]:
     """The index of the options ``opts`` and the status at solved joints ``q (n, 6)``, compiled."""
     n = q.shape[0]
     values = np.empty(n)
     status = np.empty(n, dtype=np.int8)
     P = packed(robot)
+    _, loaded, _ = switches(robot, geometric=geometric, fast=False)
     for lo in chunks(n, CHUNK_POSES):
         hi = min(n, lo + CHUNK_POSES)
         q_c = kernel_array(np.ascontiguousarray(q[lo:hi]))
         out = (values[lo:hi], status[lo:hi])
-        launch(evaluate_q_stripe, hi - lo, P, opts, q_c, ik_status[lo:hi], *out)
+        launch(evaluate_q_stripe, hi - lo, P, opts, loaded, q_c, ik_status[lo:hi], *out)
     return values, status
 
 
@@ -194,11 +196,12 @@ def evaluate_poses(
     n = flat.shape[0]
     if not robot.closed_form:
         res = ik(robot, flat, branch=branch)
-        opts = kernel_options(index, load, geometric)
-        values, status = _values_at_joints(robot, opts, res.q, res.status)
+        opts = kernel_options(index, load)
+        values, status = _values_at_joints(robot, opts, geometric, res.q, res.status)
         return values.reshape(batch), status.reshape(batch)
     mask, need, fast = branch_selection(robot, branch)
-    opts = kernel_options(index, load, geometric, fast=fast)
+    opts = kernel_options(index, load)
+    sw = switches(robot, geometric=geometric, fast=fast)
     P = packed(robot)
     values = np.empty(n)
     status = np.empty(n, dtype=np.int8)
@@ -206,7 +209,7 @@ def evaluate_poses(
         hi = min(n, lo + CHUNK_POSES)
         T_c = kernel_array(flat[lo:hi])
         out = (values[lo:hi], status[lo:hi])
-        launch(evaluate_stripe, hi - lo, P, opts, T_c, mask, need, *out)
+        launch(evaluate_stripe, hi - lo, P, opts, *sw, T_c, mask, need, *out)
     return values.reshape(batch), status.reshape(batch)
 
 
@@ -217,6 +220,7 @@ def _placements_general(
     ang: NDArray[np.float64],
     rot: NDArray[np.float64],
     opts: NDArray[np.float64],
+    geometric: bool,
     branch: str | None,
     aggregate: str,
     per_point: bool,
@@ -231,7 +235,8 @@ def _placements_general(
         chunk = pos[lo : lo + max(1, CHUNK_PLACEMENTS // max(n_pts, 1))]
         base = place_points(pts, chunk[:, None, :], ang[None, :])  # (p, A, N, 3)
         res = ik_path(robot, tcp_poses(base, rot), branch=branch)
-        v, s = _values_at_joints(robot, opts, res.q.reshape(-1, 6), res.status.reshape(-1))
+        q, ik_status = res.q.reshape(-1, 6), res.status.reshape(-1)
+        v, s = _values_at_joints(robot, opts, geometric, q, ik_status)
         shape = res.status.shape
         parts.append(
             fold_along_path(v.reshape(shape), s.reshape(shape), aggregate, larger, per_point)
@@ -305,8 +310,10 @@ def evaluate_placements(
     check_index(index, load, geometric)
     pts, pos, ang, rot = check_placement_inputs(points, positions, angles, rotation, aggregate)
     if not robot.closed_form:
-        opts = kernel_options(index, load, geometric, aggregate=aggregate)
-        return _placements_general(robot, pts, pos, ang, rot, opts, branch, aggregate, per_point)
+        opts = kernel_options(index, load, aggregate=aggregate)
+        return _placements_general(
+            robot, pts, pos, ang, rot, opts, geometric, branch, aggregate, per_point
+        )
     n_pos, n_ang, n_pts = len(pos), len(ang), len(pts)
     pairs = n_pos * n_ang
     cols = n_pts if per_point else 0
@@ -320,10 +327,11 @@ def evaluate_placements(
         np.empty((pairs if per_point else 1, cols), dtype=np.int8),  # point_status
     )
     mask, need, fast = branch_selection(robot, branch)
-    opts = kernel_options(index, load, geometric, aggregate=aggregate, fast=fast, rotation=rot)
-    P = packed(robot)
+    opts = kernel_options(index, load, aggregate=aggregate, rotation=rot)
+    sw = switches(robot, geometric=geometric, fast=fast)
     angles_cs = np.ascontiguousarray(np.stack([np.cos(ang), np.sin(ang)], axis=-1))
-    geometry = (P, opts, kernel_array(pts), kernel_array(pos), angles_cs, mask, need)
+    path = (kernel_array(pts), kernel_array(pos), angles_cs, mask, need)
+    geometry = (packed(robot), opts, *sw, *path)
     for lo in chunks(pairs, CHUNK_PLACEMENTS):
         hi = min(pairs, lo + CHUNK_PLACEMENTS)
         launch(placements_stripe, (hi - lo) * n_pts, *geometry, lo, hi, out)
@@ -423,10 +431,11 @@ def evaluate_pairs(
         np.empty((n_pairs, cols), dtype=np.int8),
     )
     mask, need, fast = branch_selection(robot, branch)
-    opts = kernel_options(index, load, geometric, aggregate=aggregate, fast=fast)
+    opts = kernel_options(index, load, aggregate=aggregate)
+    sw = switches(robot, geometric=geometric, fast=fast)
     angles_cs = np.ascontiguousarray(np.stack([np.cos(ang), np.sin(ang)], axis=-1))
     flat = kernel_array(np.ascontiguousarray(rots.reshape(n_pairs, 9)))
-    args = (packed(robot), opts, kernel_array(pts), kernel_array(pos), angles_cs, flat)
+    args = (packed(robot), opts, *sw, kernel_array(pts), kernel_array(pos), angles_cs, flat)
     launch(pairs_stripe, n_pairs * n_pts, *args, mask, need, out)
     value, worst, status, n_failed, first_failed, point_value, point_status = out
     return PlacementResult(

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable
+from functools import partial
 from typing import Any
 
 import numpy as np
@@ -18,13 +19,16 @@ from stiffmap.engine.evaluate import evaluate_pairs, evaluate_placements, evalua
 from stiffmap.engine.kinematics import fk, ik, jacobian
 from stiffmap.model.robot import Robot
 from stiffmap.paths.placement import TOOL_DOWN
+from stiffmap.reference.loads import ToolLoad
 
 __all__ = ["warm_up"]
 
 
 def warm_up() -> list[tuple[str, float]]:
-    """Call every compiled entry point once (an arm with the closed form, the Nachi preset);
-    returns each one's name and wall time, seconds (the compile, or the cache's load)."""
+    """Call every compiled entry point once (an arm with the closed form, the Nachi preset), the
+    study's kernel also with every branch allowed and with the load's geometric stiffness (other
+    specialisations of its switches, ``kernels.layout.switches``); returns each one's name and
+    wall time, seconds (the compile, or the cache's load)."""
     robot = Robot.preset("nachi-sc300f-02")
     q = robot.home[None, :]
     points = np.array([[0.0, 0.0, 0.0], [50.0, 0.0, 0.0]])
@@ -37,9 +41,11 @@ def warm_up() -> list[tuple[str, float]]:
         times.append((name, time.perf_counter() - start))
         return out
 
-    timed(
-        "evaluate_placements (study)", lambda: evaluate_placements(robot, points, position, [0.0])
-    )
+    load = ToolLoad(mass_kg=1.0)
+    study = partial(evaluate_placements, robot, points, position, [0.0])
+    timed("evaluate_placements (study)", study)
+    timed("evaluate_placements (study, any branch)", lambda: study(branch=None))
+    timed("evaluate_placements (study, load stiffness)", lambda: study(load=load, geometric=True))
     timed("evaluate_pairs (optimise)",
           lambda: evaluate_pairs(robot, points, position, [0.0], TOOL_DOWN[None]))  # fmt: skip
     T = timed("fk", lambda: fk(robot, q))

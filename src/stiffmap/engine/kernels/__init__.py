@@ -20,9 +20,11 @@ differently, for speed, without changing any result beyond rounding:
 
 Modules, bottom up: :mod:`.layout` (packed robot and options, codes, compile options),
 :mod:`.linalg`, :mod:`.kinematics`, :mod:`.ik`, :mod:`.indices`, :mod:`.drivers`. Work arrays
-are allocated once per stripe of poses, never per pose. The per-pose helpers run without
-reference counting (``layout.HELPER``) and only ever see arrays the stripe allocated (the
-robot, the mask and each pose are copied in, the results copied out): the compiler then knows
-no two of them overlap, which it cannot assume of a function's arguments, and keeps values in
-registers across the stores.
+are allocated once per stripe of poses, never per pose. The drivers' compile-time switches
+(``layout.switches``) leave out of a compile the IK family, the load stiffness and the
+selection a call does not use; small helpers called with constants are inlined
+(``layout.INLINE``). The per-pose helpers run without reference counting (``layout.HELPER``) and
+only ever see arrays the stripe allocated (the robot, the mask and each pose are copied in, the
+results copied out): the compiler then knows no two of them overlap, which it cannot assume of a
+function's arguments, and keeps values in registers across the stores.
 """

@@ -7,6 +7,8 @@ serially; ``engine.launch`` runs several stripes on threads (they release the GI
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from numba import njit
 
@@ -18,15 +20,13 @@ from stiffmap.engine.kernels.layout import (
     AGG_MEAN,
     AGG_MIN,
     BLOCK,
-    FAMILY_OFFSET_WRIST,
     O_AGGREGATE,
-    O_FAST,
     O_KIND,
     O_LARGER,
     O_ROT,
     OK,
+    ON,
     OVERFLOW,
-    P_FAMILY,
     P_HOME,
     SINGULAR,
     STRIPE,
@@ -34,14 +34,18 @@ from stiffmap.engine.kernels.layout import (
 
 
 @njit(**STRIPE)
-def evaluate_stripe(P, opts, T, mask, need, values, status, first, step):
+def evaluate_stripe(
+    P, opts, offset_wrist, geometric, nearest, T, mask, need, values, status, first, step
+):
     """The fused pipeline on ``T (n, 4, 4)``: IK nearest home on ``mask``'s branches, frames,
     Jacobian, stiffness, the index of the options ``opts`` (:func:`~.layout.pack_options`).
     Writes ``values (n,)`` and ``status (n,)``.
 
-    With ``opts[O_FAST]`` (a mask of one shoulder and one elbow, home within the limits)
-    ``ik.choose_any`` replaces the selection: same status and value, and only the angles of
-    joints with ``need (6,)`` (those whose range is under a full turn) are computed.
+    ``offset_wrist``, ``geometric`` and ``nearest`` are the compile-time switches of
+    :func:`~.layout.switches`. With ``nearest`` OFF (a mask of one shoulder and one elbow, home
+    within the limits) ``ik.choose_any`` replaces the selection: same status and value, and
+    only the angles of joints with ``need (6,)`` (those whose range is under a full turn) are
+    computed.
     """
     n = T.shape[0]
     nblocks = (n + BLOCK - 1) // BLOCK
@@ -50,8 +54,6 @@ def evaluate_stripe(P, opts, T, mask, need, values, status, first, step):
     mask = mask.copy()
     need = need.copy()
     kind = int(opts[O_KIND])
-    fast = opts[O_FAST] != 0.0
-    spherical = P[P_FAMILY] != FAMILY_OFFSET_WRIST  # J⁻¹ from 3×3 blocks
     Tl = np.empty((1, 4, 4))
     qs = np.empty((8, 6))
     st = np.empty(8, dtype=np.int64)
@@ -67,24 +69,24 @@ def evaluate_stripe(P, opts, T, mask, need, values, status, first, step):
             for j in range(4):
                 for k in range(4):
                     Tl[0, j, k] = T[i, j, k]
-            ik_solutions(P, Tl, 0, valid_pose(Tl, 0), mask, need, qs, st, trig)
-            if fast:
+            ik_solutions(P, Tl, 0, valid_pose(Tl, 0), mask, need, qs, st, trig, offset_wrist)
+            if nearest is None:
                 code, branch = choose_any(P, qs, st, mask, need)
             else:
                 code, branch = choose(P, qs, st, mask, home, 0, q, 0)
             value = np.nan
             if code <= SINGULAR:
                 chain_frames(P, trig, branch, F)
-                code, value = value_at(P, opts, F, spherical, W, code, kind)
+                code, value = value_at(P, opts, F, W, code, kind, offset_wrist, geometric)
             values[i] = value
             status[i] = code
 
 
 @njit(**STRIPE)
-def evaluate_q_stripe(P, opts, q, ik_status, values, status, first, step):
+def evaluate_q_stripe(P, opts, geometric, q, ik_status, values, status, first, step):
     """The stiffness half of :func:`evaluate_stripe` for solved joints ``q (n, 6)`` with their
-    IK status ``ik_status (n,)`` (robots without the closed form): writes ``values (n,)`` and
-    ``status (n,)``."""
+    IK status ``ik_status (n,)`` (robots without the closed form, so ``J⁻¹`` by LU): writes
+    ``values (n,)`` and ``status (n,)``."""
     n = q.shape[0]
     nblocks = (n + BLOCK - 1) // BLOCK
     P = P.copy()  # stripe-local copies: see the package docstring
@@ -103,14 +105,28 @@ def evaluate_q_stripe(P, opts, q, ik_status, values, status, first, step):
                     ql[0, j] = q[i, j]
                 joint_trig(P, ql, 0, cs)
                 chain_frames(P, cs, 0, F)
-                code, value = value_at(P, opts, F, False, W, code, kind)
+                code, value = value_at(P, opts, F, W, code, kind, ON, geometric)
             values[i] = value
             status[i] = code
 
 
 @njit(**STRIPE)
 def placements_stripe(
-    P, opts, points, positions, angles_cs, mask, need, start, stop, out, first, step
+    P,
+    opts,
+    offset_wrist,
+    geometric,
+    nearest,
+    points,
+    positions,
+    angles_cs,
+    mask,
+    need,
+    start,
+    stop,
+    out,
+    first,
+    step,
 ):
     """Placements ``g = p · A + a`` for ``g`` in ``[start, stop)``, every pose built here.
 
@@ -121,7 +137,7 @@ def placements_stripe(
     n_failed, first_failed, point_value, point_status)``; at ``g`` it gets the aggregate and the
     worst point (NaN unless every point is OK), the worst status, the number of failed points,
     the first failed one, and, when ``point_value`` has ``N`` columns, the per-point values and
-    statuses. ``need`` and ``opts[O_FAST]`` as in :func:`evaluate_stripe`; with the shortcut no
+    statuses. The switches and ``need`` as in :func:`evaluate_stripe`; with ``nearest`` OFF no
     point depends on the previous one (statuses do not depend on the reference, values not on
     the wrist), so the path is not followed.
 
@@ -140,8 +156,6 @@ def placements_stripe(
     mask = mask.copy()
     need = need.copy()
     kind = int(opts[O_KIND])
-    fast = opts[O_FAST] != 0.0
-    spherical = P[P_FAMILY] != FAMILY_OFFSET_WRIST  # J⁻¹ from 3×3 blocks
     aggregate = int(opts[O_AGGREGATE])
     larger_is_better = opts[O_LARGER] != 0.0
     qs = np.empty((8, 6))
@@ -178,20 +192,22 @@ def placements_stripe(
                 T[0, 2, 3] = 0.0 * x + 0.0 * y + z + positions[p, 2]
                 # The rotation is a checked rotation: the pose is valid when finite.
                 valid = (
-                    np.isfinite(T[0, 0, 3]) and np.isfinite(T[0, 1, 3]) and np.isfinite(T[0, 2, 3])
+                    math.isfinite(T[0, 0, 3])
+                    and math.isfinite(T[0, 1, 3])
+                    and math.isfinite(T[0, 2, 3])
                 )
-                ik_solutions(P, T, 0, valid, mask, need, qs, st, trig)
-                if fast:  # statuses do not depend on the reference: no continuity
+                ik_solutions(P, T, 0, valid, mask, need, qs, st, trig, offset_wrist)
+                if nearest is None:  # statuses do not depend on the reference: no continuity
                     code, branch = choose_any(P, qs, st, mask, need)
                 else:
                     code, branch = choose(P, qs, st, mask, prev, 0, q, 0)
-                v = np.nan
-                if code <= SINGULAR:
-                    if not fast:
+                    if code <= SINGULAR:
                         for j in range(6):
                             prev[0, j] = q[0, j]
+                v = np.nan
+                if code <= SINGULAR:
                     chain_frames(P, trig, branch, F)
-                    code, v = value_at(P, opts, F, spherical, W, code, kind)
+                    code, v = value_at(P, opts, F, W, code, kind, offset_wrist, geometric)
                 if per_point:
                     point_value[g, n] = v
                     point_status[g, n] = code
@@ -214,7 +230,7 @@ def placements_stripe(
                         extreme = min(extreme, v)
                     else:
                         extreme = max(extreme, v)
-            if failed == 0 and np.isfinite(acc):
+            if failed == 0 and math.isfinite(acc):
                 value[g] = acc / n_pts if aggregate == AGG_MEAN else acc
                 worst[g] = extreme
             elif failed == 0:  # finite values whose aggregate overflows
@@ -230,7 +246,22 @@ def placements_stripe(
 
 
 @njit(**STRIPE)
-def pairs_stripe(P, opts, points, positions, angles_cs, rotations, mask, need, out, first, step):
+def pairs_stripe(
+    P,
+    opts,
+    offset_wrist,
+    geometric,
+    nearest,
+    points,
+    positions,
+    angles_cs,
+    rotations,
+    mask,
+    need,
+    out,
+    first,
+    step,
+):
     """Placements ``g`` of a list, for ``g = first, first + step, …``: ``points`` at
     ``positions[g] (S, 3)`` turned by ``angles_cs[g] (S, 2)``, with the tool rotation
     ``rotations[g] (S, 9)`` (row-major, base frame) in place of ``opts[O_ROT:]``; each is one
@@ -256,7 +287,9 @@ def pairs_stripe(P, opts, points, positions, angles_cs, rotations, mask, need, o
             pos[0, k] = positions[g, k]
         cs[0, 0] = angles_cs[g, 0]
         cs[0, 1] = angles_cs[g, 1]
-        placements_stripe(P, o, points, pos, cs, mask, need, 0, 1, row, 0, 1)
+        placements_stripe(
+            P, o, offset_wrist, geometric, nearest, points, pos, cs, mask, need, 0, 1, row, 0, 1
+        )
         out[0][g] = row[0][0]
         out[1][g] = row[1][0]
         out[2][g] = row[2][0]

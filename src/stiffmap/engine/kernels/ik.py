@@ -5,20 +5,21 @@ one solution (nearest a reference, or any usable one).
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from numba import njit
 
 from stiffmap.engine.kernels.layout import (
     BLOCK,
     EXCLUDED,
-    FAMILY_OFFSET_WRIST,
     HELPER,
+    INLINE,
     INVALID,
     JOINT_LIMIT,
     OK,
     P_BINV,
     P_CA,
-    P_FAMILY,
     P_HAS_BASE,
     P_HI,
     P_HIS,
@@ -51,7 +52,7 @@ def valid_pose(T, n):
     ``|RᵀR − I| < 1e-6`` entrywise, bottom row ``[0, 0, 0, 1]`` within 1e-12, ``det R > 0``."""
     for r in range(4):
         for c in range(4):
-            if not np.isfinite(T[n, r, c]):
+            if not math.isfinite(T[n, r, c]):
                 return False
     err = 0.0
     for i in range(3):
@@ -73,7 +74,7 @@ def valid_pose(T, n):
     return det > 0.0
 
 
-@njit(**HELPER)
+@njit(**INLINE)
 def times_tool_inv(P, T, n, r, c):
     """Entry ``(r, c)`` of ``T[n] · tool⁻¹`` (the flange pose ``T06``)."""
     t = P_TINV + c
@@ -83,10 +84,12 @@ def times_tool_inv(P, T, n, r, c):
 
 
 @njit(**HELPER)
-def ik_solutions(P, T, n, valid, mask, need, qs, st, trig):
+def ik_solutions(P, T, n, valid, mask, need, qs, st, trig, offset_wrist):
     """The closed-form solutions of pose ``T[n] (4, 4)`` on the branches ``mask (8,)`` allows.
 
-    ``valid`` is :func:`valid_pose` of the pose (its caller's job).
+    ``valid`` is :func:`valid_pose` of the pose (its caller's job). ``offset_wrist`` is the
+    family's switch (``layout.ON``: the offset-wrist closed form; ``layout.OFF``: the
+    ortho-parallel one); only that family is compiled.
 
     Writes joint vectors (radians, wrapped to (−π, π], before joint limits) into ``qs (8, 6)``,
     the cosines and sines of their DH angles into ``trig (8, 12)`` and their geometric status
@@ -129,7 +132,7 @@ def ik_solutions(P, T, n, valid, mask, need, qs, st, trig):
             P[t + 4] * p0 + P[t + 5] * p1 + P[t + 6] * p2 + P[t + 7],
             P[t + 8] * p0 + P[t + 9] * p1 + P[t + 10] * p2 + P[t + 11],
         )
-    if P[P_FAMILY] == FAMILY_OFFSET_WRIST:
+    if offset_wrist is not None:  # a compile-time switch (layout.ON)
         offset_wrist_solutions(P, R, p0, p1, p2, mask, qs, st, trig)
         for k in range(8):
             if st[k] <= SINGULAR:
@@ -160,17 +163,17 @@ def ik_solutions(P, T, n, valid, mask, need, qs, st, trig):
     if rho2 < -1e-12:
         mark(mask, st, 0, 8, UNREACHABLE)
         return
-    rho = np.sqrt(0.0 if rho2 < 0.0 else rho2)
+    rho = math.sqrt(0.0 if rho2 < 0.0 else rho2)
     shoulder_sing = rho < SHOULDER_TOL_MM
     cphi, sphi = cos_sin(py, px)
     # θ1 = φ + β (front) or φ + π − β (back); β = atan2(±0, ρ) = ±0 leaves θ1 as it is.
-    phi = np.arctan2(py, px) if need[0] else 0.0
+    phi = math.atan2(py, px) if need[0] else 0.0
     if b == 0.0:
         beta = 0.0
         cbeta = 1.0
         sbeta = 0.0
     else:
-        beta = np.arctan2(s1g * b, rho) if need[0] else 0.0
+        beta = math.atan2(s1g * b, rho) if need[0] else 0.0
         cbeta, sbeta = cos_sin(s1g * b, rho)
     RR = mul3(R, mat3(P, P_RX))
     Y = s1g * (pz - d1)
@@ -196,16 +199,16 @@ def ik_solutions(P, T, n, valid, mask, need, qs, st, trig):
             Dc = 1.0
         elif D < -1.0:
             Dc = -1.0
-        elbow_sing = np.sqrt(1.0 - Dc * Dc) < ELBOW_TOL
-        gam = np.arccos(Dc) if need[2] else 0.0
+        elbow_sing = math.sqrt(1.0 - Dc * Dc) < ELBOW_TOL
+        gam = math.acos(Dc) if need[2] else 0.0
         cg = Dc
-        sg = np.sqrt((1.0 - Dc) * (1.0 + Dc))
+        sg = math.sqrt((1.0 - Dc) * (1.0 + Dc))
         # θ2± = atan2(Y, X) ∓ atan2(u, v): cosines and sines by the angle-sum rule, the angle
         # by one atan2 of them per elbow needed (equal to the reference's modulo 2π).
         u = l3 * sg
         v = a2 + l3 * cg
-        rxy = np.sqrt(X * X + Y * Y)
-        ruv = np.sqrt(u * u + v * v)
+        rxy = math.sqrt(X * X + Y * Y)
+        ruv = math.sqrt(u * u + v * v)
         direct = rxy > 0.0 and rxy < np.inf and ruv > 0.0 and ruv < np.inf
         if direct:
             fxy = 1.0 / rxy
@@ -221,14 +224,14 @@ def ik_solutions(P, T, n, valid, mask, need, qs, st, trig):
             th2p = 0.0
             th2m = 0.0
         else:
-            ayx = np.arctan2(Y, X)
-            ag = np.arctan2(u, v)
+            ayx = math.atan2(Y, X)
+            ag = math.atan2(u, v)
             th2p = ayx - ag
             th2m = ayx + ag  # ayx − atan2(−u, v): atan2 is odd in its first argument
-            c2p = np.cos(th2p)
-            s2p = np.sin(th2p)
-            c2m = np.cos(th2m)
-            s2m = np.sin(th2m)
+            c2p = math.cos(th2p)
+            s2p = math.sin(th2p)
+            c2m = math.cos(th2m)
+            s2m = math.sin(th2m)
         # Elbow point E = a2 (cos θ2, sin θ2); "up" when E is above the shoulder-wrist line.
         side = 1.0 if s1g * X >= 0 else -1.0
         up_plus = side * (-Y * c2p + X * s2p) * a2 >= 0
@@ -245,7 +248,7 @@ def ik_solutions(P, T, n, valid, mask, need, qs, st, trig):
             else:
                 th2, c2, s2 = th2m, c2m, s2m
             if direct and need[1]:
-                th2 = np.arctan2(s2, c2)
+                th2 = math.atan2(s2, c2)
             if e == 0:  # θ3 = γ_up − ψ
                 th3 = gam_up - psi
                 c3 = cg * cpsi + sg_up * spsi
@@ -265,8 +268,8 @@ def ik_solutions(P, T, n, valid, mask, need, qs, st, trig):
             m12 = R03[1] * RR[2] + R03[4] * RR[5] + R03[7] * RR[8]
             m20 = R03[2] * RR[0] + R03[5] * RR[3] + R03[8] * RR[6]
             m22 = R03[2] * RR[2] + R03[5] * RR[5] + R03[8] * RR[8]
-            sb = np.sqrt(m02 * m02 + m12 * m12)
-            bet = np.arctan2(sb, m22) if need[4] else 0.0
+            sb = math.sqrt(m02 * m02 + m12 * m12)
+            bet = math.atan2(sb, m22) if need[4] else 0.0
             cbet, sbet = cos_sin(sb, m22)
             wrist_sing = sb < WRIST_TOL
             if wrist_sing:
@@ -274,13 +277,13 @@ def ik_solutions(P, T, n, valid, mask, need, qs, st, trig):
                 c4 = 1.0
                 s4 = 0.0
             else:
-                th4 = np.arctan2(m12, m02) if need[3] else 0.0
+                th4 = math.atan2(m12, m02) if need[3] else 0.0
                 c4, s4 = cos_sin(m12, m02)
             # θ6 from N = Ry(−β) Rz(−θ4) M = Rz(θ6), as the reference: θ4, β, θ6 then
             # reproduce M to rounding even near the singularity.
             n00 = cbet * (c4 * m00 + s4 * m10) - sb * m20
             n10 = -s4 * m00 + c4 * m10
-            th6 = np.arctan2(n10, n00) if need[5] else 0.0
+            th6 = math.atan2(n10, n00) if need[5] else 0.0
             c6, s6 = cos_sin(n10, n00)
             code = SINGULAR if (shoulder_sing or elbow_sing or wrist_sing) else OK
             q2 = wrap_angle(th2 - P[P_OFF + 1]) if need[1] else 0.0
@@ -370,7 +373,7 @@ def choose(P, qs, st, mask, ref, r, q_out, o):
             for j in range(6):
                 rj = ref[r, j]
                 chosen = nearest_inside(qs[k, j], rj, P[P_LOS + j], P[P_HIS + j])
-                if np.isnan(chosen):
+                if math.isnan(chosen):
                     code = JOINT_LIMIT
                     break
                 if chosen < P[P_LO + j]:
@@ -416,7 +419,7 @@ def choose_any(P, qs, st, mask, need):
             for j in range(6):
                 if need[j]:
                     rep = nearest_inside(qs[k, j], P[P_HOME + j], P[P_LOS + j], P[P_HIS + j])
-                    if np.isnan(rep):
+                    if math.isnan(rep):
                         code = JOINT_LIMIT
                         break
             if code <= SINGULAR:
@@ -427,9 +430,10 @@ def choose_any(P, qs, st, mask, need):
 
 
 @njit(**STRIPE)
-def ik_stripe(P, T, mask, ref, q_out, st_out, br_out, first, step):
-    """IK of ``T (n, 4, 4)``; ``ref`` is ``(n, 6)`` or ``(1, 6)`` (shared). Outputs ``q_out
-    (n, 6)`` rad, ``st_out (n,)`` status, ``br_out (n,)`` branch index.
+def ik_stripe(P, offset_wrist, T, mask, ref, q_out, st_out, br_out, first, step):
+    """IK of ``T (n, 4, 4)`` (``offset_wrist`` as :func:`ik_solutions`); ``ref`` is ``(n, 6)``
+    or ``(1, 6)`` (shared). Outputs ``q_out (n, 6)`` rad, ``st_out (n,)`` status, ``br_out
+    (n,)`` branch index.
 
     Only blocks ``first, first + step, …`` of :data:`BLOCK` poses (one stripe); ``(0, 1)``
     runs the whole batch serially; ``engine.launch`` runs stripes on threads.
@@ -454,7 +458,7 @@ def ik_stripe(P, T, mask, ref, q_out, st_out, br_out, first, step):
             for j in range(4):
                 for k in range(4):
                     Tl[0, j, k] = T[i, j, k]
-            ik_solutions(P, Tl, 0, valid_pose(Tl, 0), mask, need, qs, st, trig)
+            ik_solutions(P, Tl, 0, valid_pose(Tl, 0), mask, need, qs, st, trig, offset_wrist)
             status, branch = choose(P, qs, st, mask, refl, 0, ql, 0)
             for j in range(6):
                 q_out[i, j] = ql[0, j]

@@ -4,6 +4,8 @@ or ``C``, the load's geometric stiffness; the kernel twins of :mod:`stiffmap.ref
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from numba import njit
 
@@ -11,8 +13,8 @@ from stiffmap.engine.kernels.kinematics import jacobian_from_frames
 from stiffmap.engine.kernels.layout import (
     DISPLACEMENT,
     HELPER,
+    INLINE,
     MIN_STIFFNESS,
-    O_GEOMETRIC,
     O_INV_LENGTH,
     O_KIND,
     O_LOAD,
@@ -35,7 +37,7 @@ from stiffmap.engine.kernels.linalg import (
 
 
 # ---------------------------------------------------------------------- stiffness and indices
-@njit(**HELPER)
+@njit(**INLINE)
 def cog_lever(F, opts):
     """The load's lever ``r = R · cog`` (mm, base frame) from the TCP to its centre of gravity,
     ``R`` the TCP rotation of the frames ``F`` and ``cog`` packed in ``opts``."""
@@ -116,7 +118,7 @@ def compliance_value(kind, F, opts, X):
         g11 = X[0, 1] * X[0, 1] + X[1, 1] * X[1, 1] + X[2, 1] * X[2, 1]
         g12 = X[0, 1] * X[0, 2] + X[1, 1] * X[1, 2] + X[2, 1] * X[2, 2]
         g22 = X[0, 2] * X[0, 2] + X[1, 2] * X[1, 2] + X[2, 2] * X[2, 2]
-        return np.sqrt(eigmax_sym3(g00, g01, g02, g11, g12, g22))
+        return math.sqrt(eigmax_sym3(g00, g01, g02, g11, g12, g22))
     if kind == MIN_STIFFNESS:  # 1 / λ_max(sym C_tt)
         lam = eigmax_sym3(
             X[0, 0],
@@ -145,7 +147,7 @@ def compliance_value(kind, F, opts, X):
         for j in range(6):
             acc += X[i, j] * w[j]
         d2 += acc * acc
-    return np.sqrt(d2)
+    return math.sqrt(d2)
 
 
 @njit(**HELPER)
@@ -192,12 +194,14 @@ def loaded_value(P, opts, F, kind, W):
 
 
 @njit(**HELPER)
-def pose_value(P, opts, F, spherical, W):
+def pose_value(P, opts, F, W, lu, geometric):
     """The index at one solved pose from its frames ``F (8, 4, 4)``, with the options ``opts``
-    (:func:`~.layout.pack_options`: index, geometric, load, condition rule).
+    (:func:`~.layout.pack_options`: index, load, condition rule).
 
-    ``spherical``: joints 4–6 meet at the wrist centre (closed-form arms), so ``J⁻¹`` comes
-    from 3×3 blocks (``linalg.inverse_spherical``), else from an LU factorisation. ``W`` is the
+    ``lu`` and ``geometric`` are compile-time switches (:data:`~.layout.ON` or
+    :data:`~.layout.OFF`). ``lu`` OFF: joints 4–6 meet at the wrist centre (an ortho-parallel
+    closed-form arm), so ``J⁻¹`` comes from 3×3 blocks (``linalg.inverse_spherical``); ON: from
+    an LU factorisation. ``geometric`` ON: the load's ``K_g`` enters (below). ``W`` is the
     work tuple ``(J, Jinv, A, M, X, piv, b)`` (:func:`work_arrays`): ``(6, 6)`` each, ``piv
     (6,)`` int and ``b (6,)`` (separate arrays, so the compiler knows they do not overlap). Returns
     ``(value, singular)``: ``singular`` by the condition-number rule of
@@ -206,20 +210,20 @@ def pose_value(P, opts, F, spherical, W):
 
     Indices: PAPER ``Σ kᵢᵢ + Σ_{i≠j} |kᵢⱼ|`` of ``K`` (mixed units); DISPLACEMENT
     ``σ_max(C_tt)`` mm/N; MIN_STIFFNESS ``1 / λ_max(sym C_tt)`` N/mm; DEFLECTION
-    ``|(C F)_translation|`` mm. With ``geometric`` the load's ``K_g`` enters as
+    ``|(C F)_translation|`` mm. With ``geometric`` ON the load's ``K_g`` enters as
     ``K = J⁻ᵀ (Kq − K_g) J⁻¹`` and ``C = J (Kq − K_g)⁻¹ Jᵀ``.
     """
     J, Jinv, A, _, X, piv, b = W
     kind = int(opts[O_KIND])
     jacobian_from_frames(F, J)
-    if spherical:
+    if lu is None:
         inverted = inverse_spherical(F, Jinv)
     else:
         inverted = inverse6(J, A, piv, b, Jinv)
     singular = is_singular(J, Jinv, inverted, opts[O_INV_LENGTH], opts[O_MAX_COND], A)
     if kind == PAPER and singular:
         return np.nan, True
-    if opts[O_GEOMETRIC] != 0.0:
+    if geometric is not None:
         return loaded_value(P, opts, F, kind, W), singular
     if kind == PAPER:
         return paper_value(P, Jinv), False
@@ -233,7 +237,7 @@ def pose_value(P, opts, F, spherical, W):
     return compliance_value(kind, F, opts, X), singular
 
 
-@njit(**HELPER)
+@njit(**INLINE)
 def finish_status(status, singular, kind, value):
     """The pose status raised to SINGULAR by the stiffness flag, and whether the value stands
     (NaN beyond SINGULAR, and for the paper index at SINGULAR); a value that would stand but is
@@ -241,16 +245,16 @@ def finish_status(status, singular, kind, value):
     if singular and status < SINGULAR:
         status = SINGULAR
     keep = status <= SINGULAR and not (kind == PAPER and status == SINGULAR)
-    if keep and not np.isfinite(value):
+    if keep and not math.isfinite(value):
         return OVERFLOW, False
     return status, keep
 
 
-@njit(**HELPER)
-def value_at(P, opts, F, spherical, W, status, kind):
+@njit(**INLINE)
+def value_at(P, opts, F, W, status, kind, lu, geometric):
     """The index at a solved pose of IK status ``status`` and its final status:
     :func:`pose_value`, then :func:`finish_status`; the value is NaN where it does not stand."""
-    v, singular = pose_value(P, opts, F, spherical, W)
+    v, singular = pose_value(P, opts, F, W, lu, geometric)
     status, keep = finish_status(status, singular, kind, v)
     return status, (v if keep else np.nan)
 

@@ -7,6 +7,8 @@ frame (pinocchio's LOCAL_WORLD_ALIGNED at the TCP).
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from numba import njit
 
@@ -76,8 +78,8 @@ def joint_trig(P, q, n, cs):
     """``cs[0] (12,)``: cosines then sines of the DH angles ``q[n] + offset``, ``q (m, 6)``."""
     for i in range(6):
         th = q[n, i] + P[P_OFF + i]
-        cs[0, i] = np.cos(th)
-        cs[0, 6 + i] = np.sin(th)
+        cs[0, i] = math.cos(th)
+        cs[0, 6 + i] = math.sin(th)
 
 
 @njit(**HELPER)

@@ -29,6 +29,7 @@ __all__ = [
     "pack_load",
     "pack_options",
     "pack_robot",
+    "switches",
 ]
 
 
@@ -53,12 +54,10 @@ P_PSI = 126  # (2,) cos ψ, sin ψ
 P_BASE = 128  # (16,) T_world_dh0, row-major (identity by default)
 P_BINV = 144  # (16,) its inverse, row-major
 P_HAS_BASE = 160  # 1.0 when the base is not the identity (the IK then applies its inverse)
-P_FAMILY = 161  # closed-form family: FAMILY_OPW (or none) or FAMILY_OFFSET_WRIST
-P_OW = 162  # (OW_SIZE,) the offset-wrist block: s1, d1, a1, a2, a3, a4, b, d5, d6, s4, s5,
+P_OW = 161  # (OW_SIZE,) the offset-wrist block: s1, d1, a1, a2, a3, a4, b, d5, d6, s4, s5,
 # then (Tx(a6) Rx(α6))⁻¹ as its rotation (9, row-major) and translation (3)
 OW_SIZE = 23
 P_SIZE = P_OW + OW_SIZE
-FAMILY_OPW, FAMILY_OFFSET_WRIST = 0.0, 1.0
 
 OK = int(Status.OK)
 SINGULAR = int(Status.SINGULAR)
@@ -73,15 +72,30 @@ EXCLUDED = 127
 
 # ---------------------------------------------------------------------- packed options
 O_KIND = 0  # index code (stiffmap.indices: PAPER …)
-O_GEOMETRIC = 1  # 1.0: the load's geometric stiffness enters K and C
-O_INV_LENGTH = 2  # 1 / length of the condition-number rule, 1/mm
-O_MAX_COND = 3  # condition-number threshold of the singular status
-O_AGGREGATE = 4  # aggregate code along a path (AGG_SUM …)
-O_LARGER = 5  # 1.0: a larger value is stiffer (the worst point is the minimum)
-O_FAST = 6  # 1.0: the shortcut of ik.choose_any applies
-O_LOAD = 7  # (10,) the load: w_z (N), cog in the TCP frame (mm), force (N), moment (N·mm)
-O_ROT = 17  # (9,) the tool rotation in the base frame, row-major (placements)
-O_SIZE = 26
+O_INV_LENGTH = 1  # 1 / length of the condition-number rule, 1/mm
+O_MAX_COND = 2  # condition-number threshold of the singular status
+O_AGGREGATE = 3  # aggregate code along a path (AGG_SUM …)
+O_LARGER = 4  # 1.0: a larger value is stiffer (the worst point is the minimum)
+O_LOAD = 5  # (10,) the load: w_z (N), cog in the TCP frame (mm), force (N), moment (N·mm)
+O_ROT = 15  # (9,) the tool rotation in the base frame, row-major (placements)
+O_SIZE = 24
+
+# ---------------------------------------------------------------------- compile-time switches
+#: A switch is a kernel argument that is ``OFF`` (``None``) or ``ON`` (``True``). Numba compiles
+#: a kernel for the types of its arguments, and before typing it drops the branch that an
+#: argument of type ``None`` cannot take (``if switch is not None: …``), and with it every
+#: function called there only. A switch that is OFF thus leaves its code out of the compile
+#: (ON compiles both sides: Numba prunes on the ``None`` type only), and each combination is one
+#: specialisation in the cache. A run compiles only the IK family, the inverse of ``J``, the
+#: stiffness terms and the selection it uses. The drivers' switches (:func:`switches`):
+#:
+#: * ``offset_wrist``: ON for the offset-wrist closed form (``offset_wrist_solutions``, ``J⁻¹``
+#:   by LU), OFF for the ortho-parallel one with a spherical wrist (``J⁻¹`` from 3×3 blocks);
+#: * ``geometric``: ON when the load's geometric stiffness enters ``K`` and ``C``;
+#: * ``nearest``: ON to select the solution nearest a reference (``ik.choose``), OFF where the
+#:   shortcut of ``ik.choose_any`` applies.
+OFF = None
+ON = True
 
 #: Aggregate codes of ``drivers.placements_stripe``.
 AGG_SUM, AGG_MEAN, AGG_MIN, AGG_MAX = 0, 1, 2, 3
@@ -93,6 +107,11 @@ AGG_SUM, AGG_MEAN, AGG_MIN, AGG_MAX = 0, 1, 2, 3
 #: a division by zero gives ``inf``/NaN, as in the reference, instead of raising.
 HELPER = dict(cache=True, nogil=True, error_model="numpy", _nrt=False)
 STRIPE = dict(cache=True, nogil=True, error_model="numpy")
+#: Helpers called with constant arguments, and thin wrappers of another helper, are inlined
+#: into their callers before typing: Numba would otherwise compile a specialisation of the
+#: helper for each literal value it is called with (``mark(mask, st, 0, 8, INVALID)`` …), and
+#: every wrapper level would optimise again all the code below it.
+INLINE = dict(HELPER, inline="always")
 
 #: Poses per block; a stripe (one thread of a parallel launch, ``engine.launch``) takes every
 #: ``threads``-th block, which balances the threads when the cost varies along the batch (e.g.
@@ -134,7 +153,6 @@ def pack_robot(robot: Robot) -> NDArray[np.float64]:
     if ow is not None:
         c6 = np.asarray(ow.c6)
         head = [ow.s1, ow.d1, ow.a1, ow.a2, ow.a3, ow.a4, ow.b, ow.d5, ow.d6, ow.s4, ow.s5]
-        p[P_FAMILY] = FAMILY_OFFSET_WRIST
         p[P_OW : P_OW + OW_SIZE] = np.concatenate([head, c6[:3, :3].ravel(), c6[:3, 3]])
     return p
 
@@ -142,24 +160,20 @@ def pack_robot(robot: Robot) -> NDArray[np.float64]:
 def pack_options(
     kind: int,
     *,
-    geometric: bool = False,
     load: ToolLoad | None = None,
     inv_length: float = 1.0,
     max_cond: float = np.inf,
     aggregate: int = AGG_SUM,
     larger_is_better: bool = True,
-    fast: bool = False,
     rotation: NDArray[np.float64] | None = None,
 ) -> NDArray[np.float64]:
     """The scalar options of a kernel call as one ``(O_SIZE,)`` vector (offsets ``O_*``)."""
     o = np.zeros(O_SIZE)
     o[O_KIND] = kind
-    o[O_GEOMETRIC] = float(geometric)
     o[O_INV_LENGTH] = inv_length
     o[O_MAX_COND] = max_cond
     o[O_AGGREGATE] = aggregate
     o[O_LARGER] = float(larger_is_better)
-    o[O_FAST] = float(fast)
     o[O_LOAD : O_LOAD + 10] = pack_load(load)
     o[O_ROT : O_ROT + 9] = np.eye(3).ravel() if rotation is None else np.asarray(rotation).ravel()
     return o
@@ -171,3 +185,16 @@ def pack_load(load: ToolLoad | None) -> NDArray[np.float64]:
     if load is None:
         return np.zeros(10)
     return np.array([load.gravity_force[2], *load.cog, *load.process_force, *load.process_moment])
+
+
+def switches(
+    robot: Robot, *, geometric: bool, fast: bool
+) -> tuple[bool | None, bool | None, bool | None]:
+    """The drivers' compile-time switches ``(offset_wrist, geometric, nearest)``, each
+    :data:`ON` or :data:`OFF`, for a closed-form ``robot``; ``fast``: the shortcut of
+    ``ik.choose_any`` applies (``engine.evaluate.branch_selection``)."""
+    return (
+        ON if robot.offset_wrist is not None else OFF,
+        ON if geometric else OFF,
+        OFF if fast else ON,
+    )

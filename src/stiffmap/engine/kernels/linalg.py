@@ -4,10 +4,12 @@ Jacobian's condition number, the largest eigenvalue of a symmetric 3×3 matrix.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from numba import njit
 
-from stiffmap.engine.kernels.layout import HELPER
+from stiffmap.engine.kernels.layout import HELPER, INLINE
 from stiffmap.reference.ik import TWO_PI
 
 
@@ -22,7 +24,7 @@ def wrap_angle(x):
     return np.pi - np.mod(y, TWO_PI)
 
 
-@njit(**HELPER)
+@njit(**INLINE)
 def mark(mask, st, lo, hi, code):
     """Give the branches ``lo … hi − 1`` that ``mask`` allows the status ``code``."""
     for k in range(lo, hi):
@@ -33,12 +35,12 @@ def mark(mask, st, lo, hi, code):
 @njit(**HELPER)
 def cos_sin(y, x):
     """``(cos, sin)`` of ``atan2(y, x)`` from its arguments (trig only if degenerate)."""
-    h = np.sqrt(x * x + y * y)
+    h = math.sqrt(x * x + y * y)
     if h > 0.0 and h < np.inf:
         f = 1.0 / h
         return x * f, y * f
-    angle = np.arctan2(y, x)
-    return np.cos(angle), np.sin(angle)
+    angle = math.atan2(y, x)
+    return math.cos(angle), math.sin(angle)
 
 
 @njit(**HELPER)
@@ -194,7 +196,7 @@ def inverse_spherical(F, out):
     )  # fmt: skip
     Ai, detA = _inv3(A)
     Ci, detC = _inv3(C)
-    if not (detA != 0.0 and np.isfinite(detA) and detC != 0.0 and np.isfinite(detC)):
+    if not (detA != 0.0 and math.isfinite(detA) and detC != 0.0 and math.isfinite(detC)):
         return False
     G = mul3(mul3(Ci, B), Ai)
     for r in range(3):
@@ -227,7 +229,7 @@ def cond_svd(J, inv_length, A):
         s = inv_length if r < 3 else 1.0
         for c in range(6):
             A[r, c] = J[r, c] * s
-            if not np.isfinite(A[r, c]):
+            if not math.isfinite(A[r, c]):
                 return np.inf
     for _ in range(60):
         rotated = False
@@ -240,14 +242,14 @@ def cond_svd(J, inv_length, A):
                     alpha += A[r, i] * A[r, i]
                     beta += A[r, j] * A[r, j]
                     gamma += A[r, i] * A[r, j]
-                if gamma == 0.0 or abs(gamma) <= 1e-15 * np.sqrt(alpha * beta):
+                if gamma == 0.0 or abs(gamma) <= 1e-15 * math.sqrt(alpha * beta):
                     continue
                 rotated = True
                 zeta = (beta - alpha) / (2.0 * gamma)
-                tan = 1.0 / (abs(zeta) + np.hypot(1.0, zeta))
+                tan = 1.0 / (abs(zeta) + math.hypot(1.0, zeta))
                 if zeta < 0.0:
                     tan = -tan
-                cos = 1.0 / np.sqrt(1.0 + tan * tan)
+                cos = 1.0 / math.sqrt(1.0 + tan * tan)
                 sin = cos * tan
                 for r in range(6):
                     ai = A[r, i]
@@ -262,7 +264,7 @@ def cond_svd(J, inv_length, A):
         s2 = 0.0
         for r in range(6):
             s2 += A[r, c] * A[r, c]
-        s = np.sqrt(s2)
+        s = math.sqrt(s2)
         smax = max(smax, s)
         smin = min(smin, s)
     if smin == 0.0:
@@ -292,7 +294,7 @@ def cond_bracket(J, Jinv, inverted, inv_length, max_cond):
             jr += J[r + 3, c] * J[r + 3, c]
             it += Jinv[c, r] * Jinv[c, r]
             ir += Jinv[c, r + 3] * Jinv[c, r + 3]
-    kf = np.sqrt(jt * inv_length * inv_length + jr) * np.sqrt(it * length * length + ir)
+    kf = math.sqrt(jt * inv_length * inv_length + jr) * math.sqrt(it * length * length + ir)
     if kf <= max_cond * (1.0 - 1e-8):
         return 0
     if kf > 6.0 * max_cond * (1.0 + 1e-8):
@@ -325,7 +327,7 @@ def eigmax_sym3(a00, a01, a02, a11, a12, a22):
     b00 = a00 - q
     b11 = a11 - q
     b22 = a22 - q
-    p = np.sqrt((b00 * b00 + b11 * b11 + b22 * b22 + 2.0 * off) / 6.0)
+    p = math.sqrt((b00 * b00 + b11 * b11 + b22 * b22 + 2.0 * off) / 6.0)
     det = (
         b00 * (b11 * b22 - a12 * a12)
         - a01 * (a01 * b22 - a12 * a02)
@@ -336,14 +338,14 @@ def eigmax_sym3(a00, a01, a02, a11, a12, a22):
         return _eigmax_jacobi3(a00, a01, a02, a11, a12, a22)
     if r > 1.0:
         r = 1.0
-    return q + 2.0 * p * np.cos(np.arccos(r) / 3.0)
+    return q + 2.0 * p * math.cos(math.acos(r) / 3.0)
 
 
 @njit(**HELPER)
 def _jacobi_tan(app, aqq, apq):
     """Tangent of the Jacobi rotation that zeroes ``apq`` (the smaller angle)."""
     theta = (aqq - app) / (2.0 * apq)
-    t = 1.0 / (abs(theta) + np.sqrt(theta * theta + 1.0))
+    t = 1.0 / (abs(theta) + math.sqrt(theta * theta + 1.0))
     return -t if theta < 0.0 else t
 
 
@@ -355,21 +357,21 @@ def _eigmax_jacobi3(a, d, e, b, f, c):
             break
         if d != 0.0:  # plane (0, 1)
             t = _jacobi_tan(a, b, d)
-            cs = 1.0 / np.sqrt(1.0 + t * t)
+            cs = 1.0 / math.sqrt(1.0 + t * t)
             sn = t * cs
             a, b = a - t * d, b + t * d
             e, f = cs * e - sn * f, sn * e + cs * f
             d = 0.0
         if e != 0.0:  # plane (0, 2)
             t = _jacobi_tan(a, c, e)
-            cs = 1.0 / np.sqrt(1.0 + t * t)
+            cs = 1.0 / math.sqrt(1.0 + t * t)
             sn = t * cs
             a, c = a - t * e, c + t * e
             d, f = cs * d - sn * f, sn * d + cs * f
             e = 0.0
         if f != 0.0:  # plane (1, 2)
             t = _jacobi_tan(b, c, f)
-            cs = 1.0 / np.sqrt(1.0 + t * t)
+            cs = 1.0 / math.sqrt(1.0 + t * t)
             sn = t * cs
             b, c = b - t * f, c + t * f
             d, e = cs * d - sn * e, sn * d + cs * e

@@ -7,15 +7,17 @@ block of the packed robot at :data:`~.layout.P_OW` (layout in ``layout.pack_robo
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from numba import njit
 
-from stiffmap.engine.kernels.layout import HELPER, OK, P_OW, SINGULAR, UNREACHABLE
+from stiffmap.engine.kernels.layout import HELPER, INLINE, OK, P_OW, SINGULAR, UNREACHABLE
 from stiffmap.engine.kernels.linalg import mark
 from stiffmap.reference.ik import ELBOW_TOL, SHOULDER_TOL_MM, WRIST_TOL
 
 
-@njit(**HELPER)
+@njit(**INLINE)
 def _row(R, i, P, c):
     """Row ``i // 3`` of ``R · C`` with ``R`` a row-major 9-tuple and ``C`` at ``P[c : c + 9]``."""
     return (
@@ -64,36 +66,36 @@ def offset_wrist_solutions(P, R, p0, p1, p2, mask, qs, st, trig):
     if rho2 < -1e-12:
         mark(mask, st, 0, 8, UNREACHABLE)
         return
-    rho = np.sqrt(0.0 if rho2 < 0.0 else rho2)
+    rho = math.sqrt(0.0 if rho2 < 0.0 else rho2)
     shoulder_sing = rho < SHOULDER_TOL_MM
-    phi = np.arctan2(oy, ox)
-    beta = np.arctan2(s1g * b, rho)
+    phi = math.atan2(oy, ox)
+    beta = math.atan2(s1g * b, rho)
     for s in range(2):
         if not (mask[4 * s] or mask[4 * s + 1] or mask[4 * s + 2] or mask[4 * s + 3]):
             continue
         th1 = phi + beta if s == 0 else phi + np.pi - beta
-        c1 = np.cos(th1)
-        s1 = np.sin(th1)
+        c1 = math.cos(th1)
+        s1 = math.sin(th1)
         z10 = s1g * s1
         z11 = -s1g * c1
         # u = R'ᵀ z1 (z1 has no z component).
         u0 = r00 * z10 + r10 * z11
         u1 = r01 * z10 + r11 * z11
         u2 = r02 * z10 + r12 * z11
-        h = np.hypot(u0, u1)
+        h = math.hypot(u0, u1)
         c5 = -s4g * s5g * u2
         wrist_sing = h < WRIST_TOL
         for w in range(2):
             if not (mask[4 * s + w] or mask[4 * s + 2 + w]):
                 continue
             sgn = 1.0 if w == 0 else -1.0
-            th5 = np.arctan2(sgn * h, c5)
+            th5 = math.atan2(sgn * h, c5)
             kk = s4g * sgn
-            th6 = 0.0 if wrist_sing else np.arctan2(-u1 * kk, u0 * kk)
-            cth5 = np.cos(th5)
-            sth5 = np.sin(th5)
-            cth6 = np.cos(th6)
-            sth6 = np.sin(th6)
+            th6 = 0.0 if wrist_sing else math.atan2(-u1 * kk, u0 * kk)
+            cth5 = math.cos(th5)
+            sth5 = math.sin(th5)
+            cth6 = math.cos(th6)
+            sth6 = math.sin(th6)
             # x4 = cos θ5 x5 + s5 sin θ5 z', z4 = s5 y5, with x5, y5 from x', y' and θ6.
             x40 = cth5 * (cth6 * r00 - sth6 * r01) + s5g * sth5 * r02
             x41 = cth5 * (cth6 * r10 - sth6 * r11) + s5g * sth5 * r12
@@ -101,9 +103,9 @@ def offset_wrist_solutions(P, R, p0, p1, p2, mask, qs, st, trig):
             o40 = ox - d5 * s5g * (sth6 * r00 + cth6 * r01)
             o41 = oy - d5 * s5g * (sth6 * r10 + cth6 * r11)
             o42 = oz - d5 * s5g * (sth6 * r20 + cth6 * r21)
-            th234 = np.arctan2(x42 * s1g, x40 * c1 + x41 * s1)
-            X = o40 * c1 + o41 * s1 - a1 - a4 * np.cos(th234)
-            Y = s1g * (o42 - d1) - a4 * np.sin(th234)
+            th234 = math.atan2(x42 * s1g, x40 * c1 + x41 * s1)
+            X = o40 * c1 + o41 * s1 - a1 - a4 * math.cos(th234)
+            Y = s1g * (o42 - d1) - a4 * math.sin(th234)
             D = (X * X + Y * Y - a2**2 - a3**2) / (2.0 * a2 * a3)
             if abs(D) > 1.0 + 1e-12:
                 for e in range(2):
@@ -112,13 +114,13 @@ def offset_wrist_solutions(P, R, p0, p1, p2, mask, qs, st, trig):
                         st[k] = UNREACHABLE
                 continue
             Dc = min(1.0, max(-1.0, D))
-            elbow_sing = np.sqrt(1.0 - Dc * Dc) < ELBOW_TOL
-            gam = np.arccos(Dc)
-            ayx = np.arctan2(Y, X)
-            th2p = ayx - np.arctan2(a3 * np.sin(gam), a2 + a3 * np.cos(gam))
-            th2m = ayx - np.arctan2(-a3 * np.sin(gam), a2 + a3 * np.cos(gam))
+            elbow_sing = math.sqrt(1.0 - Dc * Dc) < ELBOW_TOL
+            gam = math.acos(Dc)
+            ayx = math.atan2(Y, X)
+            th2p = ayx - math.atan2(a3 * math.sin(gam), a2 + a3 * math.cos(gam))
+            th2m = ayx - math.atan2(-a3 * math.sin(gam), a2 + a3 * math.cos(gam))
             side = 1.0 if s1g * X >= 0 else -1.0
-            up_plus = side * (-Y * np.cos(th2p) + X * np.sin(th2p)) * a2 >= 0
+            up_plus = side * (-Y * math.cos(th2p) + X * math.sin(th2p)) * a2 >= 0
             gam_up = gam if up_plus else -gam
             code = SINGULAR if (shoulder_sing or wrist_sing or elbow_sing) else OK
             for e in range(2):
@@ -141,8 +143,8 @@ def offset_wrist_solutions(P, R, p0, p1, p2, mask, qs, st, trig):
                 trig[k, 0] = c1
                 trig[k, 6] = s1
                 for j in range(1, 4):
-                    trig[k, j] = np.cos(qs[k, j])
-                    trig[k, 6 + j] = np.sin(qs[k, j])
+                    trig[k, j] = math.cos(qs[k, j])
+                    trig[k, 6 + j] = math.sin(qs[k, j])
                 trig[k, 4] = cth5
                 trig[k, 10] = sth5
                 trig[k, 5] = cth6
