@@ -290,6 +290,7 @@ def profile(robot: Robot, T: np.ndarray) -> None:
         qs = np.empty((8, 6))
         st = np.empty(8, dtype=np.int64)
         trig = np.empty((8, 12))
+        F06 = np.empty((3, 4))
         F = np.empty((8, 4, 4))
         J = np.empty((6, 6))
         Jinv = np.empty((6, 6))
@@ -297,7 +298,8 @@ def profile(robot: Robot, T: np.ndarray) -> None:
         for i in range(T.shape[0]):
             valid = kernel_ik.valid_pose(T, i)
             if upto >= 1:
-                kernel_ik.ik_solutions(P, T, i, valid, mask, need, qs, st, trig, layout.OFF)
+                kernel_ik.flange_pose(P, T, i, F06)
+                kernel_ik.ik_solutions(P, F06, valid, mask, need, qs, st, trig, layout.OFF)
                 _, b = kernel_ik.choose_any(P, qs, st, mask, need)
                 acc += trig[b, 0]
             if upto >= 2:

@@ -178,7 +178,8 @@ def cold_runs(trees: dict[str, Path], work: Path, repeats: int) -> None:
     cold: dict[str, list[tuple[float, float, float]]] = {k: [] for k in trees}
     for r in range(repeats):
         for name, src in trees.items():
-            cold[name].append(cold_cli(src, work / "out", work / f"cold-{name}-{r}"))
+            out = work / f"out-{name}-{r}"  # each code its own folder (8bfc65c wrote no manifest)
+            cold[name].append(cold_cli(src, out, work / f"cold-{name}-{r}"))
     print("\nfirst `stiffmap study`, empty Numba cache (wall s, CPU s; steal):")
     for name, runs in cold.items():
         walls = [round(r[0], 2) for r in runs]

@@ -4,13 +4,21 @@ inputs, chunks that bound temporary memory, and serial or parallel launch.
 A parallel launch runs the kernel's stripes on threads (the stripes release the GIL), as many
 as :func:`numba.get_num_threads` allows: Numba then compiles each kernel once, and no
 ``parallel=True`` variant (a first ``stiffmap study`` with an empty cache took 19.3 s of CPU
-with those, 14.9 s without; ``benchmarks/bench_study.py``)."""
+with those, 14.9 s without; ``benchmarks/bench_study.py``).
+
+Python's cyclic garbage collector is paused while a kernel runs (:func:`collector_paused`): a
+kernel's first call compiles it, and Numba's compiler allocates so many objects that the
+collector's passes over a process's whole heap (pandas, matplotlib and SciPy loaded) took about
+a tenth of the compile. The kernels themselves allocate no Python objects."""
 
 from __future__ import annotations
 
+import gc
+import threading
 import weakref
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from concurrent.futures import ThreadPoolExecutor
+from contextlib import contextmanager
 from functools import cache
 from typing import TYPE_CHECKING
 
@@ -24,7 +32,16 @@ if TYPE_CHECKING:
 
     from stiffmap.model.robot import Robot
 
-__all__ = ["CHUNK_POSES", "PARALLEL_MIN", "as_poses", "as_q", "chunks", "kernel_array", "launch"]
+__all__ = [
+    "CHUNK_POSES",
+    "PARALLEL_MIN",
+    "as_poses",
+    "as_q",
+    "chunks",
+    "collector_paused",
+    "kernel_array",
+    "launch",
+]
 
 CHUNK_POSES = 1 << 16
 """Poses per kernel call: bounds the temporary copies of non-contiguous inputs (8 MB)."""
@@ -80,15 +97,38 @@ def launch(stripe: Callable[..., None], work: int, *args: object) -> None:
     ``(0, 1)``) or, from :data:`PARALLEL_MIN` pose evaluations of ``work``, as
     :func:`numba.get_num_threads` interleaved stripes ``(t, threads)`` on as many threads."""
     threads = numba.get_num_threads() if work >= PARALLEL_MIN else 1
-    if threads <= 1:
-        stripe(*args, 0, 1)
-        return
-    pending = [_pool().submit(stripe, *args, t, threads) for t in range(1, threads)]
+    with collector_paused():
+        if threads <= 1:
+            stripe(*args, 0, 1)
+            return
+        pending = [_pool().submit(stripe, *args, t, threads) for t in range(1, threads)]
+        try:
+            stripe(*args, 0, threads)
+        finally:
+            for f in pending:
+                f.result()
+
+
+_PAUSE_LOCK = threading.Lock()
+_PAUSE = {"depth": 0, "was_enabled": False}
+
+
+@contextmanager
+def collector_paused() -> Iterator[None]:
+    """Python's cyclic garbage collector disabled inside, and restored as it was when the last
+    of any concurrent users (threads) leaves."""
+    with _PAUSE_LOCK:
+        if _PAUSE["depth"] == 0:
+            _PAUSE["was_enabled"] = gc.isenabled()
+            gc.disable()
+        _PAUSE["depth"] += 1
     try:
-        stripe(*args, 0, threads)
+        yield
     finally:
-        for f in pending:
-            f.result()
+        with _PAUSE_LOCK:
+            _PAUSE["depth"] -= 1
+            if _PAUSE["depth"] == 0 and _PAUSE["was_enabled"]:
+                gc.enable()
 
 
 @cache

@@ -22,7 +22,7 @@ from datetime import date as Date
 import numpy as np
 from numpy.typing import NDArray
 from scipy.optimize import lsq_linear
-from scipy.stats import t as student_t
+from scipy.special import stdtrit
 
 from stiffmap.errors import InputError
 from stiffmap.identification.measurements import Measurements
@@ -251,7 +251,7 @@ def _report(
     with np.errstate(divide="ignore", invalid="ignore"):
         cov = s2 * G
         se_c = np.sqrt(np.diag(cov))
-        tq = float(student_t.ppf(0.975, dof))
+        tq = float(stdtrit(dof, 0.975))  # Student's t quantile (scipy.stats.t.ppf's own)
         lo, hi = c - tq * se_c, c + tq * se_c
         k = 1.0 / c
         se_k = se_c / c**2

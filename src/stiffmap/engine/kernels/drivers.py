@@ -12,7 +12,7 @@ import math
 import numpy as np
 from numba import njit
 
-from stiffmap.engine.kernels.ik import choose, choose_any, ik_solutions, valid_pose
+from stiffmap.engine.kernels.ik import choose, choose_any, flange_pose, ik_solutions, valid_pose
 from stiffmap.engine.kernels.indices import value_at, work_arrays
 from stiffmap.engine.kernels.kinematics import chain_frames, joint_trig
 from stiffmap.engine.kernels.layout import (
@@ -55,6 +55,7 @@ def evaluate_stripe(
     need = need.copy()
     kind = int(opts[O_KIND])
     Tl = np.empty((1, 4, 4))
+    F06 = np.empty((3, 4))
     qs = np.empty((8, 6))
     st = np.empty(8, dtype=np.int64)
     trig = np.empty((8, 12))
@@ -69,7 +70,8 @@ def evaluate_stripe(
             for j in range(4):
                 for k in range(4):
                     Tl[0, j, k] = T[i, j, k]
-            ik_solutions(P, Tl, 0, valid_pose(Tl, 0), mask, need, qs, st, trig, offset_wrist)
+            flange_pose(P, Tl, 0, F06)
+            ik_solutions(P, F06, valid_pose(Tl, 0), mask, need, qs, st, trig, offset_wrist)
             if nearest is None:
                 code, branch = choose_any(P, qs, st, mask, need)
             else:
@@ -164,6 +166,7 @@ def placements_stripe(
     prev = np.empty((1, 6))
     q = np.empty((1, 6))
     T = np.zeros((1, 4, 4))
+    F06 = np.empty((3, 4))
     F = np.empty((8, 4, 4))
     W = work_arrays()
     for r in range(3):
@@ -196,7 +199,8 @@ def placements_stripe(
                     and math.isfinite(T[0, 1, 3])
                     and math.isfinite(T[0, 2, 3])
                 )
-                ik_solutions(P, T, 0, valid, mask, need, qs, st, trig, offset_wrist)
+                flange_pose(P, T, 0, F06)
+                ik_solutions(P, F06, valid, mask, need, qs, st, trig, offset_wrist)
                 if nearest is None:  # statuses do not depend on the reference: no continuity
                     code, branch = choose_any(P, qs, st, mask, need)
                 else:

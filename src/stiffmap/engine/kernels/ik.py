@@ -14,7 +14,6 @@ from stiffmap.engine.kernels.layout import (
     BLOCK,
     EXCLUDED,
     HELPER,
-    INLINE,
     INVALID,
     JOINT_LIMIT,
     OK,
@@ -74,18 +73,32 @@ def valid_pose(T, n):
     return det > 0.0
 
 
-@njit(**INLINE)
-def times_tool_inv(P, T, n, r, c):
-    """Entry ``(r, c)`` of ``T[n] · tool⁻¹`` (the flange pose ``T06``)."""
-    t = P_TINV + c
-    return (
-        T[n, r, 0] * P[t] + T[n, r, 1] * P[t + 4] + T[n, r, 2] * P[t + 8] + T[n, r, 3] * P[t + 12]
-    )
+@njit(**HELPER)
+def flange_pose(P, T, n, out):
+    """``out (3, 4)``: the flange pose ``T06 = base⁻¹ · T[n] · tool⁻¹`` in DH frame 0, its
+    rotation then its position (mm); ``base⁻¹`` only when the base is not the identity."""
+    t = P_TINV
+    for r in range(3):
+        for c in range(4):
+            acc = T[n, r, 0] * P[t + c]
+            for k in range(1, 4):
+                acc += T[n, r, k] * P[t + 4 * k + c]
+            out[r, c] = acc
+    if P[P_HAS_BASE] != 0.0:
+        b = P_BINV
+        for c in range(4):
+            x0 = out[0, c]
+            x1 = out[1, c]
+            x2 = out[2, c]
+            for r in range(3):
+                v = P[b + 4 * r] * x0 + P[b + 4 * r + 1] * x1 + P[b + 4 * r + 2] * x2
+                out[r, c] = v + P[b + 4 * r + 3] if c == 3 else v
 
 
 @njit(**HELPER)
-def ik_solutions(P, T, n, valid, mask, need, qs, st, trig, offset_wrist):
-    """The closed-form solutions of pose ``T[n] (4, 4)`` on the branches ``mask (8,)`` allows.
+def ik_solutions(P, F06, valid, mask, need, qs, st, trig, offset_wrist):
+    """The closed-form solutions of a TCP pose on the branches ``mask (8,)`` allows, from its
+    flange pose ``F06 (3, 4)`` (:func:`flange_pose`).
 
     ``valid`` is :func:`valid_pose` of the pose (its caller's job). ``offset_wrist`` is the
     family's switch (``layout.ON``: the offset-wrist closed form; ``layout.OFF``: the
@@ -108,30 +121,20 @@ def ik_solutions(P, T, n, valid, mask, need, qs, st, trig, offset_wrist):
     if not valid:
         mark(mask, st, 0, 8, INVALID)
         return
-    # T06 = base⁻¹ · T · tool⁻¹ (base⁻¹ only when the base is not the identity).
     R = (
-        times_tool_inv(P, T, n, 0, 0),
-        times_tool_inv(P, T, n, 0, 1),
-        times_tool_inv(P, T, n, 0, 2),
-        times_tool_inv(P, T, n, 1, 0),
-        times_tool_inv(P, T, n, 1, 1),
-        times_tool_inv(P, T, n, 1, 2),
-        times_tool_inv(P, T, n, 2, 0),
-        times_tool_inv(P, T, n, 2, 1),
-        times_tool_inv(P, T, n, 2, 2),
+        F06[0, 0],
+        F06[0, 1],
+        F06[0, 2],
+        F06[1, 0],
+        F06[1, 1],
+        F06[1, 2],
+        F06[2, 0],
+        F06[2, 1],
+        F06[2, 2],
     )
-    p0 = times_tool_inv(P, T, n, 0, 3)
-    p1 = times_tool_inv(P, T, n, 1, 3)
-    p2 = times_tool_inv(P, T, n, 2, 3)
-    if P[P_HAS_BASE] != 0.0:
-        t = P_BINV
-        Rb = (P[t], P[t + 1], P[t + 2], P[t + 4], P[t + 5], P[t + 6], P[t + 8], P[t + 9], P[t + 10])
-        R = mul3(Rb, R)
-        p0, p1, p2 = (
-            P[t] * p0 + P[t + 1] * p1 + P[t + 2] * p2 + P[t + 3],
-            P[t + 4] * p0 + P[t + 5] * p1 + P[t + 6] * p2 + P[t + 7],
-            P[t + 8] * p0 + P[t + 9] * p1 + P[t + 10] * p2 + P[t + 11],
-        )
+    p0 = F06[0, 3]
+    p1 = F06[1, 3]
+    p2 = F06[2, 3]
     if offset_wrist is not None:  # a compile-time switch (layout.ON)
         offset_wrist_solutions(P, R, p0, p1, p2, mask, qs, st, trig)
         for k in range(8):
@@ -445,6 +448,7 @@ def ik_stripe(P, offset_wrist, T, mask, ref, q_out, st_out, br_out, first, step)
     mask = mask.copy()
     refl = np.empty((1, 6))
     Tl = np.empty((1, 4, 4))
+    F06 = np.empty((3, 4))
     ql = np.empty((1, 6))
     qs = np.empty((8, 6))
     st = np.empty(8, dtype=np.int64)
@@ -458,7 +462,8 @@ def ik_stripe(P, offset_wrist, T, mask, ref, q_out, st_out, br_out, first, step)
             for j in range(4):
                 for k in range(4):
                     Tl[0, j, k] = T[i, j, k]
-            ik_solutions(P, Tl, 0, valid_pose(Tl, 0), mask, need, qs, st, trig, offset_wrist)
+            flange_pose(P, Tl, 0, F06)
+            ik_solutions(P, F06, valid_pose(Tl, 0), mask, need, qs, st, trig, offset_wrist)
             status, branch = choose(P, qs, st, mask, refl, 0, ql, 0)
             for j in range(6):
                 q_out[i, j] = ql[0, j]

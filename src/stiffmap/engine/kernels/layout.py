@@ -104,9 +104,10 @@ AGG_SUM, AGG_MEAN, AGG_MIN, AGG_MAX = 0, 1, 2, 3
 #: reference counting (``_nrt=False``, an option of Numba's CPU target): with it every array a
 #: function receives is counted up and down atomically on each call, which cost a third of the
 #: pipeline's time. Stripes allocate their work arrays, so they keep it. NumPy's error model:
-#: a division by zero gives ``inf``/NaN, as in the reference, instead of raising.
-HELPER = dict(cache=True, nogil=True, error_model="numpy", _nrt=False)
-STRIPE = dict(cache=True, nogil=True, error_model="numpy")
+#: a division by zero gives ``inf``/NaN, as in the reference, instead of raising. No kernel is
+#: called as a C callback, so none gets that wrapper compiled (``no_cfunc_wrapper``).
+HELPER = dict(cache=True, nogil=True, error_model="numpy", _nrt=False, no_cfunc_wrapper=True)
+STRIPE = dict(cache=True, nogil=True, error_model="numpy", no_cfunc_wrapper=True)
 #: Helpers called with constant arguments, and thin wrappers of another helper, are inlined
 #: into their callers before typing: Numba would otherwise compile a specialisation of the
 #: helper for each literal value it is called with (``mark(mask, st, 0, 8, INVALID)`` …), and
