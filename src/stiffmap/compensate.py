@@ -21,11 +21,11 @@ from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.spatial.transform import Rotation
 
 from stiffmap.engine.kinematics import ik
 from stiffmap.errors import InputError
 from stiffmap.model.robot import Robot
+from stiffmap.model.rotations import matrix_from_rotvec, rotvec_from_matrix
 from stiffmap.paths.placement import Placement, tcp_poses
 from stiffmap.paths.processload import PathLoad, PointLoads, path_frames
 from stiffmap.paths.toolpath import Toolpath
@@ -55,7 +55,7 @@ def pose_error(T_target: ArrayLike, T: ArrayLike) -> NDArray[np.float64]:
     T_target, T = np.asarray(T_target, float), np.asarray(T, float)
     dp = T_target[..., :3, 3] - T[..., :3, 3]
     Re = T_target[..., :3, :3] @ np.swapaxes(T[..., :3, :3], -1, -2)
-    rv = Rotation.from_matrix(Re.reshape(-1, 3, 3)).as_rotvec().reshape(*Re.shape[:-2], 3)
+    rv = rotvec_from_matrix(Re)
     return np.concatenate([dp, rv], axis=-1)
 
 
@@ -63,7 +63,7 @@ def _displace(T: NDArray, d: NDArray) -> NDArray:
     """Poses ``T (N, 4, 4)`` moved by ``d (N, 6)``: ``p + d_t``, ``exp([d_r]) R``."""
     out = T.copy()
     out[:, :3, 3] += d[:, :3]
-    out[:, :3, :3] = Rotation.from_rotvec(d[:, 3:]).as_matrix() @ T[:, :3, :3]
+    out[:, :3, :3] = matrix_from_rotvec(d[:, 3:]) @ T[:, :3, :3]
     return out
 
 

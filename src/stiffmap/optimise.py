@@ -30,7 +30,6 @@ from typing import Any
 import numpy as np
 import pandas as pd
 from numpy.typing import NDArray
-from scipy.optimize import NonlinearConstraint, differential_evolution
 
 from stiffmap.engine.evaluate import branch_selection, evaluate_pairs, evaluate_placements
 from stiffmap.paths.frames import frame_from_matrix, placement_frame
@@ -354,6 +353,10 @@ def optimise_case(
         v, generations, message = found
         best = at(v)
     elif free:
+        # Imported here: scipy.optimize takes about 0.3 s to import, and the default search
+        # does not use it.
+        from scipy.optimize import NonlinearConstraint, differential_evolution
+
         res = differential_evolution(
             cost,
             [limits[i] for i in free],

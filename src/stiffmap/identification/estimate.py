@@ -21,8 +21,6 @@ from datetime import date as Date
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.optimize import lsq_linear
-from scipy.special import stdtrit
 
 from stiffmap.errors import InputError
 from stiffmap.identification.measurements import Measurements
@@ -218,6 +216,10 @@ def _solve(A: NDArray, y: NDArray, sigma: NDArray) -> tuple[NDArray, NDArray]:
             f"{Aw.shape[0]} measured values cannot determine {int(active.sum())} joint "
             "stiffnesses: give more tests",
         )
+    # SciPy's solvers are imported on use: scipy.optimize takes about 0.3 s to import, paid
+    # by every command otherwise.
+    from scipy.optimize import lsq_linear
+
     c = np.full(6, np.nan)
     if active.any():
         x = lsq_linear(Aw[:, active] / norm[active], yw, bounds=(0.0, np.inf), method="bvls").x
@@ -245,13 +247,15 @@ def _report(
     cn = np.nan_to_num(c)
     resid = y - np.einsum("nri,i->nr", A, cn)
     rw = resid / sigma
+    from scipy import special  # imported on use, as lsq_linear
+
     dof = flat.shape[0] - int(active.sum())
     s2 = float(np.sum(rw**2)) / dof
     cond, vif, G = _covariance(flat, norm, active)
     with np.errstate(divide="ignore", invalid="ignore"):
         cov = s2 * G
         se_c = np.sqrt(np.diag(cov))
-        tq = float(stdtrit(dof, 0.975))  # Student's t quantile (scipy.stats.t.ppf's own)
+        tq = float(special.stdtrit(dof, 0.975))  # Student's t quantile, scipy.stats.t.ppf's own
         lo, hi = c - tq * se_c, c + tq * se_c
         k = 1.0 / c
         se_k = se_c / c**2

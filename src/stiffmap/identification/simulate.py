@@ -11,21 +11,14 @@ import math
 from dataclasses import replace
 
 import numpy as np
-from numpy.typing import NDArray
-from scipy.spatial.transform import Rotation
 
 from stiffmap.errors import InputError
 from stiffmap.identification.measurements import Measurements
 from stiffmap.model.robot import Robot
+from stiffmap.model.rotations import rotvec_from_matrix
 from stiffmap.reference.kinematics import fk, jacobian
 
 __all__ = ["simulate_measurements"]
-
-
-def _rotvec(R: NDArray) -> NDArray:
-    """Rotation vectors ``(..., 3)`` of rotations ``(..., 3, 3)``, rad."""
-    shape = R.shape[:-2]
-    return Rotation.from_matrix(R.reshape(-1, 3, 3)).as_rotvec().reshape(*shape, 3)
 
 
 def simulate_measurements(
@@ -79,7 +72,7 @@ def simulate_measurements(
             if done:
                 break
         T0, T1 = fk(robot, q), fk(robot, q + dq)
-        turn = _rotvec(T1[:, :3, :3] @ np.swapaxes(T0[:, :3, :3], 1, 2))
+        turn = rotvec_from_matrix(T1[:, :3, :3] @ np.swapaxes(T0[:, :3, :3], 1, 2))
         delta = np.concatenate([T1[:, :3, 3] - T0[:, :3, 3], turn], axis=1)
     else:
         delta = np.einsum("nri,ni->nr", J, c * np.einsum("nri,nr->ni", J, plan.wrench))

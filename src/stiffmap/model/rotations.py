@@ -17,10 +17,13 @@ if TYPE_CHECKING:
 __all__ = [
     "is_rigid",
     "matrix_from_axis_angle",
+    "matrix_from_rotvec",
     "matrix_from_rpy",
     "matrix_from_z_angle",
     "matrix_from_zyx",
+    "rotvec_from_matrix",
     "rpy_from_matrix",
+    "scipy_rotation",
     "transform_from_dh",
     "zyx_from_matrix",
 ]
@@ -116,3 +119,29 @@ def is_rigid(T: NDArray[np.float64], tol: float = 1e-9) -> bool:
         and np.max(np.abs(R.T @ R - np.eye(3))) < tol
         and np.linalg.det(R) > 0
     )
+
+
+def scipy_rotation() -> type:
+    """SciPy's :class:`~scipy.spatial.transform.Rotation`, imported on first use: importing
+    ``scipy.spatial`` takes about 0.2 s, and most commands never need it."""
+    from scipy.spatial.transform import Rotation
+
+    return Rotation
+
+
+def rotvec_from_matrix(rotation: ArrayLike) -> NDArray[np.float64]:
+    """Rotation vectors ``(..., 3)`` (rad) of rotations ``(..., 3, 3)``; rows with a non-finite
+    entry give NaN."""
+    R = np.asarray(rotation, dtype=float)
+    flat = R.reshape(-1, 3, 3)
+    out = np.full((len(flat), 3), np.nan)
+    ok = np.all(np.isfinite(flat), axis=(1, 2))
+    if ok.any():
+        out[ok] = scipy_rotation().from_matrix(flat[ok]).as_rotvec()
+    return out.reshape(*R.shape[:-2], 3)
+
+
+def matrix_from_rotvec(rotvec: ArrayLike) -> NDArray[np.float64]:
+    """Rotations ``(..., 3, 3)`` of rotation vectors ``(..., 3)`` (rad)."""
+    v = np.asarray(rotvec, dtype=float)
+    return scipy_rotation().from_rotvec(v.reshape(-1, 3)).as_matrix().reshape(*v.shape[:-1], 3, 3)

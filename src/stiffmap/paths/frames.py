@@ -23,8 +23,8 @@ from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.spatial.transform import Rotation
 
+from stiffmap.model.rotations import scipy_rotation
 from stiffmap.paths.placement import Placement
 
 __all__ = ["CONVENTION", "ControllerFrame", "frame_from_matrix", "placement_frame"]
@@ -63,7 +63,7 @@ class ControllerFrame:
         """The frame as a ``(4, 4)`` homogeneous transform (from the quaternion)."""
         w, x, y, z = self.quaternion
         T = np.eye(4)
-        T[:3, :3] = Rotation.from_quat([x, y, z, w]).as_matrix()
+        T[:3, :3] = scipy_rotation().from_quat([x, y, z, w]).as_matrix()
         T[:3, 3] = (self.x, self.y, self.z)
         return T
 
@@ -84,7 +84,7 @@ class ControllerFrame:
 def frame_from_matrix(T: ArrayLike) -> ControllerFrame:
     """The controller frame of a ``(4, 4)`` homogeneous transform (a proper rotation)."""
     T = np.asarray(T, dtype=float)
-    rotation = Rotation.from_matrix(T[:3, :3])
+    rotation = scipy_rotation().from_matrix(T[:3, :3])
     a, b, c = rotation.as_euler("ZYX", degrees=True)
     x, y, z, w = rotation.as_quat(canonical=True)
     return ControllerFrame(

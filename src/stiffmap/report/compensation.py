@@ -13,10 +13,10 @@ import pandas as pd
 import plotly.graph_objects as go
 from matplotlib.figure import Figure
 from plotly.offline import get_plotlyjs
-from scipy.spatial.transform import Rotation
 
 from stiffmap.compensate import Compensation
 from stiffmap.model.robot import Robot
+from stiffmap.model.rotations import rotvec_from_matrix
 from stiffmap.paths.gcode_rewrite import rewrite_gcode
 from stiffmap.paths.partframe import PartExtent
 from stiffmap.report.cell import cell_figure
@@ -72,8 +72,8 @@ def compensation_csv(comp: Compensation) -> str:
     predicted deflection (mm, mrad), commanded pose, residual after compensation under the
     model and the nonlinear check (mm, mrad), status."""
     nominal = comp.nominal
-    rv_nom = _rotvec(nominal)
-    rv_cmd = _rotvec(comp.commanded)
+    rv_nom = rotvec_from_matrix(nominal[:, :3, :3])
+    rv_cmd = rotvec_from_matrix(comp.commanded[:, :3, :3])
     frame = pd.DataFrame({"point": np.arange(1, len(nominal) + 1)})
     for k, a in enumerate("xyz"):
         frame[f"{a}_mm"] = nominal[:, k, 3]
@@ -94,15 +94,6 @@ def compensation_csv(comp: Compensation) -> str:
         frame[f"commanded_r{a}_rad"] = rv_cmd[:, k]
     frame["status"] = status_labels(comp.status)
     return _csv(frame)
-
-
-def _rotvec(T: np.ndarray) -> np.ndarray:
-    """``(N, 3)`` rotation vectors (rad) of poses ``(N, 4, 4)``; NaN rows stay NaN."""
-    out = np.full((len(T), 3), np.nan)
-    ok = np.all(np.isfinite(T), axis=(1, 2))
-    if ok.any():
-        out[ok] = Rotation.from_matrix(T[ok, :3, :3]).as_rotvec()
-    return out
 
 
 def summary(comp: Compensation) -> dict[str, float | int]:

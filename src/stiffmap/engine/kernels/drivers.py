@@ -165,13 +165,14 @@ def placements_stripe(
     trig = np.empty((8, 12))
     prev = np.empty((1, 6))
     q = np.empty((1, 6))
-    T = np.zeros((1, 4, 4))
+    T = np.empty((1, 4, 4))  # rotation and bottom row set here, position per point
     F06 = np.empty((3, 4))
     F = np.empty((8, 4, 4))
     W = work_arrays()
     for r in range(3):
         for c in range(3):
             T[0, r, c] = opts[O_ROT + 3 * r + c]
+        T[0, 3, r] = 0.0
     T[0, 3, 3] = 1.0
     for blk in range(first, nblocks, step):
         for g in range(start + blk * BLOCK, min(stop, start + (blk + 1) * BLOCK)):
