@@ -13,7 +13,6 @@ from stiffmap.engine.kernels.kinematics import jacobian_from_frames
 from stiffmap.engine.kernels.layout import (
     DISPLACEMENT,
     HELPER,
-    INLINE,
     MIN_STIFFNESS,
     O_INV_LENGTH,
     O_KIND,
@@ -37,7 +36,7 @@ from stiffmap.engine.kernels.linalg import (
 
 
 # ---------------------------------------------------------------------- stiffness and indices
-@njit(**INLINE)
+@njit(**HELPER)
 def cog_lever(F, opts):
     """The load's lever ``r = R · cog`` (mm, base frame) from the TCP to its centre of gravity,
     ``R`` the TCP rotation of the frames ``F`` and ``cog`` packed in ``opts``."""
@@ -237,7 +236,7 @@ def pose_value(P, opts, F, W, lu, geometric):
     return compliance_value(kind, F, opts, X), singular
 
 
-@njit(**INLINE)
+@njit(**HELPER)
 def finish_status(status, singular, kind, value):
     """The pose status raised to SINGULAR by the stiffness flag, and whether the value stands
     (NaN beyond SINGULAR, and for the paper index at SINGULAR); a value that would stand but is
@@ -250,7 +249,7 @@ def finish_status(status, singular, kind, value):
     return status, keep
 
 
-@njit(**INLINE)
+@njit(**HELPER)
 def value_at(P, opts, F, W, status, kind, lu, geometric):
     """The index at a solved pose of IK status ``status`` and its final status:
     :func:`pose_value`, then :func:`finish_status`; the value is NaN where it does not stand."""

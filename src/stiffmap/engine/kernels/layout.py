@@ -108,10 +108,10 @@ AGG_SUM, AGG_MEAN, AGG_MIN, AGG_MAX = 0, 1, 2, 3
 #: called as a C callback, so none gets that wrapper compiled (``no_cfunc_wrapper``).
 HELPER = dict(cache=True, nogil=True, error_model="numpy", _nrt=False, no_cfunc_wrapper=True)
 STRIPE = dict(cache=True, nogil=True, error_model="numpy", no_cfunc_wrapper=True)
-#: Helpers called with constant arguments, and thin wrappers of another helper, are inlined
-#: into their callers before typing: Numba would otherwise compile a specialisation of the
-#: helper for each literal value it is called with (``mark(mask, st, 0, 8, INVALID)`` …), and
-#: every wrapper level would optimise again all the code below it.
+#: Small helpers called with constant arguments are inlined into their callers before typing:
+#: Numba would otherwise compile a specialisation of the helper for each literal value it is
+#: called with (``mark(mask, st, 0, 8, INVALID)`` …). Only those: inlined this way, the
+#: per-pose steps of a stripe ran 30 % slower than when LLVM inlines them.
 INLINE = dict(HELPER, inline="always")
 
 #: Poses per block; a stripe (one thread of a parallel launch, ``engine.launch``) takes every
