@@ -204,7 +204,7 @@ def optimise_runs(
     opt: dict[str, list] = {k: [] for k in variants}
     for _ in range(repeats):
         for name, (tree, method) in variants.items():
-            args = ["--child", "optimise", "--out", str(work / "out")]
+            args = ["--child", "optimise", "--out", str(work / f"out-{tree}")]  # see cold_runs
             args += ["--method", method] if method else []
             opt[name].append(run(trees[tree], args, caches[tree]))
     print("\noptimise of the built-in study, warm cache (optimisation phase; steal):")
