@@ -5,9 +5,11 @@ from __future__ import annotations
 import gc
 import threading
 
+import numpy as np
 import pytest
+from numba import njit
 
-from stiffmap.engine.launch import collector_paused
+from stiffmap.engine.launch import collector_paused, compiled, launch
 
 
 @pytest.fixture
@@ -68,3 +70,20 @@ def test_overlapping_threads_restore_it_when_the_last_leaves(collector_state) ->
         t.join(timeout=10)
     assert seen == [False]
     assert gc.isenabled()
+
+
+def test_a_launch_compiles_once_for_its_argument_types() -> None:
+    @njit(nogil=True)
+    def stripe(x, out, first, step):
+        for i in range(first, x.shape[0], step):
+            out[i] = 2.0 * x[i]
+
+    x = np.arange(5000.0)
+    out = np.empty_like(x)
+    launch(stripe, len(x), x, out)  # threads: stripes (0, 2) and (1, 2)
+    np.testing.assert_array_equal(out, 2.0 * x)
+    assert len(stripe.signatures) == 1
+    compiled(stripe, (x, out, 0, 1))  # the same types: nothing new
+    assert len(stripe.signatures) == 1
+    compiled(stripe, (x.astype(np.float32), out, 0, 1))
+    assert len(stripe.signatures) == 2

@@ -6,17 +6,16 @@ as :func:`numba.get_num_threads` allows: Numba then compiles each kernel once, a
 ``parallel=True`` variant (a first ``stiffmap study`` with an empty cache took 19.3 s of CPU
 with those, 14.9 s without; ``benchmarks/bench_study.py``).
 
-Python's cyclic garbage collector is paused while a kernel runs (:func:`collector_paused`): a
-kernel's first call compiles it, and Numba's compiler allocates so many objects that the
-collector's passes over a process's whole heap (pandas, matplotlib and SciPy loaded) took about
-a tenth of the compile. The kernels themselves allocate no Python objects."""
+Python's cyclic garbage collector is paused while a kernel compiles (:func:`compiled`): Numba's
+compiler allocates so many objects that the collector's passes over a process's whole heap
+(pandas, matplotlib and SciPy loaded) took about a tenth of the compile."""
 
 from __future__ import annotations
 
 import gc
 import threading
 import weakref
-from collections.abc import Callable, Iterator
+from collections.abc import Iterator
 from concurrent.futures import ThreadPoolExecutor
 from contextlib import contextmanager
 from functools import cache
@@ -28,6 +27,7 @@ import numpy as np
 from stiffmap.engine.kernels.layout import pack_robot
 
 if TYPE_CHECKING:
+    from numba.core.dispatcher import Dispatcher
     from numpy.typing import ArrayLike, NDArray
 
     from stiffmap.model.robot import Robot
@@ -39,6 +39,7 @@ __all__ = [
     "as_q",
     "chunks",
     "collector_paused",
+    "compiled",
     "kernel_array",
     "launch",
 ]
@@ -92,21 +93,32 @@ def chunks(n: int, size: int) -> range:
     return range(0, n, size)
 
 
-def launch(stripe: Callable[..., None], work: int, *args: object) -> None:
+def launch(stripe: Dispatcher, work: int, *args: object) -> None:
     """Run a kernel's stripe function ``stripe(*args, first, step)`` serially (its one stripe
     ``(0, 1)``) or, from :data:`PARALLEL_MIN` pose evaluations of ``work``, as
-    :func:`numba.get_num_threads` interleaved stripes ``(t, threads)`` on as many threads."""
+    :func:`numba.get_num_threads` interleaved stripes ``(t, threads)`` on as many threads.
+    The stripe is compiled for the arguments' types first (:func:`compiled`)."""
     threads = numba.get_num_threads() if work >= PARALLEL_MIN else 1
-    with collector_paused():
-        if threads <= 1:
-            stripe(*args, 0, 1)
-            return
-        pending = [_pool().submit(stripe, *args, t, threads) for t in range(1, threads)]
-        try:
-            stripe(*args, 0, threads)
-        finally:
-            for f in pending:
-                f.result()
+    compiled(stripe, (*args, 0, threads))
+    if threads <= 1:
+        stripe(*args, 0, 1)
+        return
+    pending = [_pool().submit(stripe, *args, t, threads) for t in range(1, threads)]
+    try:
+        stripe(*args, 0, threads)
+    finally:
+        for f in pending:
+            f.result()
+
+
+def compiled(stripe: Dispatcher, args: tuple[object, ...]) -> None:
+    """Compile ``stripe`` for the types of ``args`` (or load it from the cache) unless it has
+    them already: on the calling thread, with the cyclic garbage collector paused for the
+    compile only (:func:`collector_paused`)."""
+    signature = tuple(stripe.typeof_pyval(a) for a in args)
+    if signature not in stripe.overloads:
+        with collector_paused():
+            stripe.compile(signature)
 
 
 _PAUSE_LOCK = threading.Lock()
