@@ -15,7 +15,6 @@ from stiffmap.engine.kernels.layout import (
     HELPER,
     MIN_STIFFNESS,
     O_INV_LENGTH,
-    O_KIND,
     O_LOAD,
     O_MAX_COND,
     OVERFLOW,
@@ -109,7 +108,7 @@ def paper_value(P, Jinv):
 @njit(**HELPER)
 def compliance_value(kind, F, opts, X):
     """DISPLACEMENT, MIN_STIFFNESS or DEFLECTION from the first three rows ``X[:3] (3, 6)`` of
-    the compliance ``C`` (mm/N, 1/N); see :func:`pose_value`."""
+    the compliance ``C`` (mm/N, 1/N); see :func:`value_at`."""
     if kind == DISPLACEMENT:  # σ_max(C_tt) = √λ_max(C_ttᵀ C_tt)
         g00 = X[0, 0] * X[0, 0] + X[1, 0] * X[1, 0] + X[2, 0] * X[2, 0]
         g01 = X[0, 0] * X[0, 1] + X[1, 0] * X[1, 1] + X[2, 0] * X[2, 1]
@@ -193,19 +192,22 @@ def loaded_value(P, opts, F, kind, W):
 
 
 @njit(**HELPER)
-def pose_value(P, opts, F, W, lu, geometric):
-    """The index at one solved pose from its frames ``F (8, 4, 4)``, with the options ``opts``
-    (:func:`~.layout.pack_options`: index, load, condition rule).
+def value_at(P, opts, F, W, status, kind, lu, geometric):
+    """The index ``kind`` at one solved pose of IK status ``status`` (at most SINGULAR) from its
+    frames ``F (8, 4, 4)``, with the options ``opts`` (:func:`~.layout.pack_options`: load,
+    condition rule), and the pose's final status: returns ``(status, value)``.
+
+    The status is raised to SINGULAR by the condition-number rule of
+    ``stiffness.cartesian_stiffness``. The value is NaN for the paper index at SINGULAR (``K``
+    unbounded); the compliance-based indices are computed from ``C`` either way. A value that
+    is not finite gives OVERFLOW and NaN.
 
     ``lu`` and ``geometric`` are compile-time switches (:data:`~.layout.ON` or
     :data:`~.layout.OFF`). ``lu`` OFF: joints 4–6 meet at the wrist centre (an ortho-parallel
     closed-form arm), so ``J⁻¹`` comes from 3×3 blocks (``linalg.inverse_spherical``); ON: from
     an LU factorisation. ``geometric`` ON: the load's ``K_g`` enters (below). ``W`` is the
     work tuple ``(J, Jinv, A, M, X, piv, b)`` (:func:`work_arrays`): ``(6, 6)`` each, ``piv
-    (6,)`` int and ``b (6,)`` (separate arrays, so the compiler knows they do not overlap). Returns
-    ``(value, singular)``: ``singular`` by the condition-number rule of
-    ``stiffness.cartesian_stiffness``; the paper index is NaN when singular (``K`` unbounded),
-    the compliance-based indices are computed from ``C`` either way.
+    (6,)`` int and ``b (6,)`` (separate arrays, so the compiler knows they do not overlap).
 
     Indices: PAPER ``Σ kᵢᵢ + Σ_{i≠j} |kᵢⱼ|`` of ``K`` (mixed units); DISPLACEMENT
     ``σ_max(C_tt)`` mm/N; MIN_STIFFNESS ``1 / λ_max(sym C_tt)`` N/mm; DEFLECTION
@@ -213,54 +215,36 @@ def pose_value(P, opts, F, W, lu, geometric):
     ``K = J⁻ᵀ (Kq − K_g) J⁻¹`` and ``C = J (Kq − K_g)⁻¹ Jᵀ``.
     """
     J, Jinv, A, _, X, piv, b = W
-    kind = int(opts[O_KIND])
     jacobian_from_frames(F, J)
     if lu is None:
         inverted = inverse_spherical(F, Jinv)
     else:
         inverted = inverse6(J, A, piv, b, Jinv)
-    singular = is_singular(J, Jinv, inverted, opts[O_INV_LENGTH], opts[O_MAX_COND], A)
-    if kind == PAPER and singular:
-        return np.nan, True
-    if geometric is not None:
-        return loaded_value(P, opts, F, kind, W), singular
-    if kind == PAPER:
-        return paper_value(P, Jinv), False
-    # C[:3] = J[:3] Kq⁻¹ Jᵀ.
-    for i in range(3):
-        for j in range(6):
-            acc = 0.0
-            for k in range(6):
-                acc += (J[i, k] * P[P_ISQKQ + k]) * (J[j, k] * P[P_ISQKQ + k])
-            X[i, j] = acc
-    return compliance_value(kind, F, opts, X), singular
-
-
-@njit(**HELPER)
-def finish_status(status, singular, kind, value):
-    """The pose status raised to SINGULAR by the stiffness flag, and whether the value stands
-    (NaN beyond SINGULAR, and for the paper index at SINGULAR); a value that would stand but is
-    not finite gives OVERFLOW and does not stand."""
-    if singular and status < SINGULAR:
+    if is_singular(J, Jinv, inverted, opts[O_INV_LENGTH], opts[O_MAX_COND], A):
         status = SINGULAR
-    keep = status <= SINGULAR and not (kind == PAPER and status == SINGULAR)
-    if keep and not math.isfinite(value):
-        return OVERFLOW, False
-    return status, keep
-
-
-@njit(**HELPER)
-def value_at(P, opts, F, W, status, kind, lu, geometric):
-    """The index at a solved pose of IK status ``status`` and its final status:
-    :func:`pose_value`, then :func:`finish_status`; the value is NaN where it does not stand."""
-    v, singular = pose_value(P, opts, F, W, lu, geometric)
-    status, keep = finish_status(status, singular, kind, v)
-    return status, (v if keep else np.nan)
+    if kind == PAPER and status == SINGULAR:
+        return status, np.nan
+    if geometric is not None:
+        v = loaded_value(P, opts, F, kind, W)
+    elif kind == PAPER:
+        v = paper_value(P, Jinv)
+    else:
+        # C[:3] = J[:3] Kq⁻¹ Jᵀ.
+        for i in range(3):
+            for j in range(6):
+                acc = 0.0
+                for k in range(6):
+                    acc += (J[i, k] * P[P_ISQKQ + k]) * (J[j, k] * P[P_ISQKQ + k])
+                X[i, j] = acc
+        v = compliance_value(kind, F, opts, X)
+    if not math.isfinite(v):
+        return OVERFLOW, np.nan
+    return status, v
 
 
 @njit(**STRIPE)
 def work_arrays():
-    """The per-pose work tuple ``(J, Jinv, A, M, X, piv, b)`` of :func:`pose_value`, allocated
+    """The per-pose work tuple ``(J, Jinv, A, M, X, piv, b)`` of :func:`value_at`, allocated
     once per stripe."""
     return (
         np.empty((6, 6)),
