@@ -242,7 +242,7 @@ def value_at(P, opts, F, W, status, kind, lu, geometric):
     return status, v
 
 
-@njit(**STRIPE)
+@njit(**dict(STRIPE, inline="always"))  # once per stripe: inlined, not compiled on its own
 def work_arrays():
     """The per-pose work tuple ``(J, Jinv, A, M, X, piv, b)`` of :func:`value_at`, allocated
     once per stripe."""
