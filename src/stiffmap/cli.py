@@ -7,6 +7,7 @@ A user mistake exits with status 2 and one line on stderr; ``--debug`` shows the
 from __future__ import annotations
 
 import argparse
+import gc
 import io
 import os
 import signal
@@ -16,7 +17,7 @@ import warnings
 from collections.abc import Callable, Sequence
 from dataclasses import replace
 from pathlib import Path
-from typing import TextIO
+from typing import NoReturn, TextIO
 
 import numpy as np
 import pandas as pd
@@ -295,8 +296,20 @@ class _Stdout:
         self._named(self.stream.flush)
 
 
+def command() -> NoReturn:
+    """The ``stiffmap`` console script: :func:`main`, then exit with its code.
+
+    The heap is frozen first (:func:`gc.freeze`). The interpreter's last garbage collection
+    would otherwise traverse all of it, about 0.3 s with Numba, pandas and matplotlib loaded,
+    for a process that is ending anyway.
+    """
+    code = main()
+    gc.freeze()
+    sys.exit(code)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
-    """Entry point of the ``stiffmap`` command."""
+    """Entry point of the ``stiffmap`` command (returns its exit code)."""
     parser = _parser()
     args = parser.parse_args(argv)
     for stream in (sys.stdout, sys.stderr):  # an ASCII-only terminal, a file name not UTF-8
