@@ -151,7 +151,11 @@ def cold_cli(src: Path, out: Path, cache: Path) -> tuple[float, float, float]:
     """Wall time of ``stiffmap study`` with an empty ``cache``, the steal share and the
     process's CPU time (user + system; stolen time and waiting for a core do not count)."""
     env = dict(os.environ, PYTHONPATH=str(src), NUMBA_CACHE_DIR=str(cache), TQDM_DISABLE="1")
-    code = "import sys; from stiffmap.cli import main; sys.exit(main(sys.argv[1:]))"
+    # Each code's console script: ``cli.command`` here, ``sys.exit(cli.main())`` in 8bfc65c.
+    code = (
+        "import sys; from stiffmap import cli; sys.argv[0] = 'stiffmap'; "
+        "cli.command() if hasattr(cli, 'command') else sys.exit(cli.main())"
+    )
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     start, t = cpu_ticks(), time.perf_counter()
     proc = subprocess.run(
