@@ -4,7 +4,6 @@ per-point table, the before/after figure and the report section with the cell sc
 from __future__ import annotations
 
 import html
-import io
 from collections.abc import Callable
 from pathlib import Path
 
@@ -20,6 +19,7 @@ from stiffmap.model.rotations import rotvec_from_matrix
 from stiffmap.paths.gcode_rewrite import rewrite_gcode
 from stiffmap.paths.partframe import PartExtent
 from stiffmap.report.cell import cell_figure
+from stiffmap.report.figures import png_bytes
 from stiffmap.report.writer import atomic_write
 from stiffmap.status import status_labels
 
@@ -203,9 +203,5 @@ def write_compensation(
     put(f"compensated-{name}.csv", compensated_csv(comp))
     put(f"joints-{name}.csv", joints_csv(comp, robot))
     put(f"compensation-{name}.csv", compensation_csv(comp))
-    buffer = io.BytesIO()
-    compensation_chart(comp, name).savefig(
-        buffer, format="png", dpi=110, bbox_inches="tight", metadata={"Software": None}
-    )
-    put(f"compensation-{name}.png", buffer.getvalue())
+    put(f"compensation-{name}.png", png_bytes(compensation_chart(comp, name)))
     return written, arc

@@ -6,14 +6,17 @@ work without a display and in parallel callers.
 
 from __future__ import annotations
 
+import io
 from collections.abc import Callable, Iterator
 from functools import partial
 from typing import TYPE_CHECKING
 
 import numpy as np
 from matplotlib import colormaps
+from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.colors import Normalize
 from matplotlib.figure import Figure
+from PIL import Image
 
 from stiffmap.engine.kinematics import fk
 from stiffmap.report.files import slug
@@ -35,6 +38,7 @@ __all__ = [
     "orientation_chart",
     "path_values",
     "plain",
+    "png_bytes",
     "robot_figure",
     "spread_chart",
     "tool_angle_chart",
@@ -360,3 +364,38 @@ def robot_figure(robot: Robot, q: np.ndarray) -> Figure:
     ax.set_zlabel("z [mm]")
     ax.set_title(f"{plain(robot.name)} at home (green: joint axes)")
     return fig
+
+
+#: PNG resolution of every figure, dots per inch.
+PNG_DPI = 110
+#: White margin around a figure's drawn content, inches (as matplotlib's ``pad_inches``).
+PNG_PAD = 0.1
+
+
+def png_bytes(fig: Figure) -> bytes:
+    """``fig`` as PNG bytes at :data:`PNG_DPI`, cropped to its drawn content plus
+    :data:`PNG_PAD`, like ``savefig(bbox_inches="tight")``, with no software stamp.
+
+    The figure is drawn once and the pixels are cropped; matplotlib's tight mode draws it twice,
+    which was a third of the time spent on figures. A figure with something drawn outside its
+    canvas takes matplotlib's route, which can enlarge the canvas.
+    """
+    fig.set_dpi(PNG_DPI)
+    canvas = FigureCanvasAgg(fig)
+    canvas.draw()
+    box = fig.get_tightbbox(canvas.get_renderer())  # inches
+    width, height = fig.get_size_inches()
+    if box.x0 < 0 or box.y0 < 0 or box.x1 > width or box.y1 > height:
+        buffer = io.BytesIO()
+        fig.savefig(buffer, format="png", dpi=PNG_DPI, bbox_inches="tight",
+                    pad_inches=PNG_PAD, metadata={"Software": None})  # fmt: skip
+        return buffer.getvalue()
+    rgba = np.asarray(canvas.buffer_rgba())
+    rows, cols = rgba.shape[:2]
+    left = max(0, int(np.floor((box.x0 - PNG_PAD) * PNG_DPI)))
+    right = min(cols, int(np.ceil((box.x1 + PNG_PAD) * PNG_DPI)))
+    top = max(0, int(np.floor(rows - (box.y1 + PNG_PAD) * PNG_DPI)))
+    bottom = min(rows, int(np.ceil(rows - (box.y0 - PNG_PAD) * PNG_DPI)))
+    buffer = io.BytesIO()
+    Image.fromarray(rgba[top:bottom, left:right]).save(buffer, format="png", dpi=(PNG_DPI,) * 2)
+    return buffer.getvalue()

@@ -7,7 +7,6 @@ from __future__ import annotations
 
 import base64
 import html
-import io
 import json
 import math
 from collections.abc import Callable
@@ -21,6 +20,7 @@ from matplotlib.figure import Figure
 
 from stiffmap.identification import AXES, Identification, identified_robot
 from stiffmap.model.robot import Robot
+from stiffmap.report.figures import png_bytes
 from stiffmap.report.writer import atomic_write
 from stiffmap.status import status_labels
 from stiffmap.version import __version__
@@ -109,12 +109,6 @@ def identification_figure(result: Identification) -> Figure:
     return fig
 
 
-def _png(fig: Figure) -> bytes:
-    buffer = io.BytesIO()
-    fig.savefig(buffer, format="png", dpi=110, bbox_inches="tight", metadata={"Software": None})
-    return buffer.getvalue()
-
-
 def _cell(value: float, fmt: str = ".4g") -> str:
     return format(value, fmt) if math.isfinite(value) else "—"
 
@@ -201,7 +195,7 @@ def write_identification(
         }  # fmt: skip
         put("stiffness.toml", tomli_w.dumps(side))
     put("identification.json", json.dumps(identification_json(result), indent=2) + "\n")
-    png = _png(identification_figure(result))
+    png = png_bytes(identification_figure(result))
     put("identification.png", png)
     put("identification.html", identification_html(result, robot, png))
     return written

@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import errno
 import fcntl
-import io
 import json
 import os
 from collections.abc import Callable, Iterable, Iterator
@@ -35,8 +34,6 @@ from stiffmap.report.files import (
 )
 
 if TYPE_CHECKING:
-    from matplotlib.figure import Figure
-
     from stiffmap.study.results import StudyResult
     from stiffmap.study.spec import Study
 
@@ -153,12 +150,6 @@ def _clear(out: Path, manifest: Manifest, names: list[str], inputs: Iterable[Pat
     manifest.save()
 
 
-def _png(fig: Figure) -> bytes:
-    buffer = io.BytesIO()
-    fig.savefig(buffer, format="png", dpi=110, bbox_inches="tight", metadata={"Software": None})
-    return buffer.getvalue()
-
-
 def _optimum(result: StudyResult) -> str:
     text = json.dumps(optimum_json(result.study, result.optima), indent=2, allow_nan=False)
     return text + "\n"
@@ -184,7 +175,7 @@ def _plan(result: StudyResult) -> list[tuple[str, Callable[[], bytes | str | Ite
     if result.optima:
         plan.append(("optimum.json", partial(_optimum, result)))
     for name, build in figures.figure_plan(result):
-        plan.append((name, lambda build=build: _png(build())))
+        plan.append((name, lambda build=build: figures.png_bytes(build())))
     plan.append(("report.html", partial(html.report_html, result)))
     return plan
 
