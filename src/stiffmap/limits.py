@@ -25,6 +25,7 @@ __all__ = [
     "WORKERS_PER_CORE",
     "estimated_seconds",
     "max_workers",
+    "open_input",
     "open_regular",
     "range_problem",
     "read_regular",
@@ -82,6 +83,20 @@ def open_regular(
     except BaseException:
         os.close(fd)
         raise
+
+
+def open_input(path: str | PathLike[str], source: str, what: str, max_bytes: int) -> BinaryIO:
+    """:func:`open_regular` for a reader of user files: a file that cannot be opened (missing,
+    unreadable, a directory, a NUL in its name) is an :class:`~stiffmap.errors.InputError`
+    naming ``source`` too."""
+    try:
+        return open_regular(path, source, what, max_bytes)
+    except InputError:  # not a regular file, or too large
+        raise
+    except OSError as exc:
+        raise InputError(source, None, f"cannot open the file: {exc.strerror or exc}") from None
+    except ValueError:  # a NUL character in the name
+        raise InputError(source, None, "cannot open the file: its name holds a NUL") from None
 
 
 def read_regular(path: str | PathLike[str], source: str, what: str, max_bytes: int) -> bytes:

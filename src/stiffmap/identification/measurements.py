@@ -16,7 +16,6 @@ around names and values ignored, blank lines skipped):
 from __future__ import annotations
 
 import csv
-import math
 from collections.abc import Iterator
 from dataclasses import dataclass
 from os import PathLike
@@ -25,8 +24,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from stiffmap.errors import InputError
-from stiffmap.limits import MAX_TEXT_BYTES, open_regular
-from stiffmap.paths.pointcsv import is_number, shown, text_lines
+from stiffmap.limits import MAX_TEXT_BYTES, open_input
+from stiffmap.paths.pointcsv import is_number, numeric_rows, shown, text_lines
 from stiffmap.validate import display_name
 
 __all__ = ["Measurements", "read_measurements", "write_measurements"]
@@ -121,14 +120,7 @@ def read_measurements(path: str | PathLike[str], *, displacements: bool = True) 
         no data row, a file that is not UTF-8 text.
     """
     source = display_name(path)
-    try:
-        handle = open_regular(path, source, "measurement CSV", MAX_TEXT_BYTES)
-    except InputError:  # not a regular file, or too large
-        raise
-    except OSError as exc:
-        raise InputError(source, None, f"cannot open the file: {exc.strerror or exc}") from None
-    except ValueError:  # a NUL character in the name
-        raise InputError(source, None, "cannot open the file: its name holds a NUL") from None
+    handle = open_input(path, source, "measurement CSV", MAX_TEXT_BYTES)
     with handle:
         reader = csv.reader(text_lines(handle, source), strict=True)
         try:
@@ -228,37 +220,8 @@ def _read_rows(
     """Values of every data row, checked, and each row's line number."""
     rows: list[list[float]] = []
     lines: list[int] = []
-    width = len(columns)
-    limits = [_limit(name) for name in columns]
-    for row in reader:
-        if len(row) != width:
-            if not any(cell.strip() for cell in row):
-                continue
-            raise InputError(
-                source,
-                f"line {reader.line_num}",
-                f"expected {width} values ({','.join(columns)}), got {len(row)}",
-            )
-        numbers = []
-        for name, (limit, positive), cell in zip(columns, limits, row, strict=True):
-            try:
-                value = float(cell)
-            except ValueError:
-                value = math.nan
-            if not (math.isfinite(value) and abs(value) <= limit and (value > 0 or not positive)):
-                what = (
-                    "a finite number"
-                    if not math.isfinite(value)
-                    else f"a number > 0 and ≤ {limit:g}"
-                    if positive
-                    else f"a number within ±{limit:g}"
-                )
-                raise InputError(
-                    source,
-                    f"line {reader.line_num}, column {name}",
-                    f"expected {what}, got {shown(cell.strip())}",
-                )
-            numbers.append(value)
+    bounds = [(limit, positive, f"{limit:g}") for limit, positive in map(_limit, columns)]
+    for numbers in numeric_rows(reader, columns, bounds, source):
         rows.append(numbers)
         lines.append(reader.line_num)
     return rows, lines

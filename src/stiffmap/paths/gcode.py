@@ -26,7 +26,7 @@ from typing import BinaryIO, Literal
 import numpy as np
 
 from stiffmap.errors import InputError
-from stiffmap.limits import MAX_STREAM_BYTES, open_regular
+from stiffmap.limits import MAX_STREAM_BYTES, open_input
 from stiffmap.paths.toolpath import (
     DEFAULT_THRESHOLD_DEG,
     DUPLICATE_TOL,
@@ -264,14 +264,7 @@ def read_gcode(
 
 def _read(path: str | PathLike[str], source: str, reader: _Reader) -> _Reader:
     """``reader`` after it read the file ``path`` (named ``source`` in errors)."""
-    try:
-        handle = open_regular(path, source, "G-code", MAX_STREAM_BYTES)
-    except OSError as exc:
-        raise InputError(source, None, f"cannot open the file: {exc.strerror or exc}") from None
-    except InputError:  # not a regular file, or too large
-        raise
-    except ValueError:  # a NUL character in the name
-        raise InputError(source, None, "cannot open the file: its name holds a NUL") from None
+    handle = open_input(path, source, "G-code", MAX_STREAM_BYTES)
     with handle:
         head = handle.read(len(_BOM))
         if head.startswith((b"\xff\xfe", b"\xfe\xff", b"\x00\x00\xfe")):

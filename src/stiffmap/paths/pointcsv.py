@@ -17,7 +17,7 @@ from typing import BinaryIO
 import numpy as np
 
 from stiffmap.errors import InputError
-from stiffmap.limits import MAX_STREAM_BYTES, open_regular
+from stiffmap.limits import MAX_STREAM_BYTES, open_input
 from stiffmap.paths.toolpath import DEFAULT_THRESHOLD_DEG, MAX_COORDINATE_MM, Toolpath
 from stiffmap.validate import display_name
 
@@ -58,14 +58,7 @@ def read_points_csv(
         fewer than two distinct points. Errors name the line and the column.
     """
     source = display_name(path)
-    try:
-        handle = open_regular(path, source, "points CSV", MAX_STREAM_BYTES)
-    except OSError as exc:
-        raise InputError(source, None, f"cannot open the file: {exc.strerror or exc}") from None
-    except InputError:  # not a regular file, or too large
-        raise
-    except ValueError:  # a NUL character in the name
-        raise InputError(source, None, "cannot open the file: its name holds a NUL") from None
+    handle = open_input(path, source, "points CSV", MAX_STREAM_BYTES)
     with handle:
         reader = csv.reader(text_lines(handle, source), strict=True)
         try:
@@ -161,32 +154,10 @@ def is_number(text: str) -> bool:
 def _read_rows(reader: Iterator[list[str]], columns: list[str], source: str) -> array:
     """Values of every data row, row after row, checked; flat, in header order."""
     values = array("d")
-    width = len(columns)
-    axis = [columns.index(name) for name in _AXIS] if width == 6 else None
-    limits = [MAX_COORDINATE_MM if name in _POINT else math.inf for name in columns]
-    for row in reader:
-        if len(row) != width:
-            if not any(cell.strip() for cell in row):
-                continue
-            raise InputError(
-                source,
-                f"line {reader.line_num}",
-                f"expected {width} values ({','.join(columns)}), got {len(row)}",
-            )
-        numbers = []
-        for name, limit, cell in zip(columns, limits, row, strict=True):
-            try:
-                value = float(cell)
-            except ValueError:
-                value = math.nan
-            if not (math.isfinite(value) and abs(value) <= limit):
-                what = "a finite number" if not math.isfinite(value) else "a number within ±1e9 mm"
-                raise InputError(
-                    source,
-                    f"line {reader.line_num}, column {name}",
-                    f"expected {what}, got {shown(cell.strip())}",
-                )
-            numbers.append(value)
+    axis = [columns.index(name) for name in _AXIS] if len(columns) == 6 else None
+    bounds = [(MAX_COORDINATE_MM, False, "1e9 mm") if name in _POINT else (math.inf, False, "")
+              for name in columns]  # fmt: skip
+    for numbers in numeric_rows(reader, columns, bounds, source):
         if axis is not None:
             norm = math.hypot(*(numbers[c] for c in axis))  # no overflow, unlike squares
             if abs(norm - 1.0) > _UNIT_TOL:
@@ -198,6 +169,53 @@ def _read_rows(reader: Iterator[list[str]], columns: list[str], source: str) -> 
                 )
         values.extend(numbers)
     return values
+
+
+def numeric_rows(
+    reader: Iterator[list[str]],
+    columns: list[str],
+    bounds: list[tuple[float, bool, str]],
+    source: str,
+) -> Iterator[list[float]]:
+    """Each data row of the CSV ``reader`` as numbers in ``columns`` order, blank rows skipped;
+    ``reader.line_num`` is the row's line while it is handled.
+
+    ``bounds[i] = (limit, positive, shown)``: column ``i`` holds finite numbers with ``|value|
+    ≤ limit``, and ``> 0`` when ``positive``; ``shown`` is the limit as the error prints it.
+    A row of the wrong length or a value out of bounds is an :class:`InputError` naming
+    ``source``, the line and the column.
+    """
+    width = len(columns)
+    for row in reader:
+        if len(row) != width:
+            if not any(cell.strip() for cell in row):
+                continue
+            raise InputError(
+                source,
+                f"line {reader.line_num}",
+                f"expected {width} values ({','.join(columns)}), got {len(row)}",
+            )
+        numbers = []
+        for name, (limit, positive, bound), cell in zip(columns, bounds, row, strict=True):
+            try:
+                value = float(cell)
+            except ValueError:
+                value = math.nan
+            if not (math.isfinite(value) and abs(value) <= limit and (value > 0 or not positive)):
+                what = (
+                    "a finite number"
+                    if not math.isfinite(value)
+                    else f"a number > 0 and ≤ {bound}"
+                    if positive
+                    else f"a number within ±{bound}"
+                )
+                raise InputError(
+                    source,
+                    f"line {reader.line_num}, column {name}",
+                    f"expected {what}, got {shown(cell.strip())}",
+                )
+            numbers.append(value)
+        yield numbers
 
 
 def write_points_csv(path: str | PathLike[str], toolpath: Toolpath) -> None:
