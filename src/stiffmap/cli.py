@@ -299,10 +299,14 @@ class _Stdout:
 def command() -> NoReturn:
     """The ``stiffmap`` console script: :func:`main`, then exit with its code.
 
-    The heap is frozen first (:func:`gc.freeze`). The interpreter's last garbage collection
-    would otherwise traverse all of it, about 0.3 s with Numba, pandas and matplotlib loaded,
-    for a process that is ending anyway.
+    Python's cyclic garbage collector is off while a command runs (:func:`gc.disable`): its
+    passes over a heap holding Numba, pandas and matplotlib cost 0.4 s of the built-in study's
+    3 s, while the cycles a command leaves are few (the compiler's, the figures'): 42 MB more at
+    the peak of a first ``stiffmap study``, 2 MB more when optimising a part of 10⁵ points. A
+    cluster run turns it back on, its client living as long as the cluster works. The heap is
+    frozen before exit (:func:`gc.freeze`), so the interpreter's last collection skips it too.
     """
+    gc.disable()
     code = main()
     gc.freeze()
     sys.exit(code)
@@ -398,6 +402,7 @@ def _run(args: argparse.Namespace, study, optimise: list[str] | None) -> int:
         try:
             with bar:
                 if cluster:
+                    gc.enable()  # a client for as long as the cluster works (see command())
                     with connect(scheduler, args.workers) as client:
                         result = run_study(study, progress=progress, client=client)
                 else:

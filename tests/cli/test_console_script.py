@@ -1,17 +1,27 @@
-"""The ``stiffmap`` console script: ``main``'s exit code, with the heap frozen before exit."""
+"""The ``stiffmap`` console script: ``main``'s exit code, run with the cyclic garbage collector
+off and the heap frozen before exit."""
 
 from __future__ import annotations
 
 import subprocess
 import sys
 from importlib.metadata import entry_points
+from pathlib import Path
 
-# The console script's function, with gc.freeze reporting when it is called.
+# The console script's function, with gc.freeze reporting when it is called and main reporting
+# the collector's state.
 PROBE = """
 import gc, sys
 from stiffmap import cli
 
 real_freeze = gc.freeze
+real_main = cli.main
+
+def main():
+    print("collector", "on" if gc.isenabled() else "off", flush=True)
+    return real_main()
+
+cli.main = main
 
 def freeze():
     print("heap frozen", flush=True)
@@ -33,6 +43,7 @@ def test_it_exits_with_mains_code_after_freezing_the_heap() -> None:
     ok = run("robots")
     assert ok.returncode == 0, ok.stderr
     lines = ok.stdout.splitlines()
+    assert lines[0] == "collector off"
     assert any(line.startswith("nachi-sc300f-02") for line in lines)
     assert lines[-1] == "heap frozen"  # after main's output, once
     assert lines.count("heap frozen") == 1
@@ -45,3 +56,27 @@ def test_it_exits_with_mains_code_after_freezing_the_heap() -> None:
 def test_the_installed_script_is_command() -> None:
     (script,) = [e for e in entry_points(group="console_scripts") if e.name == "stiffmap"]
     assert script.value == "stiffmap.cli:command"
+
+
+def test_a_cluster_run_turns_the_collector_back_on(tmp_path: Path) -> None:
+    # The cluster is refused at once; what matters is the collector's state on connecting.
+    probe = PROBE.replace(
+        "cli.main = main",
+        "cli.main = main\n"
+        "def connect(*args, **kwargs):\n"
+        "    print('connecting, collector', 'on' if gc.isenabled() else 'off', flush=True)\n"
+        "    raise cli.InputError('--scheduler', None, 'refused by the probe')\n"
+        "cli.connect = connect",
+    )
+    proc = subprocess.run(
+        [sys.executable, "-c", probe, "study", "--scheduler", "tcp://127.0.0.1:1"],
+        cwd=tmp_path,
+        capture_output=True,
+        text=True,
+        check=False,
+    )
+    assert proc.returncode == 2, proc.stderr
+    assert "refused by the probe" in proc.stderr
+    lines = proc.stdout.splitlines()
+    assert lines[0] == "collector off"
+    assert "connecting, collector on" in lines

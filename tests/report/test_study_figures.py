@@ -81,3 +81,28 @@ def test_tool_angle_figure_shows_the_best_placements_angles(written) -> None:
     (line,) = fig.axes[0].get_lines()
     np.testing.assert_array_equal(line.get_xdata(), np.arange(1, 49))
     np.testing.assert_array_equal(line.get_ydata(), angles)
+
+
+def test_the_built_in_studys_figures_fit_their_canvas() -> None:
+    # png_bytes draws a figure once when its content fits; matplotlib's tight mode, its route
+    # otherwise, draws three times. The deflection chart's note and the path charts' axis
+    # labels used to hang below the canvas.
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    from stiffmap.study import paper_study
+
+    result = run_study(paper_study())
+    names = []
+    for name, build in figures.figure_plan(result):
+        fig = build()
+        fig.set_dpi(figures.PNG_DPI)
+        canvas = FigureCanvasAgg(fig)
+        canvas.draw()
+        box = fig.get_tightbbox(canvas.get_renderer())
+        width, height = fig.get_size_inches()
+        assert 0 <= box.x0 and 0 <= box.y0 and box.x1 <= width and box.y1 <= height, name
+        names.append(name.split("-")[0])
+        if name.startswith("spread-"):  # plain tick labels, no mathtext
+            labels = [t.get_text() for t in fig.axes[0].get_yticklabels()]
+            assert "100" in labels and not any("$" in t for t in labels), labels
+    assert {"map", "spread", "orientation", "path", "deflection"} <= set(names)

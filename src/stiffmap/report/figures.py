@@ -16,6 +16,7 @@ from matplotlib import colormaps
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.colors import Normalize
 from matplotlib.figure import Figure
+from matplotlib.ticker import FuncFormatter
 from PIL import Image
 
 from stiffmap.engine.kinematics import fk
@@ -227,6 +228,7 @@ def spread_chart(result: StudyResult, case: Case, rows: pd.DataFrame) -> Figure:
             ax.axhline(mean_positions, color="tab:red", ls="--",
                        label=f"{label} {mean_positions:.1f}%")  # fmt: skip
         ax.set_yscale("symlog", linthresh=1.0)
+        ax.yaxis.set_major_formatter(FuncFormatter(_percent_tick))
         ax.set_xlabel("position index")
         ax.set_ylabel("(max − min) / min  [%]")
         ax.tick_params(axis="x", labelsize=6)
@@ -242,6 +244,12 @@ def spread_chart(result: StudyResult, case: Case, rows: pd.DataFrame) -> Figure:
     ax.legend(fontsize=8)
     ax.set_title(f"{plain(case.name)}: does orientation or position matter?")
     return fig
+
+
+def _percent_tick(value: float, _position: int) -> str:
+    """A tick of the spread chart's symlog axis as plain text (``1,000``): matplotlib's own
+    labels of a log axis are mathtext (``10³``), whose parser costs a tenth of a second."""
+    return f"{value:,.0f}" if abs(value) >= 1 else f"{value:g}"
 
 
 def path_values(result: StudyResult, case: Case, rows: pd.DataFrame) -> Figure:
@@ -263,6 +271,7 @@ def path_values(result: StudyResult, case: Case, rows: pd.DataFrame) -> Figure:
     ax.set_ylabel(f"{info.label} [{info.unit}]")
     ax.set_title(f"{plain(case.name)}: value along the path")
     ax.legend(fontsize=8)
+    fig.subplots_adjust(bottom=0.13)  # the axis label inside the canvas (one draw: png_bytes)
     return fig
 
 
@@ -285,7 +294,8 @@ def deflection_chart(result: StudyResult, case: Case) -> Figure:
     ax.set_title(f"{plain(case.name)}: deflection under the load at the best placement "
                  f"(position {row['position']}, {row['angle_deg']:g}°)")  # fmt: skip
     source = result.study.robot.stiffness_source or "unstated origin"
-    fig.text(0.01, -0.02, f"joint stiffness: {source}", fontsize=6, wrap=True, va="top")
+    fig.subplots_adjust(bottom=0.17)  # room for the note below the axis label
+    fig.text(0.01, 0.01, f"joint stiffness: {source}", fontsize=6, wrap=True, va="bottom")
     return fig
 
 
