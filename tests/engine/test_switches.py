@@ -12,9 +12,11 @@ import numpy as np
 from stiffmap.engine.kernels import layout
 from stiffmap.model.robot import Robot
 
-# In a fresh process with an empty cache: which helpers did a call compile?
+# In a fresh process with an empty cache: which helpers did a call compile? On one core, so
+# that the whole compile happens in that process (engine.split_compile).
 PROBE = """
-import json, sys
+import json, os, sys
+os.sched_setaffinity(0, {min(os.sched_getaffinity(0))})
 import numpy as np
 from stiffmap.engine.evaluate import evaluate_placements
 from stiffmap.engine.kernels import ik, indices, linalg, offset_wrist

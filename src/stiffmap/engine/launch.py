@@ -25,6 +25,7 @@ import numba
 import numpy as np
 
 from stiffmap.engine.kernels.layout import pack_robot
+from stiffmap.engine.split_compile import compile_stripe
 
 if TYPE_CHECKING:
     from numba.core.dispatcher import Dispatcher
@@ -113,12 +114,13 @@ def launch(stripe: Dispatcher, work: int, *args: object) -> None:
 
 def compiled(stripe: Dispatcher, args: tuple[object, ...]) -> None:
     """Compile ``stripe`` for the types of ``args`` (or load it from the cache) unless it has
-    them already: on the calling thread, with the cyclic garbage collector paused for the
-    compile only (:func:`collector_paused`)."""
+    them already: on the calling thread (a pipeline stripe's helpers on two processes,
+    :mod:`~.split_compile`), with the cyclic garbage collector paused for the compile only
+    (:func:`collector_paused`)."""
     signature = tuple(stripe.typeof_pyval(a) for a in args)
     if signature not in stripe.overloads:
         with collector_paused():
-            stripe.compile(signature)
+            compile_stripe(stripe, signature)
 
 
 _PAUSE_LOCK = threading.Lock()

@@ -11,6 +11,7 @@ import math
 
 import numpy as np
 from numba import njit
+from numba import types as nt
 
 from stiffmap.engine.kernels.ik import choose, choose_any, flange_pose, ik_solutions, valid_pose
 from stiffmap.engine.kernels.indices import value_at, work_arrays
@@ -303,3 +304,41 @@ def pairs_stripe(
         if per_point:
             out[5][g, :] = row[5][0, :]
             out[6][g, :] = row[6][0, :]
+
+
+#: The pose pipeline's stripes, whose arguments 2–4 are the switches ``(offset_wrist,
+#: geometric, nearest)``; ``engine.split_compile`` compiles their helpers on two processes.
+PIPELINE_STRIPES = (evaluate_stripe, placements_stripe, pairs_stripe)
+
+# Numba types of the stripes' own work arrays, as they pass them to the per-pose helpers.
+_F1, _F2, _F3 = nt.float64[::1], nt.float64[:, ::1], nt.float64[:, :, ::1]
+_B1, _I1 = nt.boolean[::1], nt.int64[::1]
+_WORK = nt.Tuple((_F2, _F2, _F2, _F2, _F2, _I1, _F1))  # indices.work_arrays
+
+
+def _switch(value: object) -> nt.Type:
+    return nt.none if value is None else nt.boolean
+
+
+def helper_signatures(offset_wrist, geometric, nearest):
+    """The per-pose helpers the pipeline's stripes call, with the Numba types they pass, for one
+    setting of the switches: two lists of ``(dispatcher, argument types)`` of about equal
+    compile time, the index and its condition rule, then the IK, the selection and the frames.
+    A literal ``0`` argument is typed as Numba types it, a literal."""
+    zero = nt.literal(0)
+    index = [
+        (value_at, (_F1, _F1, _F3, _WORK, nt.int64, nt.int64, _switch(offset_wrist),
+                    _switch(geometric))),
+    ]  # fmt: skip
+    select = (
+        (choose_any, (_F1, _F2, _I1, _B1, _B1))
+        if nearest is None
+        else (choose, (_F1, _F2, _I1, _B1, _F2, zero, _F2, zero))
+    )
+    solve = [
+        (flange_pose, (_F1, _F3, zero, _F2)),
+        (ik_solutions, (_F1, _F2, nt.boolean, _B1, _B1, _F2, _I1, _F2, _switch(offset_wrist))),
+        select,
+        (chain_frames, (_F1, _F2, nt.int64, _F3)),
+    ]
+    return index, solve
