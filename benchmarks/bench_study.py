@@ -278,7 +278,8 @@ def main() -> None:
             cold_runs(trees, work, a.repeats)
         caches = {name: work / f"warm-{name}" for name in trees}
         for name, src in trees.items():
-            run(src, ["--child", "optimise", "--out", str(work / "out")], caches[name])  # warm-up
+            warm_out = str(work / f"out-{name}")  # each code its own folder: see cold_runs
+            run(src, ["--child", "optimise", "--out", warm_out], caches[name])  # warm-up
         if "optimise" in sections:
             optimise_runs(trees, work, caches, a.repeats)
         if "whole" in sections:

@@ -299,17 +299,28 @@ class _Stdout:
 def command() -> NoReturn:
     """The ``stiffmap`` console script: :func:`main`, then exit with its code.
 
-    Python's cyclic garbage collector is off while a command runs (:func:`gc.disable`): its
-    passes over a heap holding Numba, pandas and matplotlib cost 0.4 s of the built-in study's
-    3 s, while the cycles a command leaves are few (the compiler's, the figures'): 42 MB more at
-    the peak of a first ``stiffmap study``, 2 MB more when optimising a part of 10⁵ points. A
-    cluster run turns it back on, its client living as long as the cluster works. The heap is
-    frozen before exit (:func:`gc.freeze`), so the interpreter's last collection skips it too.
+    Python's cyclic garbage collector is off while a command computes (:func:`gc.disable`):
+    its passes over a heap holding Numba, pandas and matplotlib cost 0.4 s of the built-in
+    study's 3 s, while the cycles left by the computation are few (the compiler's): 2 MB more
+    at the peak of optimising a part of 10⁵ points. It is turned back on where cycles would
+    pile up (:func:`_collect_from_here`): before the outputs are drawn, each figure being a
+    cycle of a few MB, and before a cluster run, whose client lives as long as the cluster
+    works. The heap is frozen before exit (:func:`gc.freeze`), so the interpreter's last
+    collection skips it too.
     """
     gc.disable()
     code = main()
     gc.freeze()
     sys.exit(code)
+
+
+def _collect_from_here() -> None:
+    """With the collector off (the console script, :func:`command`): keep what exists to the
+    end of the process (:func:`gc.freeze`, so later collections skip it) and collect what
+    follows. Otherwise nothing."""
+    if not gc.isenabled():
+        gc.freeze()
+        gc.enable()
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -402,13 +413,14 @@ def _run(args: argparse.Namespace, study, optimise: list[str] | None) -> int:
         try:
             with bar:
                 if cluster:
-                    gc.enable()  # a client for as long as the cluster works (see command())
+                    _collect_from_here()  # a client for as long as the cluster works
                     with connect(scheduler, args.workers) as client:
                         result = run_study(study, progress=progress, client=client)
                 else:
                     result = run_study(study, progress=progress)
             if optimise:
                 result = replace(result, optima=_optimise(study, result, optimise))
+            _collect_from_here()  # the figures
             write_outputs(result, out, on_written=written.append)
         except KeyboardInterrupt as exc:
             done = (

@@ -1,6 +1,7 @@
 """A pipeline stripe's first compile on two processes (``engine.split_compile``): the child's
-half of the helpers is loaded from the cache, nothing is compiled twice, results do not change,
-and without the child (one core, a failed child, a warm cache) everything is as before."""
+half of the helpers is loaded from the cache, no helper of the halves is compiled twice, results
+do not change, and without the child (one core, a failed child, a warm cache) everything is as
+before."""
 
 from __future__ import annotations
 
@@ -10,14 +11,15 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numba
 import pytest
 
 from stiffmap.engine import split_compile
 
 TESTS = Path(__file__).resolve().parents[1]
 
-# In a fresh process on the cache given: evaluate_placements for each call of the config,
-# against the NumPy reference, and how each helper of the two halves was obtained.
+# In a fresh process on the cache given: each call of the config (an entry point and its
+# keywords) against the NumPy reference, and how each helper of the two halves was obtained.
 PROBE = """
 import json, os, sys
 cfg = json.loads(sys.argv[1])
@@ -27,13 +29,17 @@ sys.path.insert(0, cfg["tests"])
 import numpy as np
 from offset_wrist_arms import ur
 from stiffmap.engine import split_compile
-from stiffmap.engine.evaluate import evaluate_placements
-from stiffmap.engine.kernels import drivers
+from stiffmap.engine.evaluate import evaluate_pairs, evaluate_placements, evaluate_poses
+from stiffmap.engine.kernels import drivers, indices
 from stiffmap.model.robot import Robot
-from stiffmap.reference.pipeline import evaluate_placements_reference
+from stiffmap.paths.placement import TOOL_DOWN
+from stiffmap.reference.kinematics import fk
+from stiffmap.reference.loads import ToolLoad
+from stiffmap.reference.pipeline import (
+    evaluate_placements_reference, evaluate_poses_reference)
 
 if cfg.get("fail_child"):
-    split_compile._CHILD = "raise SystemExit(3)"
+    split_compile.CHILD = "raise SystemExit(3)"
 started = []
 real_start = split_compile._start_child
 
@@ -43,24 +49,50 @@ def start(switches):
 
 split_compile._start_child = start
 if cfg["robot"] == "ur5":
-    robot, positions = ur("ur5"), np.array([[350.0, 250.0, 100.0]])
+    robot, positions = ur("ur5"), np.array([[350.0, 250.0, 100.0], [300.0, 250.0, 120.0]])
 else:
-    robot, positions = Robot.preset(cfg["robot"]), np.array([[0.0, 1500.0, 1000.0]])
+    robot = Robot.preset(cfg["robot"])
+    positions = np.array([[0.0, 1500.0, 1000.0], [100.0, 1400.0, 900.0]])
 points = np.array([[0.0, 0.0, 0.0], [50.0, 0.0, 0.0], [50.0, 40.0, 0.0]])
-angles = [0.0, 1.0]
+angles = np.array([0.0, 0.5])
+
+def close(a, b):
+    return bool(np.allclose(a, b, rtol=1e-9, equal_nan=True))
+
 report = []
-for kw in cfg["calls"]:
+for fn, kw in cfg["calls"]:
     before = len(started)
-    got = evaluate_placements(robot, points, positions, angles, per_point=True, **kw)
-    want = evaluate_placements_reference(robot, points, positions, angles, per_point=True, **kw)
+    if kw.pop("load", False):
+        kw["load"] = ToolLoad(mass_kg=50.0)
+    if fn == "poses":
+        rng = np.random.default_rng(0)
+        lo, hi = robot.joint_limits.T
+        T = fk(robot, rng.uniform(0.8 * lo, 0.8 * hi, (40, 6)))
+        value, status = evaluate_poses(robot, T, **kw)
+        want_value, want_status = evaluate_poses_reference(robot, T, **kw)
+    elif fn == "pairs":
+        got = evaluate_pairs(robot, points, positions, angles, np.repeat(TOOL_DOWN[None], 2, 0),
+                             per_point=True, **kw)
+        want = evaluate_placements_reference(robot, points, positions, angles, per_point=True,
+                                             **kw)
+        value, status = got.point_value, got.point_status
+        pair = ([0, 1], [0, 1])  # placement g is position g at angle g
+        want_value, want_status = want.point_value[pair], want.point_status[pair]
+    else:
+        got = evaluate_placements(robot, points, positions, angles, per_point=True, **kw)
+        want = evaluate_placements_reference(robot, points, positions, angles, per_point=True,
+                                             **kw)
+        value, status = got.point_value, got.point_status
+        want_value, want_status = want.point_value, want.point_status
     call = {
         "started": len(started) - before,
-        "same_status": bool(np.array_equal(got.point_status, want.point_status)),
-        "ok": int((got.point_status == 0).sum()),
-        "close": bool(np.allclose(got.point_value, want.point_value, rtol=1e-9,
-                                  equal_nan=True)),
-        "stripe_compiled": sum(drivers.placements_stripe.stats.cache_misses.values()),
-        "stripe_loaded": len(drivers.placements_stripe.overloads),
+        "same_status": bool(np.array_equal(status, want_status)),
+        "ok": int((np.asarray(status) == 0).sum()),
+        "close": close(value, want_value),
+        "value_at overloads": len(indices.value_at.overloads),
+        "stripes compiled": sum(sum(d.stats.cache_misses.values())
+                                for d in drivers.PIPELINE_STRIPES),
+        "stripes": sum(len(d.overloads) for d in drivers.PIPELINE_STRIPES),
     }
     if len(started) > before:
         index, solve = drivers.helper_signatures(*started[-1])
@@ -76,7 +108,7 @@ print(json.dumps(report))
 """
 
 
-def probe(cache: Path, robot: str, calls: list[dict], **cfg: object) -> list[dict]:
+def probe(cache: Path, robot: str, calls: list[tuple[str, dict]], **cfg: object) -> list[dict]:
     config = dict(cfg, robot=robot, calls=calls, tests=str(TESTS))
     run = subprocess.run(
         [sys.executable, "-c", PROBE, json.dumps(config)],
@@ -90,54 +122,72 @@ def probe(cache: Path, robot: str, calls: list[dict], **cfg: object) -> list[dic
 
 
 def assert_split(call: dict) -> None:
-    """The child compiled its half (loaded here from the cache, one overload each); this
-    process compiled the other half (one overload each); the results are the reference's."""
+    """The child compiled its half (loaded here from the cache: no miss, one overload each);
+    this process compiled the other half, then the stripe; the results are the reference's."""
     assert call["started"] == 1
     child = {k: v for k, v in call.items() if k.startswith("child ")}
     here = {k: v for k, v in call.items() if k.startswith("here ")}
     assert child and here
     assert all(v == [1, 0, 1] for v in child.values()), child
     assert all(v == [0, 1, 1] for v in here.values()), here
-    assert call["stripe_compiled"] >= 1
+    assert call["stripes compiled"] >= 1
     assert call["same_status"] and call["close"] and call["ok"] > 0
 
 
-needs_two_cores = pytest.mark.skipif(
-    len(os.sched_getaffinity(0)) < 2, reason="the split needs two cores"
-)
+two_cores = split_compile._cores() >= 2 and numba.config.NUMBA_NUM_THREADS >= 2
+needs_two_cores = pytest.mark.skipif(not two_cores, reason="the split needs two cores")
 
 
 @needs_two_cores
 def test_a_first_compile_splits_and_a_warm_cache_does_not(tmp_path: Path) -> None:
     cache = tmp_path / "numba"
-    # The built-in study's stripe (the shortcut selection), then every branch (nearest).
-    first, anybranch = probe(cache, "nachi-sc300f-02", [{}, {"branch": None}])
+    # The built-in study's stripe (the shortcut selection), then every branch (nearest): the
+    # index half is compiled already, so the second compiles its new helpers here alone.
+    first, anybranch = probe(
+        cache, "nachi-sc300f-02", [("placements", {}), ("placements", {"branch": None})]
+    )
     assert_split(first)
-    assert_split(anybranch)
-    assert "child choose_any" in first and "child choose" in anybranch
-    (warm,) = probe(cache, "nachi-sc300f-02", [{}])
+    assert "child choose_any" in first and "child choose" not in first
+    assert anybranch["started"] == 0 and anybranch["value_at overloads"] == 1
+    assert anybranch["same_status"] and anybranch["close"]
+    (warm,) = probe(cache, "nachi-sc300f-02", [("placements", {})])
     assert warm["started"] == 0
-    assert warm["stripe_compiled"] == 0 and warm["stripe_loaded"] == 1  # from the cache
-    assert warm["same_status"] and warm["close"]
+    assert warm["stripes compiled"] == 0 and warm["stripes"] == 1  # loaded from the cache
 
 
 @needs_two_cores
 def test_the_offset_wrist_family_splits_too(tmp_path: Path) -> None:
-    (call,) = probe(tmp_path / "numba", "ur5", [{}])
+    (call,) = probe(tmp_path / "numba", "ur5", [("placements", {})])
+    assert_split(call)
+
+
+@needs_two_cores
+def test_poses_with_the_load_stiffness_split(tmp_path: Path) -> None:
+    # evaluate_stripe, every branch (both selections), geometric stiffness on.
+    kw = {"index": "deflection", "load": True, "geometric": True}
+    (call,) = probe(tmp_path / "numba", "nachi-sc300f-02", [("poses", kw)])
+    assert_split(call)
+    assert "child choose" in call and "child choose_any" in call
+
+
+@needs_two_cores
+def test_the_optimisers_pairs_split(tmp_path: Path) -> None:
+    (call,) = probe(tmp_path / "numba", "nachi-sc300f-02", [("pairs", {})])
     assert_split(call)
 
 
 @needs_two_cores
 def test_a_failed_child_leaves_the_compile_to_this_process(tmp_path: Path) -> None:
-    (call,) = probe(tmp_path / "numba", "nachi-sc300f-02", [{}], fail_child=True)
+    (call,) = probe(tmp_path / "numba", "nachi-sc300f-02", [("placements", {})], fail_child=True)
     assert call["started"] == 1
     helpers = {k: v for k, v in call.items() if k.startswith(("here ", "child "))}
     assert all(v == [0, 1, 1] for v in helpers.values()), helpers  # all compiled here
     assert call["same_status"] and call["close"]
 
 
+@pytest.mark.skipif(not hasattr(os, "sched_setaffinity"), reason="needs CPU affinity")
 def test_one_core_compiles_in_this_process_alone(tmp_path: Path) -> None:
-    (call,) = probe(tmp_path / "numba", "nachi-sc300f-02", [{}], one_core=True)
+    (call,) = probe(tmp_path / "numba", "nachi-sc300f-02", [("placements", {})], one_core=True)
     assert call["started"] == 0
     assert call["same_status"] and call["close"]
 
@@ -171,18 +221,27 @@ def test_an_interrupt_stops_the_child_at_once(monkeypatch: pytest.MonkeyPatch) -
         return children[-1]
 
     monkeypatch.setattr(split_compile, "_cores", lambda: 2)
-    monkeypatch.setattr(split_compile, "_load_cached", lambda stripe, signature: False)
+    monkeypatch.setattr(split_compile.numba.config, "NUMBA_NUM_THREADS", 2)
+    monkeypatch.setattr(split_compile, "_load", lambda dispatcher, types: False)
     monkeypatch.setattr(split_compile, "_start_child", start)
-    monkeypatch.setattr(split_compile, "helper_signatures", lambda *s: ([(_Interrupted(), ())], []))
+    halves = ([(_Interrupted(), ())], [(_Interrupted(), ())])
+    monkeypatch.setattr(split_compile, "helper_signatures", lambda *switches: halves)
     signature = (None,) * 2 + (split_compile.nt.none,) * 3
-    with pytest.raises(KeyboardInterrupt):
-        split_compile.compile_stripe(drivers.placements_stripe, signature)
-    (child,) = children
-    assert child.poll() is not None  # stopped, not waited for
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            split_compile.compile_stripe(drivers.placements_stripe, signature)
+        (child,) = children
+        assert child.poll() is not None  # stopped, not waited for
+    finally:
+        for child in children:
+            child.kill()
 
 
 def test_a_child_past_its_time_is_stopped(monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.setattr(split_compile, "CHILD_TIMEOUT", 0.2)
     child = sleeping_child()
-    split_compile._finish(child)
-    assert child.poll() is not None
+    try:
+        split_compile._finish(child)
+        assert child.poll() is not None
+    finally:
+        child.kill()

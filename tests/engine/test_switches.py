@@ -12,11 +12,10 @@ import numpy as np
 from stiffmap.engine.kernels import layout
 from stiffmap.model.robot import Robot
 
-# In a fresh process with an empty cache: which helpers did a call compile? On one core, so
-# that the whole compile happens in that process (engine.split_compile).
+# In a fresh process with an empty cache: which helpers did a call compile? With one Numba
+# thread, so that the whole compile happens in that process (engine.split_compile).
 PROBE = """
-import json, os, sys
-os.sched_setaffinity(0, {min(os.sched_getaffinity(0))})
+import json, sys
 import numpy as np
 from stiffmap.engine.evaluate import evaluate_placements
 from stiffmap.engine.kernels import ik, indices, linalg, offset_wrist
@@ -42,7 +41,7 @@ print(json.dumps({name: len(f.signatures) for name, f in helpers.items()}))
 
 
 def compiled(tmp_path, **kw) -> dict[str, int]:
-    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "numba"))
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "numba"), NUMBA_NUM_THREADS="1")
     run = subprocess.run(
         [sys.executable, "-c", PROBE, json.dumps(kw)],
         env=env,

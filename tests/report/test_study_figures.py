@@ -83,26 +83,42 @@ def test_tool_angle_figure_shows_the_best_placements_angles(written) -> None:
     np.testing.assert_array_equal(line.get_ydata(), angles)
 
 
+def fits(fig) -> bool:
+    """Whether everything drawn lies inside the canvas (so png_bytes draws it once)."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    fig.set_dpi(figures.PNG_DPI)
+    canvas = FigureCanvasAgg(fig)
+    canvas.draw()
+    box = fig.get_tightbbox(canvas.get_renderer())
+    width, height = fig.get_size_inches()
+    return 0 <= box.x0 and 0 <= box.y0 and box.x1 <= width and box.y1 <= height
+
+
 def test_the_built_in_studys_figures_fit_their_canvas() -> None:
     # png_bytes draws a figure once when its content fits; matplotlib's tight mode, its route
     # otherwise, draws three times. The deflection chart's note and the path charts' axis
     # labels used to hang below the canvas.
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from dataclasses import replace
 
     from stiffmap.study import paper_study
 
-    result = run_study(paper_study())
+    study = paper_study()
+    result = run_study(study)
     names = []
     for name, build in figures.figure_plan(result):
         fig = build()
-        fig.set_dpi(figures.PNG_DPI)
-        canvas = FigureCanvasAgg(fig)
-        canvas.draw()
-        box = fig.get_tightbbox(canvas.get_renderer())
-        width, height = fig.get_size_inches()
-        assert 0 <= box.x0 and 0 <= box.y0 and box.x1 <= width and box.y1 <= height, name
+        assert fits(fig), name
         names.append(name.split("-")[0])
         if name.startswith("spread-"):  # plain tick labels, no mathtext
             labels = [t.get_text() for t in fig.axes[0].get_yticklabels()]
             assert "100" in labels and not any("$" in t for t in labels), labels
     assert {"map", "spread", "orientation", "path", "deflection"} <= set(names)
+    # A long stiffness source is cut to one line, and a dollar sign stays text.
+    long = replace(study.robot, stiffness_source="measured by $us$ on a long day; " * 20)
+    result = run_study(replace(study, robot=long, cases=study.cases[:1]))
+    fig = figures.deflection_chart(result, result.study.cases[0])
+    assert fits(fig)
+    (note,) = fig.texts
+    assert len(note.get_text()) == figures.NOTE_CHARS and note.get_text().endswith("…")
+    assert r"\$us\$" in note.get_text()

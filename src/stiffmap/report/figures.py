@@ -53,6 +53,8 @@ MAX_POINTS_DRAWN = 20_000
 """Above this many positions per panel the map shows every k-th position only."""
 MAX_BARS = 200
 """Above this many positions the spread chart is a histogram."""
+NOTE_CHARS = 160
+"""Longest note under a chart (one line at 6 pt across 8 in); a longer one is cut with "…"."""
 
 
 def plain(text: str) -> str:
@@ -294,8 +296,11 @@ def deflection_chart(result: StudyResult, case: Case) -> Figure:
     ax.set_title(f"{plain(case.name)}: deflection under the load at the best placement "
                  f"(position {row['position']}, {row['angle_deg']:g}°)")  # fmt: skip
     source = result.study.robot.stiffness_source or "unstated origin"
-    fig.subplots_adjust(bottom=0.17)  # room for the note below the axis label
-    fig.text(0.01, 0.01, f"joint stiffness: {source}", fontsize=6, wrap=True, va="bottom")
+    note = f"joint stiffness: {plain(source)}"
+    if len(note) > NOTE_CHARS:  # one line below the axis label; report.html has it whole
+        note = note[: NOTE_CHARS - 1] + "…"
+    fig.subplots_adjust(bottom=0.17)
+    fig.text(0.01, 0.01, note, fontsize=6, va="bottom")
     return fig
 
 

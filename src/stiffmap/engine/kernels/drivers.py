@@ -306,7 +306,7 @@ def pairs_stripe(
             out[6][g, :] = row[6][0, :]
 
 
-#: The pose pipeline's stripes, whose arguments 2–4 are the switches ``(offset_wrist,
+#: The pose pipeline's stripes, whose arguments ``[2:5]`` are the switches ``(offset_wrist,
 #: geometric, nearest)``; ``engine.split_compile`` compiles their helpers on two processes.
 PIPELINE_STRIPES = (evaluate_stripe, placements_stripe, pairs_stripe)
 
@@ -321,24 +321,24 @@ def _switch(value: object) -> nt.Type:
 
 
 def helper_signatures(offset_wrist, geometric, nearest):
-    """The per-pose helpers the pipeline's stripes call, with the Numba types they pass, for one
-    setting of the switches: two lists of ``(dispatcher, argument types)`` of about equal
-    compile time, the index and its condition rule, then the IK, the selection and the frames.
-    A literal ``0`` argument is typed as Numba types it, a literal."""
+    """The per-pose helpers all the pipeline's stripes call, with the Numba types they pass, for
+    one setting of the switches: two lists of ``(dispatcher, argument types)`` of about equal
+    compile time, the index (its value and condition rule), then the IK, the selection and the
+    frames (``evaluate_stripe``'s small ``valid_pose`` compiles with the stripe). A constant
+    ``0`` argument is typed ``Literal[int](0)``, so that specialisation is the one to compile.
+    ``nearest`` ON compiles both selections (an ON switch prunes nothing)."""
     zero = nt.literal(0)
     index = [
         (value_at, (_F1, _F1, _F3, _WORK, nt.int64, nt.int64, _switch(offset_wrist),
                     _switch(geometric))),
     ]  # fmt: skip
-    select = (
-        (choose_any, (_F1, _F2, _I1, _B1, _B1))
-        if nearest is None
-        else (choose, (_F1, _F2, _I1, _B1, _F2, zero, _F2, zero))
-    )
+    choose_types = (_F1, _F2, _I1, _B1, _F2, zero, _F2, zero)
+    select = [(choose_any, (_F1, _F2, _I1, _B1, _B1))]
+    select += [] if nearest is None else [(choose, choose_types)]
     solve = [
         (flange_pose, (_F1, _F3, zero, _F2)),
         (ik_solutions, (_F1, _F2, nt.boolean, _B1, _B1, _F2, _I1, _F2, _switch(offset_wrist))),
-        select,
+        *select,
         (chain_frames, (_F1, _F2, nt.int64, _F3)),
     ]
     return index, solve
