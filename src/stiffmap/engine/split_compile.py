@@ -7,8 +7,8 @@ index; the IK, the selection and the frames). When a stripe of
 still need compiling, and the process may use two cores and two Numba threads, a child process
 (:data:`CHILD`) compiles the second half into the cache while this one compiles the first; the
 stripe's own compile then loads the child's helpers from the cache. On the project's 2-core
-machine that takes the compile of a first ``stiffmap study`` from about 6.3 s to 4.6 s
-(``benchmarks/bench_study.py``). ``NUMBA_NUM_THREADS=1`` (a Dask worker's setting) turns the
+machine that takes the compile of a first ``stiffmap study`` from about 6.5 s to 4.2 s
+(``benchmarks/README.md``). ``NUMBA_NUM_THREADS=1`` (a Dask worker's setting) turns the
 split off. Callees shared by both halves (small linear-algebra helpers) compile in both.
 
 Nothing depends on the split: if the child cannot start, fails, or writes to another cache, or
