@@ -156,24 +156,22 @@ def test_a_first_compile_splits_and_a_warm_cache_does_not(tmp_path: Path) -> Non
 
 
 @needs_two_cores
-def test_the_offset_wrist_family_splits_too(tmp_path: Path) -> None:
-    (call,) = probe(tmp_path / "numba", "ur5", [("placements", {})])
+@pytest.mark.parametrize(
+    ("robot", "entry", "kw", "selections"),
+    [
+        ("ur5", "placements", {}, set()),  # the offset-wrist family
+        # evaluate_stripe, every branch (both selections), geometric stiffness on
+        ("nachi-sc300f-02", "poses", {"index": "deflection", "load": True, "geometric": True},
+         {"choose", "choose_any"}),
+        ("nachi-sc300f-02", "pairs", {}, set()),  # the optimiser's stripe
+    ],
+)  # fmt: skip
+def test_each_pipeline_stripe_splits(
+    tmp_path: Path, robot: str, entry: str, kw: dict, selections: set[str]
+) -> None:
+    (call,) = probe(tmp_path / "numba", robot, [(entry, kw)])
     assert_split(call)
-
-
-@needs_two_cores
-def test_poses_with_the_load_stiffness_split(tmp_path: Path) -> None:
-    # evaluate_stripe, every branch (both selections), geometric stiffness on.
-    kw = {"index": "deflection", "load": True, "geometric": True}
-    (call,) = probe(tmp_path / "numba", "nachi-sc300f-02", [("poses", kw)])
-    assert_split(call)
-    assert "child choose" in call and "child choose_any" in call
-
-
-@needs_two_cores
-def test_the_optimisers_pairs_split(tmp_path: Path) -> None:
-    (call,) = probe(tmp_path / "numba", "nachi-sc300f-02", [("pairs", {})])
-    assert_split(call)
+    assert all(f"child {name}" in call for name in selections)
 
 
 @needs_two_cores
