@@ -32,10 +32,10 @@ from stiffmap.errors import InputError, StiffmapError
 from stiffmap.identification import (
     IdentifiabilityWarning,
     identify,
+    measurements_csv,
     plan_experiment,
     read_measurements,
     simulate_measurements,
-    write_measurements,
 )
 from stiffmap.limits import (
     MAX_EVALUATIONS,
@@ -53,7 +53,7 @@ from stiffmap.paths.partframe import describe
 from stiffmap.paths.placement import Placement, place_points, tcp_poses
 from stiffmap.paths.processload import read_point_loads
 from stiffmap.reference.ik import ik_path
-from stiffmap.report import atomic_write, input_files, output_folder, write_outputs
+from stiffmap.report import Inputs, atomic_write, input_files, output_folder, write_outputs
 from stiffmap.report.compensation import (
     compensation_page,
     compensation_section,
@@ -64,6 +64,7 @@ from stiffmap.report.figures import robot_figure
 from stiffmap.report.files import slug
 from stiffmap.report.html import report_html
 from stiffmap.report.identification import write_identification
+from stiffmap.report.tables import csv_text
 from stiffmap.status import status_labels
 from stiffmap.study import default_study_text, load_study, paper_study, run_study
 from stiffmap.study.toolaxis import tool_rotation
@@ -219,9 +220,9 @@ def _parser() -> argparse.ArgumentParser:
     show.add_argument(
         "--out",
         "--png",
-        type=Path,
-        help="where to draw the robot: a .png file, or a folder (default: the current folder; "
-        "the drawing is named after the file or preset, e.g. irb2400.png)",
+        help="where to draw the robot: a .png file, or a folder, created if missing (any name "
+        "not ending in .png, or ending in /; default: the current folder; the drawing is named "
+        "after the file or preset, e.g. irb2400.png)",
     )
     show.add_argument("--base-link", help="URDF: the chain's first link (default: the root)")
     show.add_argument(
@@ -576,7 +577,7 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
         f"({study.info.label} [{study.info.unit}]), status {status_labels(res.status)[0, 0]}"
     )
     if args.csv:
-        atomic_write(args.csv, table.to_csv(index=False, lineterminator="\n"))
+        atomic_write(args.csv, csv_text(table))
     return 0
 
 
@@ -588,7 +589,8 @@ def _cmd_compensate(args: argparse.Namespace) -> int:
     case = study.cases[names.index(args.study) if args.study else 0]
     if args.angle is not None and args.at is None:
         raise InputError("--angle", None, "needs --at X Y Z")
-    with output_folder(args.out, force=args.force) as out:
+    inputs = input_files(study)
+    with output_folder(args.out, force=args.force, inputs=inputs, command="compensate") as out:
         result = None
         tool_deg = args.tool_angle
         if args.at is None:
@@ -618,7 +620,7 @@ def _cmd_compensate(args: argparse.Namespace) -> int:
         section = compensation_section(comp, study.robot, case.name, note)
         page = (report_html(result, section) if result is not None
                 else compensation_page(section, f"stiffmap compensation: {case.name}"))  # fmt: skip
-        written.append(atomic_write(out / "report.html", page))
+        written.append(out.write("report.html", page))
     s = summary(comp)
     p = placement
     print(f"{case.name} at ({p.position[0]:g}, {p.position[1]:g}, {p.position[2]:g}) mm, angle "
@@ -655,9 +657,11 @@ def _cmd_identify(args: argparse.Namespace) -> int:
         raise InputError("argument", None, "expected a CSV file after the robot")
     if (args.plan or args.simulate) and args.noise_mm is None:
         raise InputError("argument", "--noise-mm", "expected the translation noise, mm")
+    mode = "identify --plan" if args.plan else "identify --simulate" if args.simulate else ""
+    inputs = [p for p in (args.robot, args.file, args.stiffness_file) if p is not None]
     with (
         warnings.catch_warnings(record=True) as caught,
-        output_folder(args.out, force=args.force) as out,
+        output_folder(args.out, force=args.force, inputs=inputs, command=mode or "identify") as out,
     ):
         warnings.simplefilter("always", IdentifiabilityWarning)
         if args.plan:
@@ -665,14 +669,14 @@ def _cmd_identify(args: argparse.Namespace) -> int:
                 robot, args.tests, args.force_N, args.noise_mm, noise_rad=args.noise_rad,
                 lever_mm=args.lever_mm, region=args.region, seed=args.seed,
             )  # fmt: skip
-            write_measurements(out / "plan.csv", plan.tests)
+            out.write("plan.csv", measurements_csv(plan.tests))
         elif args.simulate:
             tests = read_measurements(args.file, displacements=False)
             sim = simulate_measurements(
                 robot, tests, args.noise_mm, noise_rad=args.noise_rad, seed=args.seed,
                 nonlinear=args.nonlinear,
             )  # fmt: skip
-            write_measurements(out / "measurements.csv", sim)
+            out.write("measurements.csv", measurements_csv(sim))
         else:
             result = identify(robot, read_measurements(args.file), geometric=args.geometric)
             written = write_identification(result, robot, out)
@@ -797,16 +801,30 @@ def _cmd_robot_show(args: argparse.Namespace) -> int:
     print(f"home (controller deg): {np.round(robot.controller_from_joints(robot.home), 3).tolist()}"
           f"; TCP at {np.round(tcp[:3, 3], 3).tolist()} mm")  # fmt: skip
 
-    # Named after the file (a slug of it), never after the robot's name: that is not a path.
-    png = Path(f"{slug(_drawing_stem(args.name))}.png")
-    if args.out is not None:
-        png = args.out / png if args.out.is_dir() or str(args.out).endswith(os.sep) else args.out
+    png, folder = _drawing_path(args.out, f"{slug(_drawing_stem(args.name))}.png")
+    if Inputs([args.name, *([args.stiffness_file] if args.stiffness_file else [])]).holds(png):
+        raise InputError(png, None, "is an input of this run; refusing to overwrite it")
     fig = robot_figure(robot, robot.home)
     buffer = io.BytesIO()
     fig.savefig(buffer, format="png", dpi=110, bbox_inches="tight")
-    atomic_write(png, buffer.getvalue(), inside=None if args.out is not None else Path("."))
+    if folder is not None:
+        folder.mkdir(parents=True, exist_ok=True)
+    atomic_write(png, buffer.getvalue(), inside=folder)
     print(f"drew {png}")
     return 0
+
+
+def _drawing_path(out: str | None, name: str) -> tuple[Path, Path | None]:
+    """Where ``robot show`` draws: ``out`` itself when it names a ``.png`` file, else the file
+    ``name`` (a slug of the robot file's name, never of the robot's name) in the folder
+    ``out`` (the current folder when ``None``; created if missing). Returns the path and the
+    folder it must land in (``None`` for a named file)."""
+    if out is not None and out.lower().endswith(".png") and not os.path.isdir(out):
+        return Path(out), None
+    folder = Path("." if out is None else out)
+    if os.path.lexists(folder) and not folder.is_dir():
+        raise InputError(folder, None, "exists and is not a folder (a drawing is a .png file)")
+    return folder / name, folder
 
 
 def _drawing_stem(name: str) -> str:

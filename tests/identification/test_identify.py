@@ -32,6 +32,7 @@ from stiffmap.identification import (
 from stiffmap.model.robot import Robot
 from stiffmap.model.urdf import robot_from_urdf
 from stiffmap.reference.kinematics import fk, jacobian
+from stiffmap.report import output_folder
 from stiffmap.report.identification import write_identification
 from urdf_writer import nachi_urdf
 
@@ -335,9 +336,10 @@ def test_urdf_robot_gets_a_stiffness_side_file(truth: Robot, plan, tmp_path: Pat
     robot = robot_from_urdf(urdf, stiffness=[1e6] * 6)
     sim = simulate_measurements(replace(robot, joint_stiffness=TRUE_K), plan.tests, NOISE_MM)
     result = quiet_identify(robot, sim)
-    written = write_identification(result, robot, tmp_path)
+    with output_folder(tmp_path / "out", force=False, command="identify") as out:
+        written = write_identification(result, robot, out)
     assert written[0].name == "stiffness.toml"
-    side = tomllib.loads((tmp_path / "stiffness.toml").read_text())
-    again = robot_from_urdf(urdf, stiffness_file=tmp_path / "stiffness.toml")
+    side = tomllib.loads((out / "stiffness.toml").read_text())
+    again = robot_from_urdf(urdf, stiffness_file=out / "stiffness.toml")
     np.testing.assert_allclose(again.joint_stiffness[:5], result.stiffness[:5])
     assert side["source"].startswith("identified from")

@@ -149,19 +149,17 @@ def test_a_stale_temporary_file_does_not_block_the_next_run(tmp_path: Path) -> N
 
 def test_force_removes_only_what_stiffmap_wrote(tmp_path: Path) -> None:
     out = tmp_path / "out"
-    with output_folder(out, force=False):
-        manifest = Manifest(out)
-        for name in ("map-old.png", "results.csv", "changed.csv"):
-            manifest.add(name, b"old run")
-            write_file(out / name, b"old run", inside=out)
+    with output_folder(out, force=False, command="compensate") as folder:
+        for name in ("joints-s1.csv", "compensation-s1.png", "report.html"):
+            folder.write(name, b"old run")
     (out / "notes.txt").write_text("mine")
-    (out / "changed.csv").write_text("edited by the user")
+    (out / "joints-s1.csv").write_text("edited by the user")
     with output_folder(out, force=True):
         assert sorted(os.listdir(out)) == sorted(
-            [LOCK_NAME, MANIFEST_NAME, "notes.txt", "changed.csv"]
+            [LOCK_NAME, MANIFEST_NAME, "notes.txt", "joints-s1.csv"]
         )
     assert (out / "notes.txt").read_text() == "mine"
-    assert (out / "changed.csv").read_text() == "edited by the user"
+    assert (out / "joints-s1.csv").read_text() == "edited by the user"
 
 
 def test_force_refuses_a_users_file_with_an_outputs_name(tmp_path: Path) -> None:
@@ -176,9 +174,8 @@ def test_force_refuses_a_users_file_with_an_outputs_name(tmp_path: Path) -> None
 
 def test_force_never_removes_an_input_of_the_run(tmp_path: Path) -> None:
     out = tmp_path / "out"
-    with output_folder(out, force=False):
-        Manifest(out).add("points-s1.csv", b"x,y,z\n")
-        write_file(out / "points-s1.csv", b"x,y,z\n", inside=out)
+    with output_folder(out, force=False) as folder:
+        folder.write("points-s1.csv", b"x,y,z\n")
     with pytest.raises(InputError, match=r"points-s1\.csv: is an input of this run and has"):
         with output_folder(out, force=True, inputs=[out / "points-s1.csv"]):
             pass

@@ -95,7 +95,7 @@ def test_the_points_csv_in_pieces_is_the_whole_table(
     raw = (out / name).read_bytes()
     assert raw == b"".join(pieces)
     manifest = json.loads((out / MANIFEST_NAME).read_text())
-    assert manifest[name] == hashlib.sha256(raw).hexdigest()
+    assert manifest["files"][name]["sha256"] == hashlib.sha256(raw).hexdigest()
 
 
 @pytest.mark.parametrize(

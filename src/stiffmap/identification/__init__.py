@@ -14,6 +14,7 @@ Its outputs (robot file, identification.json/.png/.html) are written by
 from stiffmap.identification.estimate import Identification, identified_robot, identify
 from stiffmap.identification.measurements import (
     Measurements,
+    measurements_csv,
     read_measurements,
     write_measurements,
 )
@@ -29,6 +30,7 @@ __all__ = [
     "Plan",
     "identified_robot",
     "identify",
+    "measurements_csv",
     "plan_experiment",
     "read_measurements",
     "simulate_measurements",

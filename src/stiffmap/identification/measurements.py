@@ -16,6 +16,7 @@ around names and values ignored, blank lines skipped):
 from __future__ import annotations
 
 import csv
+import io
 from collections.abc import Iterator
 from dataclasses import dataclass
 from os import PathLike
@@ -28,7 +29,7 @@ from stiffmap.limits import MAX_TEXT_BYTES, open_input
 from stiffmap.paths.pointcsv import is_number, numeric_rows, shown, text_lines
 from stiffmap.validate import display_name
 
-__all__ = ["Measurements", "read_measurements", "write_measurements"]
+__all__ = ["Measurements", "measurements_csv", "read_measurements", "write_measurements"]
 
 JOINTS = tuple(f"j{i}_deg" for i in range(1, 7))
 FORCE = ("fx_N", "fy_N", "fz_N")
@@ -227,13 +228,13 @@ def _read_rows(
     return rows, lines
 
 
-def write_measurements(path: str | PathLike[str], data: Measurements) -> None:
-    """Write tests as a CSV file that :func:`read_measurements` reads back.
+def measurements_csv(data: Measurements) -> str:
+    """Tests as the text of a CSV file that :func:`read_measurements` reads back.
 
     The columns are the joints, the force, the moment when ``data.has_moments``, the
     displacement when ``data.displacement`` is given (rotations when ``data.has_rotations``)
     and the standard deviations given. Values are written in the shortest form that reads back
-    to the same float.
+    to the same float; every cell is a number.
     """
     header = list(JOINTS + FORCE)
     parts = [data.joints_deg, data.wrench[:, :3]]
@@ -251,10 +252,18 @@ def write_measurements(path: str | PathLike[str], data: Measurements) -> None:
             header.append(name)
             parts.append(np.asarray(sigma, dtype=float)[:, None])
     table = np.hstack(parts)
+    text = io.StringIO()
+    writer = csv.writer(text, lineterminator="\n")
+    writer.writerow(header)
+    writer.writerows(table.tolist())
+    return text.getvalue()
+
+
+def write_measurements(path: str | PathLike[str], data: Measurements) -> None:
+    """Write tests as a CSV file (:func:`measurements_csv`) that :func:`read_measurements`
+    reads back."""
     try:
         with open(path, "w", encoding="utf-8", newline="") as handle:
-            writer = csv.writer(handle, lineterminator="\n")
-            writer.writerow(header)
-            writer.writerows(table.tolist())
+            handle.write(measurements_csv(data))
     except OSError as exc:
         raise InputError(str(path), None, f"cannot write the file: {exc.strerror or exc}") from None

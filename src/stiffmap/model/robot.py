@@ -218,7 +218,11 @@ class Robot:
         )
 
     def to_file(self, path: str | Path) -> None:
-        """Write this robot as a TOML robot file (mm, degrees, N·m/rad)."""
+        """Write this robot as a TOML robot file (mm, degrees, N·m/rad; :meth:`to_toml`)."""
+        Path(path).write_text(self.to_toml(), encoding="utf-8")
+
+    def to_toml(self) -> str:
+        """This robot as the text of a TOML robot file (mm, degrees, N·m/rad)."""
         deg = np.degrees
         ctrl_lo, ctrl_hi = (
             deg(self.controller_sign[:, None] * self.joint_limits + self.controller_offset[:, None])
@@ -262,7 +266,7 @@ class Robot:
             },
             "joint": joints,
         }
-        Path(path).write_text(tomli_w.dumps(doc), encoding="utf-8")
+        return tomli_w.dumps(doc)
 
     # ------------------------------------------------------------------ joint conventions
     def controller_from_joints_rad(self, q: ArrayLike) -> NDArray[np.float64]:

@@ -3,6 +3,8 @@ Everything here reads results; nothing computes a pose."""
 
 from stiffmap.report.writer import (
     LOCK_NAME,
+    Inputs,
+    OutputFolder,
     WriteError,
     atomic_write,
     input_files,
@@ -13,6 +15,8 @@ from stiffmap.report.writer import (
 
 __all__ = [
     "LOCK_NAME",
+    "Inputs",
+    "OutputFolder",
     "WriteError",
     "atomic_write",
     "input_files",

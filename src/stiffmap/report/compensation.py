@@ -20,7 +20,9 @@ from stiffmap.paths.gcode_rewrite import rewrite_gcode
 from stiffmap.paths.partframe import PartExtent
 from stiffmap.report.cell import cell_figure
 from stiffmap.report.figures import png_bytes
-from stiffmap.report.writer import atomic_write
+from stiffmap.report.files import slug
+from stiffmap.report.tables import csv_text
+from stiffmap.report.writer import Content, OutputFolder
 from stiffmap.status import status_labels
 
 __all__ = [
@@ -33,10 +35,6 @@ __all__ = [
     "summary",
     "write_compensation",
 ]
-
-
-def _csv(frame: pd.DataFrame) -> str:
-    return frame.to_csv(index=False, lineterminator="\n", na_rep="")
 
 
 def _norms(d: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -53,7 +51,7 @@ def compensated_csv(comp: Compensation) -> str:
     for k, name in enumerate("ijk"):
         frame[name] = a[:, k]
     frame["status"] = status_labels(comp.status)
-    return _csv(frame)
+    return csv_text(frame)
 
 
 def joints_csv(comp: Compensation, robot: Robot) -> str:
@@ -64,7 +62,7 @@ def joints_csv(comp: Compensation, robot: Robot) -> str:
     for j in range(6):
         frame[f"j{j + 1}_deg"] = ctrl[:, j]
     frame["status"] = status_labels(comp.status)
-    return _csv(frame)
+    return csv_text(frame)
 
 
 def compensation_csv(comp: Compensation) -> str:
@@ -93,7 +91,7 @@ def compensation_csv(comp: Compensation) -> str:
     for k, a in enumerate("xyz"):
         frame[f"commanded_r{a}_rad"] = rv_cmd[:, k]
     frame["status"] = status_labels(comp.status)
-    return _csv(frame)
+    return csv_text(frame)
 
 
 def summary(comp: Compensation) -> dict[str, float | int]:
@@ -175,33 +173,32 @@ def write_compensation(
     comp: Compensation,
     robot: Robot,
     name: str,
-    out: Path,
+    out: OutputFolder,
     gcode: Path | None = None,
     on_written: Callable[[Path], None] | None = None,
     extent: PartExtent | None = None,
 ) -> tuple[list[Path], float | None]:
     """Write ``compensated-NAME.gcode`` (for a G-code path), ``compensated-NAME.csv``,
-    ``joints-NAME.csv``, ``compensation-NAME.csv`` and ``compensation-NAME.png`` into ``out``.
+    ``joints-NAME.csv``, ``compensation-NAME.csv`` and ``compensation-NAME.png`` into ``out``,
+    a folder held by :func:`stiffmap.report.writer.output_folder` for ``compensate``;
+    ``NAME`` is a slug of the study's name (:func:`stiffmap.report.files.slug`).
 
     The path is in the part frame ``extent`` (the study's ``origin``, ``rotate``, ``scale``;
     None: the file's own coordinates); the G-code is written back in the file's coordinates.
     Returns the paths and, for G-code, the largest correction mismatch along an arc (mm).
     """
-    written: list[Path] = []
-
-    def put(file: str, data: bytes | str) -> None:
-        written.append(atomic_write(out / file, data))
-        if on_written is not None:
-            on_written(written[-1])
-
+    tag = slug(name)
+    plan: list[tuple[str, Callable[[], Content]]] = []
     arc = None
     if gcode is not None:
         points, _ = comp.in_part(comp.commanded)
         rewritten = rewrite_gcode(gcode, comp.toolpath, points, extent)
         arc = rewritten.arc_mismatch_mm
-        put(f"compensated-{name}.gcode", rewritten.text)
-    put(f"compensated-{name}.csv", compensated_csv(comp))
-    put(f"joints-{name}.csv", joints_csv(comp, robot))
-    put(f"compensation-{name}.csv", compensation_csv(comp))
-    put(f"compensation-{name}.png", png_bytes(compensation_chart(comp, name)))
-    return written, arc
+        plan.append((f"compensated-{tag}.gcode", lambda: rewritten.text))
+    plan += [
+        (f"compensated-{tag}.csv", lambda: compensated_csv(comp)),
+        (f"joints-{tag}.csv", lambda: joints_csv(comp, robot)),
+        (f"compensation-{tag}.csv", lambda: compensation_csv(comp)),
+        (f"compensation-{tag}.png", lambda: png_bytes(compensation_chart(comp, name))),
+    ]
+    return out.write_all(plan, on_written), arc

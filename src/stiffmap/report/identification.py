@@ -21,7 +21,7 @@ from matplotlib.figure import Figure
 from stiffmap.identification import AXES, Identification, identified_robot
 from stiffmap.model.robot import Robot
 from stiffmap.report.figures import png_bytes
-from stiffmap.report.writer import atomic_write
+from stiffmap.report.writer import Content, OutputFolder
 from stiffmap.status import status_labels
 from stiffmap.version import __version__
 
@@ -161,29 +161,21 @@ def identification_html(result: Identification, robot: Robot, png: bytes) -> str
 def write_identification(
     result: Identification,
     robot: Robot,
-    out: Path,
+    out: OutputFolder,
     *,
     date: Date | None = None,
     on_written: Callable[[Path], None] | None = None,
 ) -> list[Path]:
     """Write ``robot.toml`` (or, for a URDF robot, ``stiffness.toml``, a stiffness side file),
-    ``identification.json``, ``identification.png`` and ``identification.html`` into ``out``.
+    ``identification.json``, ``identification.png`` and ``identification.html`` into ``out``,
+    a folder held by :func:`stiffmap.report.writer.output_folder` for ``identify``.
 
     Returns the paths written, in order.
     """
-    written: list[Path] = []
-
-    def put(name: str, data: bytes | str) -> None:
-        written.append(atomic_write(out / name, data))
-        if on_written is not None:
-            on_written(written[-1])
-
     new = identified_robot(robot, result, date=date)
+    plan: list[tuple[str, Callable[[], Content]]] = []
     if robot.chain is None:
-        tmp = out / ".robot.toml.tmp"
-        new.to_file(tmp)
-        put("robot.toml", tmp.read_bytes())
-        tmp.unlink()
+        plan.append(("robot.toml", new.to_toml))
     else:
         side = {
             "units": "N*m/rad",
@@ -193,9 +185,11 @@ def write_identification(
                     strict=True)
             ),
         }  # fmt: skip
-        put("stiffness.toml", tomli_w.dumps(side))
-    put("identification.json", json.dumps(identification_json(result), indent=2) + "\n")
+        plan.append(("stiffness.toml", lambda: tomli_w.dumps(side)))
     png = png_bytes(identification_figure(result))
-    put("identification.png", png)
-    put("identification.html", identification_html(result, robot, png))
-    return written
+    plan += [
+        ("identification.json", lambda: json.dumps(identification_json(result), indent=2) + "\n"),
+        ("identification.png", lambda: png),
+        ("identification.html", lambda: identification_html(result, robot, png)),
+    ]
+    return out.write_all(plan, on_written)

@@ -1,7 +1,9 @@
-"""Text tables: ``results.csv`` and the paper's Table 2 layout in Markdown."""
+"""Text tables: ``results.csv`` and the paper's Table 2 layout in Markdown; spreadsheet-safe
+CSV text (:func:`csv_text`) for every CSV stiffmap writes."""
 
 from __future__ import annotations
 
+import re
 from collections.abc import Iterator
 from typing import TYPE_CHECKING
 
@@ -15,12 +17,15 @@ if TYPE_CHECKING:
     from stiffmap.study import Case, StudyResult
 
 __all__ = [
+    "FORMULA_START",
     "comparison_markdown",
+    "csv_text",
     "paper_table",
     "paper_table_markdown",
     "path_points_csv",
     "path_points_csv_chunks",
     "results_csv",
+    "spreadsheet_text",
 ]
 
 MAX_MARKDOWN_POSITIONS = 1000
@@ -29,9 +34,40 @@ POINTS_CSV_ROWS = 100_000
 """Rows of ``points-STUDY.csv`` formatted at a time: memory stays bounded on long paths."""
 
 
+FORMULA_START = ("=", "+", "-", "@", "\t", "\r")
+"""A text cell starting with one of these is read as a formula by spreadsheets (OWASP,
+"CSV Injection"): :func:`spreadsheet_text` escapes it."""
+_PLAIN_NUMBER = re.compile(r"[-+]?(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?")
+
+
+def spreadsheet_text(text: str) -> str:
+    """``text`` as a safe CSV cell: prefixed with a single quote when it starts with one of
+    :data:`FORMULA_START` (as OWASP's CSV-injection guidance recommends), unless it is a
+    plain decimal number such as ``-1.5`` (a spreadsheet reads that as the number)."""
+    if text.startswith(FORMULA_START) and not _PLAIN_NUMBER.fullmatch(text):
+        return "'" + text
+    return text
+
+
+def csv_text(frame: pd.DataFrame, *, header: bool = True) -> str:
+    """``frame`` as CSV text (no index, ``\\n`` line ends, empty cells for missing values,
+    floats in full precision) with every text cell through :func:`spreadsheet_text`; number
+    columns are written as they are."""
+    safe = frame.copy(deep=False)
+    for column in frame.columns:
+        if not pd.api.types.is_numeric_dtype(frame[column].dtype):
+            safe[column] = frame[column].map(_safe_cell)
+    return safe.to_csv(index=False, header=header, lineterminator="\n", na_rep="")
+
+
+def _safe_cell(value: object) -> object:
+    return spreadsheet_text(value) if isinstance(value, str) else value
+
+
 def results_csv(table: pd.DataFrame) -> str:
-    """The results table as CSV text; floats in full precision, so reruns are byte-identical."""
-    return table.to_csv(index=False, lineterminator="\n", na_rep="")
+    """The results table as CSV text (:func:`csv_text`); floats in full precision, so reruns
+    are byte-identical."""
+    return csv_text(table)
 
 
 def paper_table(table: pd.DataFrame, study: str) -> pd.DataFrame:
@@ -144,5 +180,5 @@ def path_points_csv_chunks(result: StudyResult, case: Case) -> Iterator[bytes]:
         )
         if detail.best_deflection is not None:
             frame["deflection_mm"] = detail.best_deflection[part]
-        text = frame.to_csv(index=False, header=lo == 0, lineterminator="\n", na_rep="")
+        text = csv_text(frame, header=lo == 0)
         yield text.encode()

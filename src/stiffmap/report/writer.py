@@ -1,10 +1,13 @@
-"""Writing a study's outputs into a folder: the lock, atomic writes, and every file in order.
+"""Writing outputs into a folder: the lock, atomic writes, the manifest, and every file in order.
 
-Every file is written atomically (a temporary name in the same folder, then a rename), so an
-interrupted run never leaves a half-written file; no link is followed and every file lands
-directly in the output folder, under a name derived from a slug of the study's names
-(:mod:`stiffmap.report.files`). A manifest lists what stiffmap wrote, and ``--force`` removes
-those files only: never a user's file, never an input of the run.
+Every command that writes an output folder (``study``, ``optimise``, ``compensate``,
+``identify`` in each mode) holds it with :func:`output_folder` and writes through
+:meth:`OutputFolder.write`: atomically (a temporary name in the same folder, then a rename),
+so an interrupted run never leaves a half-written file; no link is followed and every file
+lands directly in the output folder, under a name of the command's table
+(:data:`~stiffmap.report.files.OUTPUT_NAMES`) derived from a slug of the names
+(:mod:`stiffmap.report.files`). A manifest lists what stiffmap wrote, and ``--force``
+removes those files only: never a user's file, never an input of the run.
 """
 
 from __future__ import annotations
@@ -13,8 +16,11 @@ import errno
 import fcntl
 import json
 import os
+import secrets
+import tomllib
 from collections.abc import Callable, Iterable, Iterator
 from contextlib import contextmanager
+from dataclasses import dataclass, field
 from functools import partial
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -25,7 +31,7 @@ from stiffmap.report import figures, html, tables
 from stiffmap.report.files import (
     LOCK_NAME,
     MANIFEST_NAME,
-    OUTPUT_NAME,
+    OUTPUT_NAMES,
     Manifest,
     is_own_temporary,
     open_lock,
@@ -39,6 +45,8 @@ if TYPE_CHECKING:
 
 __all__ = [
     "LOCK_NAME",
+    "Inputs",
+    "OutputFolder",
     "WriteError",
     "atomic_write",
     "input_files",
@@ -46,6 +54,9 @@ __all__ = [
     "save_study",
     "write_outputs",
 ]
+
+Content = bytes | str | Iterable[bytes]
+"""What an output holds: text, bytes, or pieces of bytes for a long one."""
 
 
 class WriteError(StiffmapError):
@@ -68,14 +79,125 @@ def _encode(data: bytes | str) -> bytes:
 
 def atomic_write(path: Path, data: bytes | str, *, inside: Path | None = None) -> Path:
     """Write ``data`` to ``path`` through a temporary file and a rename, never through a link
-    (:func:`stiffmap.report.files.write_file`); ``inside``, the folder it must land in."""
+    (:func:`stiffmap.report.files.write_file`); ``inside``, the folder it must land in.
+    For a single file outside an output folder (``evaluate --csv``, ``robot show``)."""
     return write_file(Path(path), _encode(data), inside=inside)
 
 
+class Inputs:
+    """The files a run reads, told apart by resolved path and by (device, inode)."""
+
+    def __init__(self, paths: Iterable[str | os.PathLike[str]] = ()) -> None:
+        self.paths: set[str] = set()
+        self.ids: set[tuple[int, int]] = set()
+        for p in paths:
+            try:
+                info = os.stat(p)
+            except (OSError, ValueError):
+                continue
+            self.paths.add(os.path.realpath(p))
+            self.ids.add((info.st_dev, info.st_ino))
+
+    def holds(self, path: Path) -> bool:
+        """Whether the entry ``path`` (not followed if a link) is, or resolves to, an input."""
+        try:
+            info = os.lstat(path)
+        except FileNotFoundError:
+            return False
+        return (info.st_dev, info.st_ino) in self.ids or os.path.realpath(path) in self.paths
+
+
 def input_files(study: Study) -> list[Path]:
-    """The files a study was read from that exist: the study file and its path files."""
-    names = [study.source, *(c.path.source for c in study.cases)]
-    return [Path(n) for n in names if isinstance(n, str) and os.path.isfile(n)]
+    """The files a study was read from that exist: the study file, its path, G-code and
+    point-load files, and every file its text names (robot, URDF and stiffness files),
+    relative names taken from the study file's folder."""
+    names: list[object] = [study.source]
+    for case in study.cases:
+        names += [case.path.source, case.gcode, case.point_loads]
+    base = Path(study.source).parent if os.path.isfile(study.source) else None
+    if base is not None:
+        try:
+            doc = tomllib.loads(study.text)
+        except (tomllib.TOMLDecodeError, RecursionError):  # pragma: no cover - parsed before
+            doc = {}
+        names += [base / s for s in _strings(doc)]
+    found: dict[str, Path] = {}
+    for n in names:
+        if isinstance(n, str | Path) and str(n) and os.path.isfile(n):
+            found.setdefault(os.path.realpath(n), Path(n))
+    return list(found.values())
+
+
+def _strings(value: object) -> Iterator[str]:
+    """Every string in a parsed TOML document."""
+    if isinstance(value, str):
+        yield value
+    elif isinstance(value, dict):
+        for v in value.values():
+            yield from _strings(v)
+    elif isinstance(value, list):
+        for v in value:
+            yield from _strings(v)
+
+
+@dataclass
+class OutputFolder:
+    """An output folder held by one run (:func:`output_folder`): where it is, the command
+    whose names it may write (:data:`~stiffmap.report.files.OUTPUT_NAMES`), the run's random
+    id, the manifest and the run's inputs. ``folder / name`` is the path of an output."""
+
+    path: Path
+    command: str
+    run: str
+    manifest: Manifest
+    inputs: Inputs = field(default_factory=Inputs)
+
+    def __fspath__(self) -> str:
+        return os.fspath(self.path)
+
+    def __str__(self) -> str:
+        return str(self.path)
+
+    def __truediv__(self, name: str) -> Path:
+        return self.path / name
+
+    def write(self, name: str, data: Content) -> Path:
+        """Write the output ``name`` (a name of this command's table) atomically and record
+        it in the manifest. A file already there that this folder's runs did not write, or
+        that is an input of this run, is refused (``InputError``)."""
+        if not OUTPUT_NAMES[self.command].fullmatch(name):
+            raise ValueError(f"{name!r} is not an output name of {self.command!r}")
+        path = self.path / name
+        if os.path.lexists(path):
+            if self.inputs.holds(path):
+                raise InputError(path, None, "is an input of this run; refusing to overwrite it")
+            if not self.manifest.owns(name):
+                raise InputError(
+                    path, None, "was not written by stiffmap; refusing to overwrite it"
+                )
+        raw = _encode(data) if isinstance(data, bytes | str) else data
+        record = partial(self.manifest.record, name, run=self.run, command=self.command)
+        return write_file(path, raw, inside=self.path, on_written=record)
+
+    def write_all(
+        self,
+        plan: list[tuple[str, Callable[[], Content]]],
+        on_written: Callable[[Path], None] | None = None,
+    ) -> list[Path]:
+        """Write every ``(name, make)`` of ``plan`` in order, each made only when its turn
+        comes; ``on_written`` is called after each file. A failed write (a full disk) raises
+        :class:`WriteError` naming what was and was not written. Returns the paths."""
+        written: list[Path] = []
+        for k, (name, make) in enumerate(plan):
+            try:
+                path = self.write(name, make())
+            except OSError as exc:
+                done = [p.name for p in written]
+                raise WriteError(self / name, exc, done, [n for n, _ in plan[k:]]) from exc
+            written.append(path)
+            if on_written is not None:
+                on_written(path)
+        return written
 
 
 def _check_out(out: Path) -> None:
@@ -91,15 +213,25 @@ def _check_out(out: Path) -> None:
 
 
 @contextmanager
-def output_folder(out: Path, *, force: bool, inputs: Iterable[Path] = ()) -> Iterator[Path]:
-    """Create ``out`` and hold it for one run.
+def output_folder(
+    out: Path,
+    *,
+    force: bool,
+    inputs: Iterable[str | os.PathLike[str]] = (),
+    command: str = "study",
+) -> Iterator[OutputFolder]:
+    """Create ``out`` and hold it for one run of ``command`` (a key of
+    :data:`~stiffmap.report.files.OUTPUT_NAMES`).
 
     Another run writing into the same folder at the same time is refused (an advisory
     ``flock`` on :data:`LOCK_NAME`, released when the run ends, however it ends); a folder
     that already holds files is refused unless ``force``, which removes the files stiffmap
-    wrote there (its manifest) and refuses a file of an output's name that stiffmap did not
-    write or that is one of ``inputs``. Temporary files of a killed run are removed.
+    wrote there (its manifest) except ``inputs``, and refuses a file of one of the command's
+    output names that stiffmap did not write or that is an input. Other files stay. Nothing
+    is removed unless nothing is refused. Temporary files of a killed run are removed.
     """
+    if command not in OUTPUT_NAMES:
+        raise ValueError(f"unknown command {command!r}")
     out = Path(out)
     _check_out(out)
     out.mkdir(parents=True, exist_ok=True)
@@ -120,22 +252,23 @@ def output_folder(out: Path, *, force: bool, inputs: Iterable[Path] = ()) -> Ite
         names = sorted(set(os.listdir(out)) - {LOCK_NAME, MANIFEST_NAME})
         if names and not force:
             raise InputError(out, None, "folder is not empty; pass --force to overwrite its files")
-        if force:
-            _clear(out, manifest, names, inputs)
-        yield out
+        held = Inputs(inputs)
+        _clear(out, manifest, names, held, command)
+        yield OutputFolder(out, command, secrets.token_hex(16), manifest, held)
     finally:
         os.close(fd)
 
 
-def _clear(out: Path, manifest: Manifest, names: list[str], inputs: Iterable[Path]) -> None:
-    """Remove what stiffmap wrote in ``out``; refuse other files with an output's name."""
-    ids = {(s.st_dev, s.st_ino) for s in map(os.stat, inputs)}
+def _clear(out: Path, manifest: Manifest, names: list[str], inputs: Inputs, command: str) -> None:
+    """Remove what stiffmap wrote in ``out`` but the inputs; first refuse any file of one of
+    ``command``'s output names that stiffmap did not write or that is an input."""
+    mine = OUTPUT_NAMES[command]
+    removable = []
     for name in names:
-        info = os.lstat(out / name)
-        is_input = (info.st_dev, info.st_ino) in ids
-        if manifest.owns(name) and not is_input:
-            manifest.remove(name)
-        elif OUTPUT_NAME.fullmatch(name):
+        is_input = inputs.holds(out / name)
+        if not is_input and manifest.owns(name):
+            removable.append(name)
+        elif mine.fullmatch(name):
             why = (
                 "is an input of this run"
                 if is_input
@@ -146,7 +279,9 @@ def _clear(out: Path, manifest: Manifest, names: list[str], inputs: Iterable[Pat
                 None,
                 f"{why} and has the name of an output; move it or choose another --out",
             )
-    manifest.files = {k: v for k, v in manifest.files.items() if os.path.lexists(out / k)}
+    for name in removable:
+        manifest.remove(name)
+    manifest.forget_missing()
     manifest.save()
 
 
@@ -155,10 +290,10 @@ def _optimum(result: StudyResult) -> str:
     return text + "\n"
 
 
-def _plan(result: StudyResult) -> list[tuple[str, Callable[[], bytes | str | Iterator[bytes]]]]:
+def _plan(result: StudyResult) -> list[tuple[str, Callable[[], Content]]]:
     """Every output of ``result``: its file name and how to make it (its content, or pieces of
     it for a long one), in order."""
-    plan: list[tuple[str, Callable[[], bytes | str | Iterator[bytes]]]] = [
+    plan: list[tuple[str, Callable[[], Content]]] = [
         ("results.csv", partial(tables.results_csv, result.table)),
         ("table.md", partial(tables.paper_table_markdown, result)),
     ]
@@ -181,7 +316,7 @@ def _plan(result: StudyResult) -> list[tuple[str, Callable[[], bytes | str | Ite
 
 
 def write_outputs(
-    result: StudyResult, out: Path, on_written: Callable[[Path], None] | None = None
+    result: StudyResult, out: OutputFolder, on_written: Callable[[Path], None] | None = None
 ) -> list[Path]:
     """Write ``results.csv``, ``table.md``, ``points-<study>.csv`` (the best placement's
     points), the robot comparison (``comparison.csv``, ``comparison.md``, ``results-<robot>.csv``),
@@ -193,24 +328,7 @@ def write_outputs(
     failed write (a full disk) raises :class:`WriteError` naming what was and was not written.
     Returns the paths written, in order.
     """
-    manifest = Manifest(out)
-    plan = _plan(result)
-    written: list[Path] = []
-    for k, (name, make) in enumerate(plan):
-        path = out / name
-        if os.path.lexists(path) and not manifest.owns(name):
-            raise InputError(path, None, "was not written by stiffmap; refusing to overwrite it")
-        made = make()
-        raw = _encode(made) if isinstance(made, bytes | str) else made
-        try:
-            write_file(path, raw, inside=out, on_digest=partial(manifest.record, name))
-        except OSError as exc:
-            done = [p.name for p in written]
-            raise WriteError(path, exc, done, [n for n, _ in plan[k:]]) from exc
-        written.append(path)
-        if on_written is not None:
-            on_written(path)
-    return written
+    return out.write_all(_plan(result), on_written)
 
 
 def save_study(result: StudyResult, out: str | Path, *, force: bool = False) -> list[Path]:
