@@ -17,6 +17,7 @@ import fcntl
 import json
 import os
 import secrets
+import stat
 import tomllib
 from collections.abc import Callable, Iterable, Iterator
 from contextlib import contextmanager
@@ -247,7 +248,7 @@ def output_folder(
             ) from None
         manifest = Manifest(out)
         for name in os.listdir(out):
-            if is_own_temporary(name) and os.path.isfile(out / name):
+            if is_own_temporary(name) and stat.S_ISREG(os.lstat(out / name).st_mode):
                 os.unlink(out / name)
         names = sorted(set(os.listdir(out)) - {LOCK_NAME, MANIFEST_NAME})
         if names and not force:
