@@ -20,6 +20,7 @@ import pytest
 
 from stiffmap.cli import main
 from stiffmap.errors import InputError
+from stiffmap.model.robot import Robot
 from stiffmap.report import output_folder
 from stiffmap.report.files import MANIFEST_NAME, Manifest, slug
 from stiffmap.report.tables import csv_text, spreadsheet_text
@@ -445,3 +446,16 @@ def test_robot_show_out_a_png_file_or_not_a_folder(
     assert main(["robot", "show", "nachi-sc300f-02", "--out", "notes"]) == 2
     assert _one_error(capsys) == "notes: exists and is not a folder (a drawing is a .png file)"
     assert Path("notes").read_text() == "mine"
+
+
+def test_robot_show_never_draws_over_its_robot_file(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    monkeypatch.chdir(tmp_path)
+    robot = Path("odd-name.png")  # a TOML robot file, whatever its name
+    Robot.preset("nachi-sc300f-02").to_file(robot)
+    before = robot.read_bytes()
+    capsys.readouterr()
+    assert main(["robot", "show", str(robot), "--out", str(robot)]) == 2
+    assert _one_error(capsys) == "odd-name.png: is an input of this run; refusing to overwrite it"
+    assert robot.read_bytes() == before
