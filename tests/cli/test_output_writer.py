@@ -289,7 +289,7 @@ def test_a_planted_manifest_of_the_old_kind_is_refused(
         assert main(["study", str(study), "--out", str(out), "--force"]) == 2
     assert _one_error(capsys) == (
         f"{out / MANIFEST_NAME}: is not a stiffmap manifest of format stiffmap-manifest/2 (an "
-        "older stiffmap's, or not stiffmap's); remove it to use --force in this folder"
+        "older stiffmap's, or not stiffmap's); remove it to write into this folder"
     )
     assert mine.read_text() == "the user's results\n"
 
@@ -334,7 +334,7 @@ def test_a_copied_manifest_is_refused(tmp_path: Path, capsys: pytest.CaptureFixt
         assert main(["study", str(study), "--out", str(copy), "--force"]) == 2
     assert _one_error(capsys) == (
         f"{copy / MANIFEST_NAME}: was written for another folder (copied or planted here), not "
-        "this one; remove it to use --force in this folder"
+        "this one; remove it to write into this folder"
     )
     # The same bytes under the same names, but new files: none is the file a run wrote.
     first_outputs = [n for n in os.listdir(first) if not n.startswith(".")]
@@ -362,7 +362,7 @@ def test_a_manifest_that_does_not_add_up_is_refused(tmp_path: Path, problem: str
         why = "lists 'joints-s1.csv', which no run in this folder wrote"
     with pytest.raises(InputError) as info:
         Manifest(out)
-    assert str(info.value) == f"{path}: {why}; remove it to use --force in this folder"
+    assert str(info.value) == f"{path}: {why}; remove it to write into this folder"
 
 
 @pytest.mark.skipif(os.geteuid() != 0, reason="giving a file to another user needs root")
@@ -459,3 +459,21 @@ def test_robot_show_never_draws_over_its_robot_file(
     assert main(["robot", "show", str(robot), "--out", str(robot)]) == 2
     assert _one_error(capsys) == "odd-name.png: is an input of this run; refusing to overwrite it"
     assert robot.read_bytes() == before
+
+
+def test_study_force_keeps_the_robot_file_it_reads(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], measured: Path
+) -> None:
+    """identify writes OUT/robot.toml (in the manifest); a study of that robot into the same
+    folder with --force removes identify's other outputs, never the robot file it reads."""
+    out = tmp_path / "out"
+    assert main(["identify", "nachi-sc300f-02", str(measured), "--out", str(out)]) == 0
+    robot = out / "robot.toml"
+    before = robot.read_bytes()
+    study = tmp_path / "s.toml"
+    study.write_text(zigzag_study(head='[robot]\nfile = "out/robot.toml"\n'))
+    with _nothing_changes_outside(out):
+        assert main(["study", str(study), "--out", str(out), "--force"]) == 0
+    assert robot.read_bytes() == before
+    assert not (out / "identification.json").exists() and (out / "results.csv").is_file()
+    capsys.readouterr()

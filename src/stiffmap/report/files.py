@@ -202,7 +202,7 @@ class Manifest:
             self._load()
 
     def _refuse(self, problem: str) -> InputError:
-        return InputError(self.path, None, f"{problem}; remove it to use --force in this folder")
+        return InputError(self.path, None, f"{problem}; remove it to write into this folder")
 
     def _load(self) -> None:
         fd = os.open(self.path, os.O_RDONLY | os.O_NOFOLLOW | os.O_CLOEXEC)

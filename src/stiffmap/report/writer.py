@@ -46,6 +46,7 @@ if TYPE_CHECKING:
 
 __all__ = [
     "LOCK_NAME",
+    "Content",
     "Inputs",
     "OutputFolder",
     "WriteError",
