@@ -543,6 +543,8 @@ def _print_summary(result) -> None:
 def _cmd_evaluate(args: argparse.Namespace) -> int:
 
     study = _load(args.file)
+    if args.csv and Inputs(input_files(study)).holds(args.csv):
+        raise InputError(args.csv, None, "is an input of this run; refusing to overwrite it")
     names = [c.name for c in study.cases]
     if args.study is None:
         case = study.cases[0]

@@ -477,3 +477,14 @@ def test_study_force_keeps_the_robot_file_it_reads(
     assert robot.read_bytes() == before
     assert not (out / "identification.json").exists() and (out / "results.csv").is_file()
     capsys.readouterr()
+
+
+def test_evaluate_csv_never_overwrites_its_study_file(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    study = _tiny(tmp_path)
+    before = study.read_bytes()
+    args = ["evaluate", str(study), "--at", "0", "1500", "1000", "--csv", str(study)]
+    assert main(args) == 2
+    assert _one_error(capsys) == f"{study}: is an input of this run; refusing to overwrite it"
+    assert study.read_bytes() == before
