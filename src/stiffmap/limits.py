@@ -20,6 +20,15 @@ __all__ = [
     "MAX_EVALUATIONS",
     "MAX_STREAM_BYTES",
     "MAX_TEXT_BYTES",
+    "MAX_XACRO_ELEMENTS",
+    "MAX_XACRO_INCLUDE_DEPTH",
+    "MAX_XACRO_INT_BITS",
+    "MAX_XACRO_MACRO_CALLS",
+    "MAX_XACRO_MACRO_DEPTH",
+    "MAX_XACRO_OUTPUT_BYTES",
+    "MAX_XACRO_READ_BYTES",
+    "MAX_XACRO_VALUE_SIZE",
+    "MAX_XACRO_WORK",
     "POSES_PER_SECOND",
     "RANGES",
     "WORKERS_PER_CORE",
@@ -33,6 +42,29 @@ __all__ = [
 
 MAX_TEXT_BYTES = 16 << 20
 """Largest robot, study, joint-stiffness or URDF/xacro file, bytes (16 MiB): read whole."""
+MAX_XACRO_READ_BYTES = 32 << 20
+"""Most bytes of all the files one xacro expansion reads (the robot file, its includes, YAML
+files and the package.xml files of the packages search), 32 MiB; each file also within
+:data:`MAX_TEXT_BYTES`."""
+MAX_XACRO_OUTPUT_BYTES = 16 << 20
+"""Largest expanded xacro document and most bytes of evaluated text (attributes, text) one
+expansion produces, 16 MiB: the URDF it yields is read whole like a URDF file."""
+MAX_XACRO_VALUE_SIZE = 1 << 20
+"""Most characters of one xacro expression, attribute or text result, and most items of a list,
+tuple, dict or ``range`` an expression builds (1,048,576): below lxml's 10 MB attribute limit."""
+MAX_XACRO_INT_BITS = 4096
+"""Most bits of an integer a xacro expression computes (``10 ** 10 ** 8`` is refused at once)."""
+MAX_XACRO_WORK = 20_000_000
+"""Most evaluation steps (syntax nodes visited, items built or measured) of all the expressions
+of one xacro expansion: a few seconds."""
+MAX_XACRO_MACRO_CALLS = 100_000
+"""Most xacro macro calls in one expansion (a real arm makes tens)."""
+MAX_XACRO_MACRO_DEPTH = 100
+"""Deepest nesting of xacro macro calls (a macro calling itself stops here)."""
+MAX_XACRO_ELEMENTS = 1_000_000
+"""Most XML elements one xacro expansion processes."""
+MAX_XACRO_INCLUDE_DEPTH = 50
+"""Deepest nesting of xacro includes (a file including itself stops here)."""
 MAX_STREAM_BYTES = 1 << 30
 """Largest G-code or points CSV file, bytes (1 GiB): read line by line."""
 MAX_EVALUATIONS = 1_000_000_000

@@ -216,7 +216,9 @@ def test_bad_urdfs_have_exact_one_line_messages(nachi_file: Path, tmp_path: Path
     assert _message(broken).startswith(f"{broken}: not well-formed XML (")
     other = tmp_path / "other.urdf"
     other.write_text("<sdf/>")
-    assert _message(other) == f"{other}: root element <sdf>, expected <robot>"
+    assert (
+        _message(other) == f"{other}: root element <sdf>, expected <robot> (neither URDF nor xacro)"
+    )
     assert _message(tmp_path / "none.urdf") == f"{tmp_path / 'none.urdf'}: no such URDF file"
 
 

@@ -7,35 +7,98 @@ include each other by ``$(find some_package)/...`` and name meshes by ``package:
 (:func:`find_packages`), never against a ROS installation. Meshes are neither needed nor
 loaded, so the ``package://`` names of meshes are left as they are.
 
-Whether a file is URDF, xacro or neither is decided by its content (:func:`xml_kind`), not by
-its name. Errors are one-line :class:`~stiffmap.errors.InputError` naming the file.
+A robot file never runs code. The ``xacro`` package evaluates ``${...}`` and ``$(eval ...)``
+with Python's ``eval``; here its macro, property, block, conditional and include logic is
+kept (it is what ROS users' files are written against, and the vendor-file tests compare
+with its own output), while every hook through which it would evaluate, open a file or read
+the environment is replaced, under :data:`_LOCK`, for the duration of one expansion:
+
+- ``xacro.eval_text`` (every ``${}``/``$()`` of attributes, text and property values) by
+  :func:`_eval_text`: ``${...}`` through :func:`stiffmap.model.xacro_eval.evaluate`, each
+  result and the sum of all results bounded;
+- ``xacro.safe_eval`` (its only other callers: lazy properties and YAML units) by the same
+  evaluator, and ``substitution_args._eval`` (``$(eval ...)``) too;
+- ``xacro.eval_extension`` (``$(...)``): ``$(arg)``, ``$(find)`` (only the packages found
+  below ``packages``), ``$(dirname)`` as xacro; ``$(env X)``/``$(optenv X [default])`` only
+  for variables allowed by :func:`xacro_environment` (else refused / the default); ``$(cwd)``
+  refused; ``substitution_args._env``/``_optenv`` refuse whatever reaches them;
+- ``xacro.parse`` (the robot file and every include): only files below the robot file's
+  folder or a ``packages`` folder, opened by :func:`~stiffmap.limits.read_regular` (no FIFO,
+  the byte cap), all reads within :data:`~stiffmap.limits.MAX_XACRO_READ_BYTES`, includes
+  nested at most :data:`~stiffmap.limits.MAX_XACRO_INCLUDE_DEPTH` deep;
+- ``xacro.load_yaml`` is never reachable (the evaluator exposes none of xacro's symbol
+  table); ``xacro.load_yaml`` in an expression is :func:`_load_yaml`, with the same checks;
+- ``xacro.handle_macro_call`` and ``xacro.eval_all`` are counted (calls, nesting, elements).
+
+The audit of xacro 2.2.0 behind this list: its ``eval(`` calls are in ``safe_eval`` and
+``substitution_args._eval``; its ``open(`` calls in ``load_yaml``, ``parse`` and
+``open_output`` (only its command line writes); ``_eval_dict``/``_global_symbols`` are read
+only by those evaluators; ``os.environ`` only by ``_eval_env``/``_eval_optenv``. Writing
+the expansion anew would have meant re-deriving xacro's scoping rules (lazy properties,
+``scope="parent"``, namespaced includes, block parameters) and diverging from what ROS does.
+
+Whether a file is URDF, xacro or neither is decided by its content (:func:`xml_kind`), the
+way xacro decides: by the ``xacro:`` prefix. Errors are one-line
+:class:`~stiffmap.errors.InputError` naming the file (and the line of a refused expression
+where it can be found).
 """
 
 from __future__ import annotations
 
+import contextvars
 import os
 import re
 import threading
-from collections.abc import Iterator, Mapping, Sequence
+import xml.dom.minidom
+from collections.abc import Iterable, Iterator, Mapping, Sequence
 from contextlib import contextmanager
+from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import xacro
 import xacro.substitution_args as xacro_args
+import yaml
 from lxml import etree
 
 from stiffmap.errors import InputError
-from stiffmap.limits import open_regular
+from stiffmap.limits import (
+    MAX_TEXT_BYTES,
+    MAX_XACRO_ELEMENTS,
+    MAX_XACRO_INCLUDE_DEPTH,
+    MAX_XACRO_MACRO_CALLS,
+    MAX_XACRO_MACRO_DEPTH,
+    MAX_XACRO_OUTPUT_BYTES,
+    MAX_XACRO_READ_BYTES,
+    MAX_XACRO_VALUE_SIZE,
+    open_regular,
+    read_regular,
+)
+from stiffmap.model.xacro_eval import Budget, Scope, XacroRefusal, evaluate, size_of
 from stiffmap.validate import display_name
 
-__all__ = ["XACRO_NAMESPACES", "expand_xacro", "find_packages", "looks_like_xml", "xml_kind"]
+__all__ = [
+    "XACRO_PREFIX",
+    "expand_xacro",
+    "find_packages",
+    "looks_like_xacro",
+    "looks_like_xml",
+    "xacro_environment",
+    "xml_kind",
+]
 
-XACRO_NAMESPACES = ("http://www.ros.org/wiki/xacro", "http://ros.org/wiki/xacro")
-"""The namespace URIs that mark an XML file as xacro."""
+XACRO_PREFIX = "xacro"
+"""The prefix that makes an element xacro's: xacro 2.2.0 tests ``tagName == 'xacro:...'`` and
+``tagName.startswith('xacro:')`` (``eval_all``, ``handle_macro_call``) and drops ``xacro:*``
+attributes, whatever namespace URI the prefix is bound to."""
 
 _PACKAGE_URI = re.compile(r"^package://([^/]+)/?(.*)$")
+_RAW_XACRO = re.compile(rb"<\s*xacro:|\sxacro:[\w.-]+\s*=|xmlns:xacro\s*=")
 _LOCK = threading.Lock()  # xacro keeps its state in module globals
 _MAX_DEPTH = 6  # how deep below a search folder packages are looked for
+_ENVIRONMENT: contextvars.ContextVar[frozenset[str]] = contextvars.ContextVar(
+    "stiffmap_xacro_environment", default=frozenset()
+)
 
 
 def looks_like_xml(path: str | Path) -> bool:
@@ -48,25 +111,49 @@ def looks_like_xml(path: str | Path) -> bool:
     return head.startswith(b"<")
 
 
+def looks_like_xacro(raw: bytes) -> bool:
+    """True when the text of a file that is not namespace-well-formed XML still has xacro's
+    prefix on an element or attribute (``<xacro:include ...>`` without ``xmlns:xacro``)."""
+    return _RAW_XACRO.search(raw) is not None
+
+
 def xml_kind(root: etree._Element) -> str:
-    """``"xacro"`` when any element or attribute of the document is in a xacro namespace
-    (or one is declared), else ``"urdf"``."""
-    if any(uri in XACRO_NAMESPACES for uri in root.nsmap.values()):
-        return "xacro"
+    """``"xacro"`` when the document declares the ``xacro`` prefix or any element or
+    attribute carries it (:data:`XACRO_PREFIX`, bound to whatever URI), else ``"urdf"``."""
     for element in root.iter():
         if not isinstance(element.tag, str):
             continue  # comments, processing instructions
-        names = [element.tag, *element.attrib]
-        if any(n.startswith("{") and n[1:].split("}")[0] in XACRO_NAMESPACES for n in names):
+        if XACRO_PREFIX in element.nsmap or element.prefix == XACRO_PREFIX:
             return "xacro"
+        if any(a.startswith("{") for a in element.attrib):
+            prefixes = {uri: p for p, uri in element.nsmap.items()}
+            for name in element.attrib:
+                if name.startswith("{") and prefixes.get(name[1:].split("}")[0]) == XACRO_PREFIX:
+                    return "xacro"
     return "urdf"
 
 
-def _package_name(folder: Path) -> str:
-    """The ``<name>`` of a package's ``package.xml`` (the folder's name if it has none)."""
+@contextmanager
+def xacro_environment(names: Iterable[str]) -> Iterator[None]:
+    """Allow ``$(env NAME)``/``$(optenv NAME)`` of the xacro files expanded in this block to
+    read the environment variables ``names`` (all others are refused / their default)."""
+    token = _ENVIRONMENT.set(frozenset(str(n) for n in names))
     try:
-        name = etree.parse(str(folder / "package.xml")).getroot().findtext("name")
-    except (OSError, etree.XMLSyntaxError):
+        yield
+    finally:
+        _ENVIRONMENT.reset(token)
+
+
+def _package_name(folder: Path) -> str:
+    """The ``<name>`` of a package's ``package.xml`` (the folder's name if it has none or it
+    cannot be read; a FIFO or a file over the byte cap is an InputError)."""
+    manifest = folder / "package.xml"
+    try:
+        raw = read_regular(manifest, display_name(manifest), "package.xml", MAX_TEXT_BYTES)
+        name = etree.fromstring(raw).findtext("name")
+    except (OSError, ValueError, etree.XMLSyntaxError) as exc:
+        if isinstance(exc, InputError):
+            raise
         name = None
     return (name or folder.name).strip()
 
@@ -77,7 +164,8 @@ def find_packages(search: Sequence[str | Path]) -> dict[str, Path]:
     A package is a folder holding a ``package.xml`` (its ``<name>`` names it); it is looked
     for in each search folder itself and up to six levels below, as ``rospack`` crawls a
     workspace, without descending into a package. The first folder that provides a name wins.
-    A search folder that does not exist is an InputError.
+    A search folder that does not exist is an InputError, and so is a ``package.xml`` that is
+    not a regular file or is larger than :data:`~stiffmap.limits.MAX_TEXT_BYTES`.
     """
     found: dict[str, Path] = {}
     for entry in search:
@@ -100,15 +188,395 @@ class _MissingPackage(LookupError):
     pass
 
 
-@contextmanager
-def _resolving(packages: Mapping[str, Path], missing: list[str]) -> Iterator[None]:
-    """Point xacro's ``$(find pkg)`` and include file names at ``packages`` while expanding."""
+@dataclass
+class _Expansion:
+    """The state and bounds of one expansion."""
+
+    source: str
+    roots: tuple[Path, ...]
+    packages: Mapping[str, Path]
+    environment: frozenset[str]
+    budget: Budget = field(default_factory=Budget)
+    missing: list[str] = field(default_factory=list)
+    refusal: InputError | None = None
+    read_bytes: int = 0
+    produced: int = 0
+    macro_calls: int = 0
+    elements: int = 0
+    texts: dict[str, str] = field(default_factory=dict)
+
+    def refuse(self, problem: str, expression: str | None = None, file: str | None = None):
+        """Record and return the one-line refusal (the file and line of ``expression``)."""
+        file = file or self.current_file()
+        location = None
+        if expression is not None:
+            location = self.line_of(file, expression)
+            shown = " ".join(expression.split())
+            shown = shown if len(shown) <= 80 else shown[:77] + "..."
+            problem = f"{problem}: in the expression {shown!r}"
+        if self.refusal is None:
+            self.refusal = InputError(display_name(file), location, problem)
+        return self.refusal
+
+    def current_file(self) -> str:
+        """The file whose text is evaluated now: the macro's file inside a macro body."""
+        if xacro.macrostack:
+            history = xacro.macrostack[-1].history
+            if history and history[-1] and history[-1][-1]:
+                return str(history[-1][-1])
+        stack = xacro.filestack or []
+        return str(stack[-1]) if stack and stack[-1] else self.source
+
+    def line_of(self, file: str, expression: str) -> str | None:
+        """``"line N"`` of the first line of ``file`` holding ``expression``, if any."""
+        text = self.texts.get(file)
+        if text is None:
+            return None
+        at = text.find(expression)
+        return None if at < 0 else f"line {text.count(chr(10), 0, at) + 1}"
+
+    def check_path(self, filename: str, what: str) -> Path:
+        """The resolved path of ``filename`` when it lies below an allowed folder."""
+        path = Path(os.path.realpath(os.path.join(xacro.root_dir, filename)))
+        if not any(path.is_relative_to(root) for root in self.roots):
+            folders = ", ".join(display_name(r) for r in self.roots)
+            raise self.refuse(
+                f"{what} {display_name(filename)!r} lies outside the robot file's folder and "
+                f"the packages search path ({folders})"
+            )
+        return path
+
+    def read(self, path: Path, what: str) -> bytes:
+        """The bytes of an allowed regular file, counted against the total read cap."""
+        try:
+            raw = read_regular(path, display_name(path), what, MAX_TEXT_BYTES)
+        except InputError as exc:
+            if self.refusal is None:
+                self.refusal = exc
+            raise
+        self.read_bytes += len(raw)
+        if self.read_bytes > MAX_XACRO_READ_BYTES:
+            raise self.refuse(
+                f"the files of this expansion hold more than {MAX_XACRO_READ_BYTES:,} bytes "
+                f"({MAX_XACRO_READ_BYTES >> 20} MiB, the limit)",
+                file=str(path),
+            )
+        return raw
+
+    def count_output(self, text: str) -> None:
+        """Count ``text`` against the caps of one result and of all results."""
+        if len(text) > MAX_XACRO_VALUE_SIZE:
+            raise self.refuse(
+                f"an attribute or text of {len(text):,} characters after expansion "
+                f"(at most {MAX_XACRO_VALUE_SIZE:,})"
+            )
+        self.produced += len(text)
+        if self.produced > MAX_XACRO_OUTPUT_BYTES:
+            raise self.refuse(
+                f"the expansion produces more than {MAX_XACRO_OUTPUT_BYTES:,} characters "
+                f"({MAX_XACRO_OUTPUT_BYTES >> 20} MiB, the limit)"
+            )
+
+
+_STATE: _Expansion | None = None  # the expansion under way (set and read under _LOCK)
+
+
+def _state() -> _Expansion:
+    assert _STATE is not None, "xacro hooks called outside an expansion"
+    return _STATE
+
+
+def _table_lookup(symbols: Any, name: str) -> Any:
+    """The property ``name`` of xacro's scope ``symbols`` and its parents, never reaching
+    xacro's own global symbols (Python's builtins); ``KeyError`` when undefined."""
+    table = symbols
+    while isinstance(table, xacro.Table):
+        if dict.__contains__(table, name):
+            value = table._resolve_(name)
+            if isinstance(value, xacro.NameSpace):
+                return Scope(name, lambda k, ns=value: _table_lookup(ns, k))
+            return value
+        table = table.parent
+    raise KeyError(name)
+
+
+def _functions() -> dict[str, Any]:
+    """The ``xacro.`` helpers of expressions."""
+
+    def fatal(*args: Any) -> str:
+        raise _state().refuse("xacro.fatal: " + " ".join(map(str, args)))
+
+    def arg(name: str) -> str:
+        return xacro.substitution_args_context["arg"][name]
+
+    def dotify(value: Any) -> Any:
+        return value
+
+    def tokenize(s: str, sep: str = ",; ", skip_empty: bool = True) -> list[str]:
+        return xacro.tokenize(str(s), str(sep), bool(skip_empty))
+
+    def quiet(*args: Any, **kwargs: Any) -> str:
+        return ""
+
+    return {"load_yaml": _load_yaml, "arg": arg, "fatal": fatal, "dotify": dotify,
+            "tokenize": tokenize, "message": quiet, "warning": quiet, "error": quiet,
+            "print_location": quiet}  # fmt: skip
+
+
+class _UnitsLoader(yaml.SafeLoader):
+    """YAML's safe loader with xacro's unit tags (``!degrees 90``), evaluated by our own
+    evaluator; registered on this class only."""
+
+
+def _unit_constructor(factor: float) -> Any:
+    def construct(loader: yaml.SafeLoader, node: yaml.Node) -> float:
+        text = str(loader.construct_scalar(node))  # type: ignore[arg-type]
+        try:
+            return float(evaluate(text, _no_names, {}, _state().budget)) * factor
+        except (XacroRefusal, TypeError, ValueError) as exc:
+            raise _state().refuse(f"a YAML unit value {text!r}: {exc}") from None
+
+    return construct
+
+
+def _no_names(name: str) -> Any:
+    raise KeyError(name)
+
+
+for _unit in xacro.ConstructUnits:
+    _UnitsLoader.add_constructor(
+        _unit.value.tag, _unit_constructor(_unit.value.conversion_constant)
+    )
+
+
+def _load_yaml(filename: Any) -> Any:
+    """``xacro.load_yaml``: a YAML file below an allowed folder, within the caps."""
+    state = _state()
+    spec = xacro.abs_filename_spec(str(filename))
+    path = state.check_path(spec, "the YAML file")
+    raw = state.read(path, "YAML")
+    xacro.filestack.append(str(path))
+    try:
+        data = yaml.load(raw, Loader=_UnitsLoader)  # noqa: S506 (a safe loader)
+    except yaml.YAMLError as exc:
+        raise state.refuse(f"not YAML: {' '.join(str(exc).split())}", file=str(path)) from None
+    finally:
+        xacro.filestack.pop()
+    if size_of(data, state.budget) > MAX_XACRO_VALUE_SIZE:
+        raise state.refuse(
+            f"the YAML data hold more than {MAX_XACRO_VALUE_SIZE:,} items (the limit)",
+            file=str(path),
+        )
+    return data
+
+
+def _safe_eval(expr: str, symbols: Any, locals: Any = None) -> Any:
+    """xacro's ``safe_eval`` replaced: our evaluator over the properties in scope."""
+    state = _state()
+    try:
+        return evaluate(expr, lambda n: _table_lookup(symbols, n), _functions(), state.budget)
+    except XacroRefusal as exc:
+        raise state.refuse(str(exc), expr) from None
+
+
+def _eval_text(text: str, symbols: Any) -> Any:
+    """xacro's ``eval_text`` with every result bounded: ``${...}`` by our evaluator, ``$()``
+    by :func:`_eval_extension`; one part is returned as it is (typed), several are joined."""
+    state = _state()
+    if len(text) > MAX_XACRO_VALUE_SIZE:
+        raise state.refuse(
+            f"an attribute or text of {len(text):,} characters (at most {MAX_XACRO_VALUE_SIZE:,})"
+        )
+    results: list[Any] = []
+    size = 0
+    lex = xacro.QuickLexer(xacro.LEXER)
+    lex.lex(text)
+    while lex.peek():
+        kind = lex.peek()[0]
+        token = lex.next()[1]
+        if kind == lex.EXPR:
+            part = xacro.safe_eval(_eval_text(token[2:-1], symbols), symbols)
+        elif kind == lex.EXTENSION:
+            part = xacro.eval_extension("$(%s)" % _eval_text(token[2:-1], symbols))
+        elif kind == lex.DOLLAR_DOLLAR_BRACE:
+            part = token[1:]
+        else:
+            part = token
+        size += size_of(part, None, MAX_XACRO_VALUE_SIZE + 1)
+        if size > MAX_XACRO_VALUE_SIZE:
+            raise state.refuse(
+                f"an attribute or text of more than {MAX_XACRO_VALUE_SIZE:,} characters after "
+                "expansion (the limit)"
+            )
+        results.append(part)
+    if len(results) == 1:
+        result = results[0]
+    else:
+        result = "".join(map(str, results))
+    state.count_output(result if isinstance(result, str) else "x")
+    return result
+
+
+def _eval_in_args(text: str) -> str:
+    """``$(eval ...)``: our evaluator over the xacro arguments (not the properties)."""
+    state = _state()
+    context = xacro.substitution_args_context
+    args = context.get("arg", {})
+
+    def lookup(name: str) -> Any:
+        if name in ("true", "false"):
+            return name == "true"
+        if name in args:
+            return xacro_args.convert_value(args[name], "auto")
+        raise KeyError(name)
+
+    def arg(name: str) -> Any:
+        if name not in args:
+            raise xacro_args.ArgException(name)
+        return xacro_args.convert_value(args[name], "auto")
 
     def find(pkg: str) -> str:
-        if pkg not in packages:
-            missing.append(pkg)
+        return xacro_args._eval_find(pkg)
+
+    def env(name: str) -> str:
+        return _environment_value(name, None, f"$(eval env({name!r}))")
+
+    def optenv(name: str, default: str = "") -> str:
+        return _environment_value(name, default, f"$(eval optenv({name!r}))")
+
+    functions = {"arg": arg, "find": find, "env": env, "optenv": optenv}
+    try:
+        value = evaluate(text, lookup, functions, state.budget)
+    except XacroRefusal as exc:
+        raise state.refuse(str(exc), text) from None
+    if isinstance(value, Scope) or callable(value):
+        raise state.refuse("a function or namespace used as a value", text)
+    result = str(value)
+    state.count_output(result)
+    return result
+
+
+def _environment_value(name: str, default: str | None, written: str) -> str:
+    """The environment variable ``name`` when allowed, else its default or a refusal."""
+    state = _state()
+    if name in state.environment:
+        if name in os.environ:
+            return os.environ[name]
+        if default is None:
+            raise state.refuse(f"{written}: the environment variable {name!r} is not set")
+    if default is not None:
+        return default
+    raise state.refuse(
+        f"{written} reads the environment variable {name!r}, which is not allowed (list it in "
+        "the study's [robot] xacro_env or pass --xacro-env)",
+        written,
+    )
+
+
+def _eval_extension(s: str) -> Any:
+    """xacro's ``eval_extension`` replaced: ``$(eval)``, ``$(env)``, ``$(optenv)`` and
+    ``$(cwd)`` here, ``$(arg)``, ``$(find)`` and ``$(dirname)`` by xacro (its ``find``
+    pointed at the packages found)."""
+    inner = s[2:-1]
+    words = inner.split()
+    if inner.startswith("eval "):
+        return _eval_in_args(inner[5:])
+    if words and words[0] == "cwd":
+        raise _state().refuse("$(cwd) is not supported (the result would depend on the "
+                              "working folder)", s)  # fmt: skip
+    if words and words[0] in ("env", "optenv"):
+        if len(words) < 2 or (words[0] == "env" and len(words) != 2):
+            raise _state().refuse(f"$({words[0]} ...) needs one variable name", s)
+        default = " ".join(words[2:]) if words[0] == "optenv" else None
+        return _environment_value(words[1], default, s)
+    return _original["eval_extension"](s)
+
+
+def _refused_substitution(resolved: str, a: str, args: Any, context: Any) -> str:
+    raise _state().refuse(f"$({a}) is not allowed")
+
+
+def _parse(inp: Any, filename: str | None = None) -> Any:
+    """xacro's ``parse`` replaced: a file below an allowed folder, read within the caps."""
+    if inp is not None:
+        return _original["parse"](inp, filename)
+    state = _state()
+    if len(xacro.filestack or []) > MAX_XACRO_INCLUDE_DEPTH:
+        raise state.refuse(f"includes nested more than {MAX_XACRO_INCLUDE_DEPTH} deep")
+    path = state.check_path(str(filename), "the included file")
+    try:
+        raw = state.read(path, "xacro")
+    except InputError:
+        raise
+    except OSError as exc:
+        xacro.filestack.pop()  # as xacro does: the error is the including file's
+        raise xacro.XacroException(f"{exc.strerror}: {filename}", exc=exc) from None
+    state.texts.setdefault(str(filename), raw.decode("utf-8", "replace"))
+    doc = xml.dom.minidom.parseString(raw)
+    _drop_comments(doc)
+    return doc
+
+
+def _drop_comments(node: Any) -> None:
+    """Remove the comments of a parsed file (they are never part of the URDF read here, and
+    a macro body's comments would otherwise be copied at every call unbounded)."""
+    stack = [node]
+    while stack:
+        current = stack.pop()
+        for child in list(current.childNodes):
+            if child.nodeType == child.COMMENT_NODE:
+                current.removeChild(child)
+            elif child.hasChildNodes():
+                stack.append(child)
+
+
+def _handle_macro_call(node: Any, macros: Any, symbols: Any) -> Any:
+    """xacro's ``handle_macro_call``, counted (calls) and bounded (nesting)."""
+    is_call = node.tagName == "xacro:call" or node.tagName.startswith("xacro:")
+    if is_call:
+        state = _state()
+        state.macro_calls += 1
+        if state.macro_calls > MAX_XACRO_MACRO_CALLS:
+            raise state.refuse(
+                f"more than {MAX_XACRO_MACRO_CALLS:,} macro calls (the limit; a macro that "
+                "calls itself or doubles?)"
+            )
+        if len(xacro.macrostack or []) >= MAX_XACRO_MACRO_DEPTH:
+            raise state.refuse(f"macro calls nested more than {MAX_XACRO_MACRO_DEPTH} deep "
+                               "(the limit; a macro that calls itself?)")  # fmt: skip
+    return _original["handle_macro_call"](node, macros, symbols)
+
+
+def _eval_all(node: Any, macros: Any, symbols: Any) -> Any:
+    """xacro's ``eval_all``, counting the elements processed and the CDATA copied."""
+    state = _state()
+    state.elements += 1
+    if state.elements > MAX_XACRO_ELEMENTS:
+        raise state.refuse(f"more than {MAX_XACRO_ELEMENTS:,} XML elements (the limit)")
+    for child in node.childNodes:
+        if child.nodeType == child.CDATA_SECTION_NODE:
+            state.count_output(child.data)
+    return _original["eval_all"](node, macros, symbols)
+
+
+_original: dict[str, Any] = {
+    "eval_extension": xacro.eval_extension,
+    "parse": xacro.parse,
+    "handle_macro_call": xacro.handle_macro_call,
+    "eval_all": xacro.eval_all,
+}
+
+
+@contextmanager
+def _guarded(state: _Expansion) -> Iterator[None]:
+    """Replace xacro's hooks (see the module docstring) while expanding ``state``."""
+    global _STATE
+
+    def find(pkg: str) -> str:
+        if pkg not in state.packages:
+            state.missing.append(pkg)
             raise _MissingPackage(pkg)
-        return str(packages[pkg])
+        return str(state.packages[pkg])
 
     def abs_filename(spec: str) -> str:
         match = _PACKAGE_URI.match(spec)
@@ -116,17 +584,37 @@ def _resolving(packages: Mapping[str, Path], missing: list[str]) -> Iterator[Non
             spec = os.path.join(find(match.group(1)), match.group(2))
         return original_abs(spec)
 
-    original_find, original_abs = xacro_args._eval_find, xacro.abs_filename_spec
-    original_dict_find = xacro_args._eval_dict["find"]
-    xacro_args._eval_find = find
-    xacro_args._eval_dict["find"] = find
-    xacro.abs_filename_spec = abs_filename
+    def refused_eval(s: str, context: Any) -> str:
+        raise state.refuse("$(eval) reached xacro's own evaluator")
+
+    original_abs = xacro.abs_filename_spec
+    patches: list[tuple[Any, str, Any]] = [
+        (xacro_args, "_eval_find", find),
+        (xacro_args, "_eval", refused_eval),
+        (xacro_args, "_env", _refused_substitution),
+        (xacro_args, "_optenv", _refused_substitution),
+        (xacro, "abs_filename_spec", abs_filename),
+        (xacro, "safe_eval", _safe_eval),
+        (xacro, "eval_text", _eval_text),
+        (xacro, "eval_extension", _eval_extension),
+        (xacro, "parse", _parse),
+        (xacro, "handle_macro_call", _handle_macro_call),
+        (xacro, "eval_all", _eval_all),
+        (xacro, "load_yaml", _load_yaml),
+    ]
+    saved = [(module, name, getattr(module, name)) for module, name, _ in patches]
+    saved_dict = {k: xacro_args._eval_dict[k] for k in ("find", "env", "optenv")}
+    for module, name, value in patches:
+        setattr(module, name, value)
+    xacro_args._eval_dict.update(find=find, env=refused_eval, optenv=refused_eval)
+    _STATE = state
     try:
         yield
     finally:
-        xacro_args._eval_find = original_find
-        xacro_args._eval_dict["find"] = original_dict_find
-        xacro.abs_filename_spec = original_abs
+        _STATE = None
+        for module, name, value in saved:
+            setattr(module, name, value)
+        xacro_args._eval_dict.update(saved_dict)
 
 
 def _problem(exc: BaseException) -> str:
@@ -135,12 +623,19 @@ def _problem(exc: BaseException) -> str:
     return text or type(exc).__name__
 
 
+def _argument_error(source: str, name: str) -> InputError:
+    return InputError(
+        source, "xacro_args", f"no value for the xacro argument {name!r} "
+        f"(the file uses $(arg {name}) and gives no default)"
+    )  # fmt: skip
+
+
 def expand_xacro(
     path: str | Path,
     args: Mapping[str, str] | None = None,
     packages: Sequence[str | Path] = (),
 ) -> str:
-    """The URDF text of the xacro file ``path``.
+    """The URDF text of the xacro file ``path``, expanded without running code.
 
     Parameters
     ----------
@@ -150,41 +645,52 @@ def expand_xacro(
         Values of the file's ``<xacro:arg>`` arguments, name → text (``$(arg name)``).
     packages
         Folders searched for the ROS packages that ``$(find pkg)`` and ``package://pkg/``
-        includes name (see :func:`find_packages`).
+        includes name (see :func:`find_packages`); includes and YAML files are read only
+        below these folders and the robot file's own folder.
 
-    A package not found, an argument without value or default, or any other xacro failure is
+    ``$(env)``/``$(optenv)`` read only the variables allowed by :func:`xacro_environment`.
+    A package not found, an argument without value or default, an expression outside the
+    supported subset (:mod:`stiffmap.model.xacro_eval`), a file outside the allowed folders,
+    a bound passed (``MAX_XACRO_*`` of :mod:`stiffmap.limits`) or any other xacro failure is
     an InputError naming the file (``packages`` or ``xacro_args`` for the first two).
     """
     path = Path(path)
     source = display_name(path)
     found = find_packages(packages)
+    roots = [Path(os.path.realpath(path)).parent]
+    roots += [Path(os.path.realpath(p)) for p in packages]
+    roots += [Path(os.path.realpath(p)) for p in found.values()]
+    state = _Expansion(source, tuple(dict.fromkeys(roots)), found, _ENVIRONMENT.get())
     mappings = {str(k): str(v) for k, v in (args or {}).items()}
-    missing: list[str] = []
-    with _LOCK, _resolving(found, missing):
+    with _LOCK, _guarded(state):
         try:
             doc = xacro.process_file(str(path), mappings=mappings, verbosity=0)
             text = doc.toxml()
         except xacro_args.ArgException as exc:
-            name = _problem(exc)
-            raise InputError(
-                source, "xacro_args", f"no value for the xacro argument {name!r} "
-                f"(the file uses $(arg {name}) and gives no default)"
-            ) from None  # fmt: skip
+            raise _argument_error(source, _problem(exc)) from None
         except Exception as exc:  # xacro raises bare and wrapped exceptions of many kinds
-            if missing:
+            if state.refusal is not None:
+                raise state.refusal from None
+            if state.missing:
                 where = ", ".join(display_name(p) for p in packages) or "none given"
                 raise InputError(
-                    source, "packages", f"no ROS package {missing[0]!r} in the packages search "
-                    f"path ({where}); add the folder that holds it"
+                    source, "packages", f"no ROS package {state.missing[0]!r} in the packages "
+                    f"search path ({where}); add the folder that holds it"
                 ) from None  # fmt: skip
             cause = getattr(exc, "exc", None)
             if isinstance(cause, xacro_args.ArgException):
-                name = _problem(cause)
-                raise InputError(
-                    source, "xacro_args", f"no value for the xacro argument {name!r} "
-                    f"(the file uses $(arg {name}) and gives no default)"
-                ) from None  # fmt: skip
+                raise _argument_error(source, _problem(cause)) from None
+            if isinstance(exc, RecursionError):
+                raise InputError(source, None, "cannot expand as xacro: nested too deeply")
             raise InputError(source, None, f"cannot expand as xacro: {_problem(exc)}") from None
         finally:
             xacro.init_stacks(None)
+            xacro.substitution_args_context.clear()
+        if state.refusal is not None:  # refused where xacro caught and went on
+            raise state.refusal
+    if len(text) > MAX_XACRO_OUTPUT_BYTES:
+        raise InputError(
+            source, None, f"the expanded document has {len(text):,} characters: at most "
+            f"{MAX_XACRO_OUTPUT_BYTES:,} ({MAX_XACRO_OUTPUT_BYTES >> 20} MiB)"
+        )  # fmt: skip
     return text

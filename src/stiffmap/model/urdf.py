@@ -26,7 +26,7 @@ from stiffmap.limits import MAX_TEXT_BYTES, read_regular
 from stiffmap.model.chain import KinematicChain
 from stiffmap.model.offset_wrist import offset_wrist_geometry
 from stiffmap.model.robot import STIFFNESS_UNITS, Robot
-from stiffmap.model.ros import expand_xacro, xml_kind
+from stiffmap.model.ros import expand_xacro, looks_like_xacro, xml_kind
 from stiffmap.model.rotations import is_rigid
 from stiffmap.validate import Fields, display_name, load_toml
 
@@ -94,13 +94,22 @@ def _load(
     try:
         root = etree.fromstring(raw, base_url=str(path))
     except etree.XMLSyntaxError as exc:
-        raise InputError(source, None, f"not well-formed XML ({exc.msg}), expected URDF") from None
+        if not looks_like_xacro(raw):  # xacro takes undeclared xacro: elements
+            raise InputError(
+                source, None, f"not well-formed XML ({exc.msg}), expected URDF"
+            ) from None
+        root = None
     text = raw
-    if xml_kind(root) == "xacro":
+    if root is None or xml_kind(root) == "xacro":
         text = expand_xacro(path, xacro_args, packages).encode()
-        root = etree.fromstring(text)
+        try:
+            root = etree.fromstring(text)
+        except etree.XMLSyntaxError as exc:
+            raise InputError(source, None, f"the expanded xacro is not URDF ({exc.msg})") from None
     if root.tag != "robot":
-        raise InputError(source, None, f"root element <{root.tag}>, expected <robot>")
+        raise InputError(
+            source, None, f"root element <{root.tag}>, expected <robot> (neither URDF nor xacro)"
+        )
     if not root.get("name"):
         raise InputError(source, "robot", "missing the name attribute")
     for joint in root.findall("joint"):
