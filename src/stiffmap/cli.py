@@ -45,7 +45,7 @@ from stiffmap.limits import (
     max_workers,
 )
 from stiffmap.model.robot import STIFFNESS_UNITS, Robot, presets
-from stiffmap.model.ros import looks_like_xml
+from stiffmap.model.ros import looks_like_xml, xacro_environment
 from stiffmap.model.rotations import rpy_from_matrix
 from stiffmap.model.urdf import robot_from_urdf
 from stiffmap.optimise import optimise_study
@@ -242,6 +242,13 @@ def _parser() -> argparse.ArgumentParser:
         type=Path,
         metavar="DIR",
         help="xacro: a folder searched for the ROS packages of $(find pkg) (repeat)",
+    )
+    show.add_argument(
+        "--xacro-env",
+        action="append",
+        default=[],
+        metavar="NAME",
+        help="xacro: an environment variable $(env NAME)/$(optenv NAME) may read (repeat)",
     )
     show.set_defaults(run=_cmd_robot_show)
     return parser
@@ -732,7 +739,8 @@ def _cmd_robot_show(args: argparse.Namespace) -> int:
     is_urdf = args.name not in presets() and looks_like_xml(args.name)
     urdf_only = {"--base-link": args.base_link, "--tip-link": args.tip_link,
                  "--stiffness-file": args.stiffness_file, "--xacro-arg": args.xacro_arg or None,
-                 "--packages": args.packages or None}  # fmt: skip
+                 "--packages": args.packages or None,
+                 "--xacro-env": args.xacro_env or None}  # fmt: skip
     if not is_urdf and any(v is not None for v in urdf_only.values()):
         flag = next(k for k, v in urdf_only.items() if v is not None)
         raise InputError("argument", flag, "only for a URDF or xacro file (NAME is not XML)")
@@ -745,12 +753,13 @@ def _cmd_robot_show(args: argparse.Namespace) -> int:
     stiffness_given = not is_urdf or args.stiffness_file is not None
     if is_urdf:
         # Without a stiffness file the geometry is shown and the stiffness left blank.
-        robot = robot_from_urdf(
-            args.name, args.base_link, args.tip_link,
-            stiffness_file=args.stiffness_file,
-            stiffness=None if stiffness_given else [1.0] * 6,
-            xacro_args=xacro_args, packages=args.packages,
-        )  # fmt: skip
+        with xacro_environment(args.xacro_env):
+            robot = robot_from_urdf(
+                args.name, args.base_link, args.tip_link,
+                stiffness_file=args.stiffness_file,
+                stiffness=None if stiffness_given else [1.0] * 6,
+                xacro_args=xacro_args, packages=args.packages,
+            )  # fmt: skip
     elif args.name in presets():
         robot = Robot.preset(args.name)
     else:

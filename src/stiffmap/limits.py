@@ -54,9 +54,10 @@ MAX_XACRO_VALUE_SIZE = 1 << 20
 tuple, dict or ``range`` an expression builds (1,048,576): below lxml's 10 MB attribute limit."""
 MAX_XACRO_INT_BITS = 4096
 """Most bits of an integer a xacro expression computes (``10 ** 10 ** 8`` is refused at once)."""
-MAX_XACRO_WORK = 20_000_000
-"""Most evaluation steps (syntax nodes visited, items built or measured) of all the expressions
-of one xacro expansion: a few seconds."""
+MAX_XACRO_WORK = 5_000_000
+"""Most steps of one xacro expansion (syntax nodes evaluated, items built or measured, nodes
+inserted and the siblings searched for them): about a second (UR5e's description takes
+390,000)."""
 MAX_XACRO_MACRO_CALLS = 100_000
 """Most xacro macro calls in one expansion (a real arm makes tens)."""
 MAX_XACRO_MACRO_DEPTH = 100

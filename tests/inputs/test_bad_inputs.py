@@ -141,6 +141,7 @@ def test_the_corpus_is_complete_and_up_to_date(tmp_path: Path) -> None:
     """Every file is in a table here, and make_bad_files.py makes exactly the files kept."""
     kept = {p.name for p in BAD.iterdir() if p.is_file() and p.suffix != ".py"}
     kept -= {p.name for p in BAD.glob("measurements-*")}  # test_fuzz_measurements.py's
+    kept -= {p.name for p in BAD.glob("xacro-*")}  # tests/model/test_xacro_attacks.py's
     assert kept == set(MESSAGES) | set(CRLF) | {"study-bom.toml", "path-huge-arc.gcode"}
     import importlib.util
 

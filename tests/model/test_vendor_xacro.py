@@ -66,8 +66,7 @@ def no_python_eval(monkeypatch: pytest.MonkeyPatch) -> None:
             if name != "compile" and len(args) == 1 and not kwargs:  # the caller's scope
                 args = (args[0], frame.f_globals, frame.f_locals)
             tree_only = name == "compile" and (
-                len(args) > 3
-                and args[3] & ast.PyCF_ONLY_AST
+                (len(args) > 3 and args[3] & ast.PyCF_ONLY_AST)
                 or kwargs.get("flags", 0) & ast.PyCF_ONLY_AST
             )
             if caller.split(".")[0] in ("xacro", "stiffmap") and not tree_only:

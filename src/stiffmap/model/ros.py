@@ -95,6 +95,7 @@ attributes, whatever namespace URI the prefix is bound to."""
 _PACKAGE_URI = re.compile(r"^package://([^/]+)/?(.*)$")
 _RAW_XACRO = re.compile(rb"<\s*xacro:|\sxacro:[\w.-]+\s*=|xmlns:xacro\s*=")
 _LOCK = threading.Lock()  # xacro keeps its state in module globals
+_INSERT_STEPS = 200  # budget steps of one node insertion besides its search of the siblings
 _MAX_DEPTH = 6  # how deep below a search folder packages are looked for
 _ENVIRONMENT: contextvars.ContextVar[frozenset[str]] = contextvars.ContextVar(
     "stiffmap_xacro_environment", default=frozenset()
@@ -235,14 +236,16 @@ class _Expansion:
         at = text.find(expression)
         return None if at < 0 else f"line {text.count(chr(10), 0, at) + 1}"
 
-    def check_path(self, filename: str, what: str) -> Path:
-        """The resolved path of ``filename`` when it lies below an allowed folder."""
+    def check_path(self, filename: str, what: str, file: str | None = None) -> Path:
+        """The resolved path of ``filename`` when it lies below an allowed folder (else a
+        refusal naming ``file``, default the file processed now)."""
         path = Path(os.path.realpath(os.path.join(xacro.root_dir, filename)))
         if not any(path.is_relative_to(root) for root in self.roots):
             folders = ", ".join(display_name(r) for r in self.roots)
             raise self.refuse(
                 f"{what} {display_name(filename)!r} lies outside the robot file's folder and "
-                f"the packages search path ({folders})"
+                f"the packages search path ({folders})",
+                file=file,
             )
         return path
 
@@ -357,7 +360,7 @@ def _load_yaml(filename: Any) -> Any:
     raw = state.read(path, "YAML")
     xacro.filestack.append(str(path))
     try:
-        data = yaml.load(raw, Loader=_UnitsLoader)  # noqa: S506 (a safe loader)
+        data = yaml.load(raw, Loader=_UnitsLoader)  # a subclass of the safe loader
     except yaml.YAMLError as exc:
         raise state.refuse(f"not YAML: {' '.join(str(exc).split())}", file=str(path)) from None
     finally:
@@ -397,7 +400,7 @@ def _eval_text(text: str, symbols: Any) -> Any:
         if kind == lex.EXPR:
             part = xacro.safe_eval(_eval_text(token[2:-1], symbols), symbols)
         elif kind == lex.EXTENSION:
-            part = xacro.eval_extension("$(%s)" % _eval_text(token[2:-1], symbols))
+            part = xacro.eval_extension(f"$({_eval_text(token[2:-1], symbols)})")
         elif kind == lex.DOLLAR_DOLLAR_BRACE:
             part = token[1:]
         else:
@@ -503,7 +506,9 @@ def _parse(inp: Any, filename: str | None = None) -> Any:
     state = _state()
     if len(xacro.filestack or []) > MAX_XACRO_INCLUDE_DEPTH:
         raise state.refuse(f"includes nested more than {MAX_XACRO_INCLUDE_DEPTH} deep")
-    path = state.check_path(str(filename), "the included file")
+    stack = xacro.filestack or []
+    including = str(stack[-2]) if len(stack) > 1 and stack[-2] else state.source
+    path = state.check_path(str(filename), "the included file", including)
     try:
         raw = state.read(path, "xacro")
     except InputError:
@@ -559,7 +564,20 @@ def _eval_all(node: Any, macros: Any, symbols: Any) -> Any:
     return _original["eval_all"](node, macros, symbols)
 
 
+def _replace_node(node: Any, by: Any, content_only: bool = False) -> None:
+    """xacro's ``replace_node``, charging the budget for the sibling lists it searches (minidom
+    finds each insertion point and each moved node by a linear search: a file that expands
+    into many siblings is stopped before the expansion turns quadratic)."""
+    pieces = 1 if by is None else len(by) if isinstance(by, list) else 1
+    if content_only and by is not None:
+        pieces = sum(len(b.childNodes) for b in (by if isinstance(by, list) else [by]))
+    pieces = max(1, pieces)  # each searches the siblings, which grow by the pieces inserted
+    _state().budget.charge(pieces * (len(node.parentNode.childNodes) + pieces + _INSERT_STEPS))
+    _original["replace_node"](node, by, content_only)
+
+
 _original: dict[str, Any] = {
+    "replace_node": xacro.replace_node,
     "eval_extension": xacro.eval_extension,
     "parse": xacro.parse,
     "handle_macro_call": xacro.handle_macro_call,
@@ -601,6 +619,7 @@ def _guarded(state: _Expansion) -> Iterator[None]:
         (xacro, "handle_macro_call", _handle_macro_call),
         (xacro, "eval_all", _eval_all),
         (xacro, "load_yaml", _load_yaml),
+        (xacro, "replace_node", _replace_node),
     ]
     saved = [(module, name, getattr(module, name)) for module, name, _ in patches]
     saved_dict = {k: xacro_args._eval_dict[k] for k in ("find", "env", "optenv")}
@@ -681,7 +700,9 @@ def expand_xacro(
             if isinstance(cause, xacro_args.ArgException):
                 raise _argument_error(source, _problem(cause)) from None
             if isinstance(exc, RecursionError):
-                raise InputError(source, None, "cannot expand as xacro: nested too deeply")
+                raise InputError(
+                    source, None, "cannot expand as xacro: nested too deeply"
+                ) from None
             raise InputError(source, None, f"cannot expand as xacro: {_problem(exc)}") from None
         finally:
             xacro.init_stacks(None)

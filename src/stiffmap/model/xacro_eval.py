@@ -57,8 +57,8 @@ class Budget:
         self.left -= steps
         if self.left < 0:
             raise XacroRefusal(
-                f"the expressions of this file need more than {MAX_XACRO_WORK:,} evaluation "
-                f"steps (the limit)"
+                f"the expansion needs more than {MAX_XACRO_WORK:,} steps (evaluations and "
+                "insertions; the limit)"
             )
 
 
@@ -240,6 +240,7 @@ HELPERS: dict[str, Callable[..., Any]] = {
 """The computing helpers of ``${...}``, by name (bare and as ``python.name``)."""
 
 _CONSTANTS = {"True": True, "False": False, "None": None}
+_ALLOWED = frozenset(id(f) for f in [*HELPERS.values(), *_MATH.values()] if callable(f))
 
 
 def _refuse_node(node: ast.AST) -> XacroRefusal:
@@ -270,9 +271,7 @@ class _Evaluator:
     ) -> None:
         self.lookup = lookup
         self.budget = budget
-        self.allowed = {id(f) for f in HELPERS.values()}
-        self.allowed |= {id(f) for f in _MATH.values() if callable(f)}
-        self.allowed |= {id(f) for f in functions.values()}
+        self.allowed = _ALLOWED | {id(f) for f in functions.values()}
         self.xacro = Scope("xacro", lambda k: functions[k])
         self.math = Scope("math", lambda k: _MATH[k])
         self.python = Scope("python", lambda k: {**HELPERS, **_CONSTANTS}[k])
@@ -330,7 +329,9 @@ class _Evaluator:
         if any(k is None for k in node.keys):
             raise XacroRefusal("'**' in a dict literal")
         keys = [self.value(k) for k in node.keys if k is not None]
-        return _check(dict(zip(keys, (self.value(v) for v in node.values))), self.budget)
+        return _check(
+            dict(zip(keys, [self.value(v) for v in node.values], strict=True)), self.budget
+        )
 
     def do_BinOp(self, node: ast.BinOp) -> Any:
         function = _BINARY.get(type(node.op))

@@ -18,6 +18,7 @@ from stiffmap.errors import InputError
 from stiffmap.indices import STUDY_INDICES
 from stiffmap.limits import MAX_EVALUATIONS
 from stiffmap.model.robot import Robot
+from stiffmap.model.ros import xacro_environment
 from stiffmap.model.rotations import matrix_from_zyx
 from stiffmap.model.urdf import robot_from_urdf
 from stiffmap.paths import read_gcode, read_points_csv
@@ -215,12 +216,13 @@ def parse_robot_table(tbl: Fields, base: Path | None) -> tuple[Robot, str | None
     ``base_link``, ``tip_link``, ``tool`` (a table: ``xyz`` mm, ``zyx`` degrees, after
     ``tip_link``), ``base`` (a table: ``xyz`` mm, ``rpy`` or ``zyx`` degrees, world →
     ``base_link``), ``home`` (URDF joint values, degrees), ``xacro_args`` (a table of the xacro
-    arguments) and ``packages`` (folders searched for ROS packages), and its joint stiffness as
+    arguments), ``packages`` (folders searched for ROS packages) and ``xacro_env`` (the
+    variables a xacro file's ``$(env)``/``$(optenv)`` may read), and its joint stiffness as
     ``stiffness_file`` or ``stiffness`` (N*m/rad: six numbers in chain order, or a table by
     joint name).
     """
     urdf_keys = {"base_link", "tip_link", "stiffness", "stiffness_file", "tool", "home", "base",
-                 "xacro_args", "packages"}  # fmt: skip
+                 "xacro_args", "packages", "xacro_env"}  # fmt: skip
     tbl.reject_unknown({"preset", "file", "urdf", "branch", *urdf_keys})
     given = [k for k in ("preset", "file", "urdf") if tbl.has(k)]
     if len(given) != 1:
@@ -258,17 +260,23 @@ def parse_robot_table(tbl: Fields, base: Path | None) -> tuple[Robot, str | None
             tool[:3, :3] = matrix_from_zyx(np.radians(tool_tbl.numbers("zyx", [0.0] * 3, length=3)))
         home = np.radians(tbl.numbers("home", length=6)) if tbl.has("home") else None
         stiffness_file = tbl.string("stiffness_file") if tbl.has("stiffness_file") else None
+        side_file = None if stiffness_file is None else _resolve(stiffness_file, base)
+        environment = tbl.table.get("xacro_env", [])  # variables $(env)/$(optenv) may read
+        if not isinstance(environment, list) or not all(isinstance(n, str) for n in environment):
+            raise tbl.error("xacro_env", "expected a list of environment variable names, got "
+                            f"{kind_of(environment)}")  # fmt: skip
         try:
-            robot = robot_from_urdf(
-                _resolve(tbl.string("urdf"), base),
-                tbl.string("base_link") if tbl.has("base_link") else None,
-                tbl.string("tip_link") if tbl.has("tip_link") else None,
-                stiffness=values,
-                stiffness_file=None if stiffness_file is None else _resolve(stiffness_file, base),
-                tool=tool,
-                home=home,
-                **_urdf_extras(tbl, base),
-            )
+            with xacro_environment(environment):
+                robot = robot_from_urdf(
+                    _resolve(tbl.string("urdf"), base),
+                    tbl.string("base_link") if tbl.has("base_link") else None,
+                    tbl.string("tip_link") if tbl.has("tip_link") else None,
+                    stiffness=values,
+                    stiffness_file=side_file,
+                    tool=tool,
+                    home=home,
+                    **_urdf_extras(tbl, base),
+                )
         except InputError as exc:
             if exc.source != "argument":
                 raise

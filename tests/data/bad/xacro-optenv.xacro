@@ -1,0 +1,4 @@
+<?xml version="1.0"?>
+<robot name="robot$(optenv HOME)" xmlns:xacro="http://wiki.ros.org/xacro">
+  <link name="base_link"/>
+</robot>
