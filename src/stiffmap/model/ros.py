@@ -239,12 +239,14 @@ class _Expansion:
     def check_path(self, filename: str, what: str, file: str | None = None) -> Path:
         """The resolved path of ``filename`` when it lies below an allowed folder (else a
         refusal naming ``file``, default the file processed now)."""
-        path = Path(os.path.realpath(os.path.join(xacro.root_dir, filename)))
+        given = os.path.abspath(os.path.join(xacro.root_dir, filename))
+        path = Path(os.path.realpath(given))
         if not any(path.is_relative_to(root) for root in self.roots):
             folders = ", ".join(display_name(r) for r in self.roots)
+            leads = "" if str(path) == given else f" (it leads to {display_name(path)!r})"
             raise self.refuse(
-                f"{what} {display_name(filename)!r} lies outside the robot file's folder and "
-                f"the packages search path ({folders})",
+                f"{what} {display_name(filename)!r}{leads} lies outside the robot file's folder "
+                f"and the packages search path ({folders})",
                 file=file,
             )
         return path
