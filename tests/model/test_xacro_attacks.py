@@ -6,6 +6,7 @@ in one line with exit status 2 through ``robot show`` and through a study, nothi
 from __future__ import annotations
 
 import os
+import re
 import shutil
 from pathlib import Path
 
@@ -192,7 +193,8 @@ def test_an_include_over_the_byte_cap_is_refused(tmp_path: Path) -> None:
     with pytest.raises(InputError) as info:
         expand_xacro(top)
     assert str(info.value) == (
-        f"{big}: {big.stat().st_size:,} bytes: expected a xacro file of at most 16,777,216 bytes (16 MiB)"
+        f"{big}: {big.stat().st_size:,} bytes: expected a xacro file of at most "
+        "16,777,216 bytes (16 MiB)"
     )
 
 
@@ -213,7 +215,7 @@ def test_a_symlink_out_of_the_folder_is_refused(tmp_path: Path) -> None:
     top.write_text(_robot('<xacro:include filename="link.xacro"/>'))
     with pytest.raises(
         InputError,
-        match="link.xacro' \\(it leads to '/etc/hostname'\\) lies outside the robot file's",
+        match=re.escape("link.xacro' (it leads to '/etc/hostname') lies outside the robot file's"),
     ):
         expand_xacro(top)
 
