@@ -220,6 +220,17 @@ def test_a_symlink_out_of_the_folder_is_refused(tmp_path: Path) -> None:
         expand_xacro(top)
 
 
+def test_an_include_pattern_is_expanded_only_below_the_allowed_folders(tmp_path: Path) -> None:
+    (tmp_path / "parts").mkdir()
+    (tmp_path / "parts" / "a.xacro").write_text('<robot><link name="from_a"/></robot>')
+    top = tmp_path / "top.xacro"
+    top.write_text(_robot('<xacro:include filename="parts/*.xacro"/>'))
+    assert '<link name="from_a"/>' in expand_xacro(top)
+    top.write_text(_robot('<xacro:include filename="/etc/*/*"/>'))
+    with pytest.raises(InputError, match="the include pattern's folder '/etc' lies outside"):
+        expand_xacro(top)
+
+
 def test_includes_and_yaml_below_the_packages_are_read(tmp_path: Path) -> None:
     package = tmp_path / "ws" / "arm_support"
     (package / "config").mkdir(parents=True)

@@ -28,7 +28,9 @@ the environment is replaced, under :data:`_LOCK`, for the duration of one expans
   nested at most :data:`~stiffmap.limits.MAX_XACRO_INCLUDE_DEPTH` deep;
 - ``xacro.load_yaml`` is never reachable (the evaluator exposes none of xacro's symbol
   table); ``xacro.load_yaml`` in an expression is :func:`_load_yaml`, with the same checks;
-- ``xacro.handle_macro_call`` and ``xacro.eval_all`` are counted (calls, nesting, elements).
+- ``xacro.handle_macro_call``, ``xacro.eval_all`` and ``xacro.replace_node`` are counted
+  (calls, nesting, elements, insertions), and include patterns are globbed only below an
+  allowed folder (``xacro.glob``).
 
 The audit of xacro 2.2.0 behind this list: its ``eval(`` calls are in ``safe_eval`` and
 ``substitution_args._eval``; its ``open(`` calls in ``load_yaml``, ``parse`` and
@@ -46,6 +48,7 @@ where it can be found).
 from __future__ import annotations
 
 import contextvars
+import glob
 import os
 import re
 import threading
@@ -497,6 +500,18 @@ def _eval_extension(s: str) -> Any:
     return _original["eval_extension"](s)
 
 
+class _ConfinedGlob:
+    """xacro's ``glob`` module for include patterns (``filename="parts/*.xacro"``): a pattern
+    is expanded only when the folder before its first wildcard lies below an allowed folder
+    (each match is then checked again when it is read)."""
+
+    @staticmethod
+    def glob(pattern: str) -> list[str]:
+        fixed = re.split(r"[*?[]", pattern, maxsplit=1)[0]
+        _state().check_path(os.path.dirname(fixed) or ".", "the include pattern's folder")
+        return glob.glob(pattern)
+
+
 def _refused_substitution(resolved: str, a: str, args: Any, context: Any) -> str:
     raise _state().refuse(f"$({a}) is not allowed")
 
@@ -622,6 +637,7 @@ def _guarded(state: _Expansion) -> Iterator[None]:
         (xacro, "eval_all", _eval_all),
         (xacro, "load_yaml", _load_yaml),
         (xacro, "replace_node", _replace_node),
+        (xacro, "glob", _ConfinedGlob),
     ]
     saved = [(module, name, getattr(module, name)) for module, name, _ in patches]
     saved_dict = {k: xacro_args._eval_dict[k] for k in ("find", "env", "optenv")}
