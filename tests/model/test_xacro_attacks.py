@@ -76,6 +76,18 @@ def test_a_hostile_xacro_is_refused_by_robot_show_and_by_a_study(
     assert not (BAD / MARKER).exists()
 
 
+@pytest.mark.timeout(120)
+@pytest.mark.parametrize("name", ["xacro-eval-property.xacro", "xacro-subclasses.xacro"])
+def test_identify_plan_refuses_the_code_attacks(
+    name: str, tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture
+) -> None:
+    monkeypatch.chdir(tmp_path)
+    args = ["identify", str(BAD / name), "--plan", "--noise-mm", "0.05", "--out", "out"]
+    assert main(args) == 2
+    assert REFUSED[name] in _one_line(capsys.readouterr().err)
+    assert list(tmp_path.iterdir()) == []
+
+
 def test_optenv_gives_its_default_unless_the_variable_is_allowed(
     monkeypatch: pytest.MonkeyPatch, tmp_path: Path
 ) -> None:
