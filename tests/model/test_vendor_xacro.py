@@ -31,6 +31,10 @@ ARMS = {
                          "http://ros.org/wiki/xacro"),
     "ur5e": ("ur_description/urdf/ur.urdf.xacro", "ur5e", {"ur_type": "ur5e", "name": "ur5e"},
              "http://wiki.ros.org/xacro"),
+    "kawasaki-rs007n": ("khi_rs_description/urdf/rs007n.urdf.xacro", "rs007n", {},
+                        "http://ros.org/wiki/xacro"),
+    "techman-tm5-900": ("tm_description/xacro/tm5-900.urdf.xacro", "tm5-900", {},
+                        "http://www.ros.org/wiki/xacro"),
 }  # fmt: skip
 
 
