@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 from lxml import etree
 
+from stiffmap.errors import InputError
 from stiffmap.model.ros import expand_xacro, xml_kind
 from stiffmap.model.urdf import robot_from_urdf
 
@@ -35,6 +36,8 @@ ARMS = {
                         "http://ros.org/wiki/xacro"),
     "techman-tm5-900": ("tm_description/xacro/tm5-900.urdf.xacro", "tm5-900", {},
                         "http://www.ros.org/wiki/xacro"),
+    "kinova-gen3-6dof": ("kortex_description/robots/gen3.xacro", "gen3_6dof", {"dof": "6"},
+                         "http://ros.org/wiki/xacro"),
 }  # fmt: skip
 
 
@@ -150,7 +153,7 @@ def _numpy_fk(urdf: etree._Element, base: str, tip: str, q: np.ndarray) -> np.nd
         step[:3, :3] = _rpy(*rpy)
         step[:3, 3] = np.array(xyz) * 1000.0
         T = T @ step
-        if joint.get("type") == "revolute":
+        if joint.get("type") in ("revolute", "continuous"):
             axis_element = joint.find("axis")
             axis = np.array([float(v) for v in axis_element.get("xyz").split()])
             turn = np.eye(4)
@@ -159,7 +162,15 @@ def _numpy_fk(urdf: etree._Element, base: str, tip: str, q: np.ndarray) -> np.nd
     return T
 
 
-@pytest.mark.parametrize("key", list(ARMS))
+CONTINUOUS = pytest.mark.xfail(
+    raises=InputError,
+    reason="Kinova Gen3's joints 1, 4 and 6 are continuous: accepted by the continuous-joint "
+    "change of issue 27 (item 2), refused until then",
+)
+LOADING = [pytest.param(k, marks=CONTINUOUS) if k.startswith("kinova") else k for k in ARMS]
+
+
+@pytest.mark.parametrize("key", LOADING)
 def test_each_vendor_arm_loads_and_matches_a_numpy_chain_of_the_expected_urdf(
     key: str, no_python_eval: None
 ) -> None:
