@@ -62,8 +62,9 @@ MAX_XACRO_MACRO_CALLS = 100_000
 """Most xacro macro calls in one expansion (a real arm makes tens)."""
 MAX_XACRO_MACRO_DEPTH = 100
 """Deepest nesting of xacro macro calls (a macro calling itself stops here)."""
-MAX_XACRO_ELEMENTS = 1_000_000
-"""Most XML elements one xacro expansion processes."""
+MAX_XACRO_ELEMENTS = 100_000
+"""Most XML elements one xacro expansion reads (counted by their ``<``, before they are
+parsed) plus those it processes: about 8 s and 120 MB of xacro's DOM (a real arm: hundreds)."""
 MAX_XACRO_INCLUDE_DEPTH = 50
 """Deepest nesting of xacro includes (a file including itself stops here)."""
 MAX_STREAM_BYTES = 1 << 30

@@ -221,6 +221,25 @@ def test_the_files_of_one_expansion_share_a_byte_cap(tmp_path: Path) -> None:
         expand_xacro(top)
 
 
+@pytest.mark.timeout(60)
+def test_a_file_of_too_many_elements_is_refused_before_its_dom_is_built(tmp_path: Path) -> None:
+    top = tmp_path / "top.xacro"
+    top.write_text(_robot("<xacro:property name='p' value='1'/>" + "<a/>" * 150_000))
+    with pytest.raises(InputError) as info:
+        expand_xacro(top)
+    assert str(info.value) == (
+        f"{top}: more than 100,000 XML elements read or processed (the limit)"
+    )
+
+
+def test_comments_of_a_xacro_file_are_dropped_and_the_rest_kept(tmp_path: Path) -> None:
+    top = tmp_path / "top.xacro"
+    top.write_text(_robot("<!--a--><link name='l1'/><!--b--><!--c--><link name='l2'/><!--d-->"))
+    text = expand_xacro(top)
+    assert "<!--a-->" not in text and "<!--d-->" not in text
+    assert text.index('name="l1"') < text.index('name="l2"') < text.index('name="base_link"')
+
+
 def test_a_symlink_out_of_the_folder_is_refused(tmp_path: Path) -> None:
     (tmp_path / "link.xacro").symlink_to("/etc/hostname")
     top = tmp_path / "top.xacro"

@@ -271,6 +271,15 @@ class _Expansion:
             )
         return raw
 
+    def count_elements(self, n: int, file: str | None = None) -> None:
+        """Count ``n`` XML elements read or processed against their cap."""
+        self.elements += n
+        if self.elements > MAX_XACRO_ELEMENTS:
+            raise self.refuse(
+                f"more than {MAX_XACRO_ELEMENTS:,} XML elements read or processed (the limit)",
+                file=file,
+            )
+
     def count_output(self, text: str) -> None:
         """Count ``text`` against the caps of one result and of all results."""
         if len(text) > MAX_XACRO_VALUE_SIZE:
@@ -528,12 +537,11 @@ def _parse(inp: Any, filename: str | None = None) -> Any:
     path = state.check_path(str(filename), "the included file", including)
     try:
         raw = state.read(path, "xacro")
-    except InputError:
-        raise
     except OSError as exc:
         xacro.filestack.pop()  # as xacro does: the error is the including file's
         raise xacro.XacroException(f"{exc.strerror}: {filename}", exc=exc) from None
     state.texts.setdefault(str(filename), raw.decode("utf-8", "replace"))
+    state.count_elements(raw.count(b"<"), str(path))  # before the DOM of them is built
     doc = xml.dom.minidom.parseString(raw)
     _drop_comments(doc)
     return doc
@@ -545,11 +553,18 @@ def _drop_comments(node: Any) -> None:
     stack = [node]
     while stack:
         current = stack.pop()
-        for child in list(current.childNodes):
-            if child.nodeType == child.COMMENT_NODE:
-                current.removeChild(child)
-            elif child.hasChildNodes():
-                stack.append(child)
+        kept = [c for c in current.childNodes if c.nodeType != c.COMMENT_NODE]
+        if len(kept) < len(current.childNodes):  # relinked in one pass, not one removal each
+            for child in current.childNodes:
+                if child.nodeType == child.COMMENT_NODE:
+                    child.parentNode = child.previousSibling = child.nextSibling = None
+            for before, after in zip([None, *kept], [*kept, None], strict=True):
+                if before is not None:
+                    before.nextSibling = after
+                if after is not None:
+                    after.previousSibling = before
+            current.childNodes[:] = kept
+        stack.extend(c for c in kept if c.hasChildNodes())
 
 
 def _handle_macro_call(node: Any, macros: Any, symbols: Any) -> Any:
@@ -572,9 +587,7 @@ def _handle_macro_call(node: Any, macros: Any, symbols: Any) -> Any:
 def _eval_all(node: Any, macros: Any, symbols: Any) -> Any:
     """xacro's ``eval_all``, counting the elements processed and the CDATA copied."""
     state = _state()
-    state.elements += 1
-    if state.elements > MAX_XACRO_ELEMENTS:
-        raise state.refuse(f"more than {MAX_XACRO_ELEMENTS:,} XML elements (the limit)")
+    state.count_elements(1)
     for child in node.childNodes:
         if child.nodeType == child.CDATA_SECTION_NODE:
             state.count_output(child.data)
