@@ -404,10 +404,10 @@ class _Evaluator:
         args = []
         for i, a in enumerate(node.args):
             value = self.run(a)
-            if i == 0 and function is HELPERS["map"] and id(value) in self.allowed:
-                args.append(value)
-            else:
-                args.append(self.value(a) if callable(value) else value)
+            mapped = i == 0 and function is HELPERS["map"] and id(value) in self.allowed
+            if not mapped and (isinstance(value, Scope) or callable(value)):
+                raise XacroRefusal("a function or namespace used as a value")
+            args.append(value)
         kwargs = {k.arg: self.value(k.value) for k in node.keywords if k.arg is not None}
         if any(isinstance(v, (list, tuple, dict, str)) for v in args):
             self.budget.charge(sum(min(size_of(v), MAX_XACRO_VALUE_SIZE) for v in args))
