@@ -102,6 +102,14 @@ def test_optenv_gives_its_default_unless_the_variable_is_allowed(
         expand_xacro(BAD / "xacro-env.xacro")  # the allowance ended with the block
 
 
+def test_the_environment_is_refused_through_eval_of_a_property_too(tmp_path: Path) -> None:
+    top = tmp_path / "top.xacro"
+    top.write_text(_robot('<xacro:property name="p" value="env(\'HOME\')"/>'
+                          '<material name="$(eval ${p})"/>'))  # fmt: skip
+    with pytest.raises(InputError, match=r"reads the environment variable 'HOME', which is not"):
+        expand_xacro(top)
+
+
 def test_the_study_and_the_cli_allow_named_variables(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture
 ) -> None:

@@ -175,3 +175,18 @@ def test_a_kuka_file_with_the_wiki_spelling_is_expanded(tmp_path: Path) -> None:
     top = vendor / "kuka_kr10_support" / "urdf" / "kr10r1100sixx.xacro"
     assert 'xmlns:xacro="http://wiki.ros.org/xacro"' in top.read_text()
     assert '<joint name="joint_a6" type="revolute">' in expand_xacro(top, packages=[vendor])
+
+
+def test_eval_substitutions_see_the_arguments_as_xacro_does(tmp_path: Path) -> None:
+    """``$(eval)`` reads the xacro arguments (typed as xacro types them); the expected names
+    are what the xacro 2.2.0 command wrote for this file."""
+    path = tmp_path / "arm.xacro"
+    path.write_text(
+        '<robot name="r" xmlns:xacro="http://wiki.ros.org/xacro"><xacro:arg name="n" '
+        'default="abc"/><xacro:arg name="k" default="21"/>'
+        "<link name=\"$(eval k * 2 + 1 if n == 'abc' else 0)\"/>"
+        '<link name="${3 * 0.1}_$(eval true and k > 20)_$(arg n)"/></robot>'
+    )
+    text = expand_xacro(path)
+    assert '<link name="43"/><link name="0.30000000000000004_True_abc"/>' in text
+    assert '<link name="0"/>' in expand_xacro(path, {"n": "x", "k": "1"})

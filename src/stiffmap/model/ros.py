@@ -443,6 +443,8 @@ def _eval_in_args(text: str) -> str:
     def lookup(name: str) -> Any:
         if name in ("true", "false"):
             return name == "true"
+        if name in functions:  # as xacro: its functions before the arguments
+            return functions[name]
         if name in args:
             return xacro_args.convert_value(args[name], "auto")
         raise KeyError(name)
