@@ -38,6 +38,8 @@ ARMS = {
                         "http://www.ros.org/wiki/xacro"),
     "kinova-gen3-6dof": ("kortex_description/robots/gen3.xacro", "gen3_6dof", {"dof": "6"},
                          "http://ros.org/wiki/xacro"),
+    "doosan-m1013": ("dsr_description2/xacro/m1013.urdf.xacro", "m1013", {},
+                     "http://www.ros.org/wiki/xacro"),
 }  # fmt: skip
 
 
@@ -102,6 +104,7 @@ def test_the_vendor_xacro_expands_to_what_xacro_writes_without_pythons_eval(
     assert ARMS[key][3] in top.read_text()  # the namespace spelling this arm tests
     assert xml_kind(_parse(top.read_bytes())) == "xacro"
     ours = expand_xacro(top, args, packages=[VENDOR])
+    ours = ours.replace(str(VENDOR.resolve()) + "/", "")  # as make_expected.py: no local path
     assert _canonical(_parse(ours.encode())) == _canonical(_parse(expected.read_bytes()))
 
 
