@@ -40,6 +40,14 @@ ARMS = {
                          "http://ros.org/wiki/xacro"),
     "doosan-m1013": ("dsr_description2/xacro/m1013.urdf.xacro", "m1013", {},
                      "http://www.ros.org/wiki/xacro"),
+    "ur3e": ("ur_description/urdf/ur.urdf.xacro", "ur3e", {"ur_type": "ur3e", "name": "ur3e"},
+             "http://wiki.ros.org/xacro"),
+    "kuka-kr6r900sixx": ("kuka_kr6_support/urdf/kr6r900sixx.xacro", "kr6r900sixx", {},
+                         "http://wiki.ros.org/xacro"),
+    "fanuc-lrmate200id": ("fanuc_lrmate200id_support/urdf/lrmate200id.xacro", "lrmate200id",
+                          {}, "http://wiki.ros.org/xacro"),
+    "abb-irb120-3-58": ("abb_irb120_support/urdf/irb120_3_58.xacro", "irb120_3_58", {},
+                        "http://ros.org/wiki/xacro"),
 }  # fmt: skip
 
 
@@ -167,10 +175,11 @@ def _numpy_fk(urdf: etree._Element, base: str, tip: str, q: np.ndarray) -> np.nd
 
 CONTINUOUS = pytest.mark.xfail(
     raises=InputError,
-    reason="Kinova Gen3's joints 1, 4 and 6 are continuous: accepted by the continuous-joint "
-    "change of issue 27 (item 2), refused until then",
+    reason="continuous joints (Kinova Gen3's 1, 4 and 6, UR3e's wrist 3): accepted by the "
+    "continuous-joint change of issue 27 (item 2), refused until then",
 )
-LOADING = [pytest.param(k, marks=CONTINUOUS) if k.startswith("kinova") else k for k in ARMS]
+LOADING = [pytest.param(k, marks=CONTINUOUS) if k in ("kinova-gen3-6dof", "ur3e") else k
+           for k in ARMS]  # fmt: skip
 
 
 @pytest.mark.parametrize("key", LOADING)
