@@ -189,11 +189,18 @@ AXIS_FORCES = np.tile(np.vstack([np.eye(3), -np.eye(3)]) * FORCE_N, (10, 1))
 
 def test_one_pose_at_home_flags_k4_and_k6(nachi: Robot, truth: Robot) -> None:
     """At home (joint 5 at 0, the wrist singular) joints 4 and 6 turn about the same axis
-    through the TCP: no force there loads them."""
+    through the TCP: no force there loads them. The 60 rows are one pose under three load
+    directions (±x, ±y, ±z), so each other joint rests on one of them alone (k1 on the y
+    forces, k5 on the z forces): the leverage test flags them too."""
     sim = simulate_measurements(truth, _tests([0, 90, 0, 0, 0, 0], AXIS_FORCES), NOISE_MM)
-    with pytest.warns(IdentifiabilityWarning, match=r"not identifiable from these tests: k4, k6"):
+    with pytest.warns(IdentifiabilityWarning, match=r"not identifiable from these tests: k1, k2"):
         result = identify(nachi, sim)
-    assert result.identifiable.tolist() == [True, True, True, False, True, False]
+    assert not result.identifiable.any()
+    for i in (3, 5):
+        assert result.reasons[i].startswith(f"k{i + 1}: no test loads joint {i + 1}")
+    for i in (0, 1, 2, 4):
+        assert "rests on the tests at one pose and load direction" in result.reasons[i]
+    assert "3 distinct pose and load direction pair(s) in 60 rows" in result.reasons[0]
     assert "singular" in " ".join(result.warnings)
 
 

@@ -23,7 +23,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from stiffmap.errors import InputError
-from stiffmap.identification.measurements import Measurements
+from stiffmap.identification.measurements import MIN_SIGMA, Measurements
 from stiffmap.identification.model import AXES, IdentifiabilityWarning, design_matrix
 from stiffmap.model.robot import Robot
 from stiffmap.reference.stiffness import condition_number
@@ -52,13 +52,15 @@ class Identification:
         ``(6,)`` identified joint stiffness, N·mm/rad; NaN for a joint that no test loads,
         ``inf`` where the compliance hit its bound 0.
     std_error
-        ``(6,)`` standard error of each stiffness (delta method, ``se(c)/c²``), N·mm/rad.
+        ``(6,)`` standard error of each stiffness (delta method, ``se(c)/c²``), N·mm/rad; NaN
+        when the noise is unknown (no sigma columns and no degree of freedom left).
     ci95
         ``(6, 2)`` 95 % confidence interval of each stiffness, N·mm/rad: the inverted interval
         of the compliance, ``[1/c_hi, 1/c_lo]`` (upper bound ``inf`` when ``c_lo ≤ 0``).
     identifiable
         ``(6,)`` False for a joint whose relative standard error exceeds
-        :data:`MAX_RELATIVE_SE` or whose column is nearly dependent on others.
+        :data:`MAX_RELATIVE_SE`, whose column is nearly dependent on others, or whose estimate
+        rests on one distinct (pose, load direction) pair alone (the leverage test).
     reasons
         ``(6,)`` for each joint not identifiable, why and which tests would excite it; else "".
     correlation
@@ -69,7 +71,8 @@ class Identification:
         RMS leave-one-test-out prediction error of the translations (mm) and rotations (rad,
         NaN if not measured), of the unconstrained linear fit.
     sigma_mm, sigma_rad
-        Noise level used for the weights: the file's (median), or estimated from the residuals.
+        Noise level used for the weights: the file's (median), or estimated from the lack of
+        fit of the distinct tests (NaN when no degree of freedom is left for it).
     noise_estimated
         True when the noise levels were estimated (no sigma columns).
     condition_number
@@ -149,10 +152,17 @@ def identify(
     Identification
         Stiffness N·mm/rad with standard errors, 95 % intervals, identifiability, residuals.
 
-    Without sigma columns, the noise levels of translations and rotations are estimated
-    separately from their residuals (iteratively reweighted). Standard errors use the residual
-    variance and the weighted normal matrix: ``Cov(c) = s² (AᵀWA)⁻¹`` with ``n_obs − p``
-    degrees of freedom; the intervals use Student's t.
+    Repeated tests count once: a row copied ``k`` times weighs ``1/k``, and the degrees of
+    freedom are those of the distinct (pose, wrench) tests, ``n_distinct · m − p`` (``m``
+    measured axes, ``p`` loaded joints), not ``n_rows · m − p``. Without sigma columns, the
+    noise levels of translations and rotations are estimated separately from the lack of fit
+    of the distinct tests' mean readings (iteratively reweighted); with none left the noise is
+    unknown and no standard error is claimed. Standard errors use the weighted normal matrix:
+    ``Cov(c) = s² (AᵀWA)⁻¹``, ``s²`` the reduced chi-square of that lack of fit, at least 1
+    with the file's sigma (its standard deviations are a floor); the intervals use Student's
+    t (the normal quantile for the file's sigma with no degree of freedom). A joint whose
+    estimate rests on one distinct (pose, load direction) pair alone (a load and its negative
+    or multiple are one direction) is not identifiable: nothing else checks it.
 
     Raises
     ------
@@ -172,34 +182,102 @@ def identify(
     sig_file = [measurements.sigma_mm, measurements.sigma_rad]
     estimated = sig_file[0] is None or (m == 6 and sig_file[1] is None)
     for name, s in (("sigma_mm", sig_file[0]), ("sigma_rad", sig_file[1])):
-        if s is not None and not np.all(np.isfinite(s) & (s > 0)):
-            raise InputError(src, name, "expected standard deviations > 0")
+        if s is not None and not np.all(np.isfinite(s) & (s >= MIN_SIGMA)):
+            raise InputError(src, name, f"expected standard deviations ≥ {MIN_SIGMA:g}")
     sigma = np.ones((n, m))
     for g, s in enumerate(sig_file[: 1 + (m == 6)]):
         if s is not None:
             sigma[:, group == bool(g)] = s[:, None]
+    tests = _distinct_tests(measurements)
+    # A row copied k times weighs 1/k: copies are one measurement, not k.
+    root = np.sqrt(tests.copies)[:, None]
 
     c = np.full(6, np.nan)
     dq = None
     for _ in range(max_iterations if (estimated or geometric) else 1):
         if geometric:
             A, _, tau = design_matrix(robot, q, wrench, dq)
-        c_new, active = _solve(A[:, :m, :], y, sigma)
+        c_new, active = _solve(A[:, :m, :], y, sigma * root)
         resid = y - np.einsum("nri,i->nr", A[:, :m, :], np.nan_to_num(c_new))
+        dof = tests.n_equations(m) - int(active.sum())
         for g, s in enumerate(sig_file[: 1 + (m == 6)]):
-            if s is None:  # re-estimate this group's noise level from its residuals
+            if s is None and dof > 0:  # re-estimate this group's noise from the lack of fit
                 cols = group == bool(g)
-                dof = resid[:, cols].size * (1.0 - active.sum() / resid.size)
-                level = math.sqrt(float(np.sum(resid[:, cols] ** 2)) / max(dof, 1.0))
-                sigma[:, cols] = max(level, np.finfo(float).tiny)
+                ss = _lack_of_fit(resid[:, cols], np.ones((n, int(cols.sum()))), tests)
+                share = dof * cols.sum() / m  # this group's share of the degrees of freedom
+                sigma[:, cols] = max(math.sqrt(float(ss.sum()) / share), np.finfo(float).tiny)
         if geometric:  # the joint deflection under this estimate: Kq Δq = τ + K_g Δq
             dq = np.nan_to_num(c_new) * tau
         converged = np.allclose(c_new, c, rtol=1e-10, atol=0.0, equal_nan=True)
         c = c_new
         if converged:
             break
-    return _report(robot, measurements, q, J, A[:, :m, :], y, sigma, c, active, estimated,
+    return _report(robot, measurements, q, J, A[:, :m, :], y, sigma, tests, c, active, estimated,
                    geometric)  # fmt: skip
+
+
+@dataclass(frozen=True)
+class _Tests:
+    """How many distinct tests a measurement file holds.
+
+    ``copies (n,)``: how many rows are identical to each row in every column (a copied row
+    is one measurement); ``test (n,)``: the index of each row's distinct (pose, wrench) pair,
+    ``n_tests`` of them; ``pair (n,)``: the index of each row's distinct (pose, load
+    direction) pair, ``n_pairs`` of them (a load and its negative or a multiple of it at the
+    same pose give proportional equations: one direction).
+    """
+
+    copies: NDArray[np.float64]
+    test: NDArray[np.intp]
+    n_tests: int
+    pair: NDArray[np.intp]
+    n_pairs: int
+
+    def n_equations(self, m: int) -> int:
+        """Distinct equations of ``m`` measured axes per test."""
+        return self.n_tests * m
+
+
+POSE_DECIMALS = 9
+"""Joint values (degrees) and unit load directions equal to this many decimals are the same."""
+
+
+def _distinct_tests(meas: Measurements) -> _Tests:
+    """The distinct rows, tests and (pose, load direction) pairs of ``meas``."""
+    pose = np.round(meas.joints_deg, POSE_DECIMALS)
+    w = meas.wrench
+    norm = np.linalg.norm(w, axis=1, keepdims=True)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        u = np.where(norm > 0, w / np.where(norm > 0, norm, 1.0), 0.0)
+    lead = u[np.arange(len(u)), np.argmax(np.abs(u) > 10.0**-POSE_DECIMALS, axis=1)]
+    u = np.round(np.where(lead[:, None] < 0, -u, u), POSE_DECIMALS) + 0.0  # no -0.0
+    parts = [meas.joints_deg, w]
+    for extra in (meas.displacement, meas.sigma_mm, meas.sigma_rad):
+        if extra is not None:
+            parts.append(np.nan_to_num(np.asarray(extra, dtype=float).reshape(len(w), -1)))
+    _, row, copies = np.unique(np.hstack(parts), axis=0, return_inverse=True, return_counts=True)
+    _, test = np.unique(np.hstack([pose, w]), axis=0, return_inverse=True)
+    _, pair = np.unique(np.hstack([pose, u]), axis=0, return_inverse=True)
+    test, pair = test.reshape(-1), pair.reshape(-1)
+    return _Tests(
+        copies=copies[row.reshape(-1)].astype(float),
+        test=test,
+        n_tests=int(test.max()) + 1,
+        pair=pair,
+        n_pairs=int(pair.max()) + 1,
+    )
+
+
+def _lack_of_fit(resid: NDArray, sigma: NDArray, tests: _Tests) -> NDArray[np.float64]:
+    """``(m,)`` weighted squared residual of each distinct test's mean, summed over the
+    tests: the part of the residual that the model, not the repeatability of a test, leaves
+    (``resid`` and ``sigma (n, m)``; a row copied k times weighs 1/k)."""
+    v = 1.0 / (tests.copies[:, None] * sigma**2)
+    V = np.zeros((tests.n_tests, resid.shape[1]))
+    S = np.zeros_like(V)
+    np.add.at(V, tests.test, v)
+    np.add.at(S, tests.test, v * resid)
+    return np.sum(S**2 / V, axis=0)
 
 
 def _solve(A: NDArray, y: NDArray, sigma: NDArray) -> tuple[NDArray, NDArray]:
@@ -235,47 +313,56 @@ def _report(
     A: NDArray,
     y: NDArray,
     sigma: NDArray,
+    tests: _Tests,
     c: NDArray,
     active: NDArray,
     estimated: bool,
     geometric: bool,
 ) -> Identification:
     n, m, _ = A.shape
-    Aw = A / sigma[:, :, None]
+    weight = sigma * np.sqrt(tests.copies)[:, None]  # a row copied k times weighs 1/k
+    Aw = A / weight[:, :, None]
     flat = Aw.reshape(-1, 6)
     norm = np.linalg.norm(flat, axis=0)
     cn = np.nan_to_num(c)
     resid = y - np.einsum("nri,i->nr", A, cn)
-    rw = resid / sigma
+    rw = resid / weight
     from scipy import special  # imported on use, as lsq_linear
 
-    dof = flat.shape[0] - int(active.sum())
-    s2 = float(np.sum(rw**2)) / dof
+    # Degrees of freedom only from distinct tests: copies and repeats of a test add none.
+    dof = tests.n_equations(m) - int(active.sum())
+    chi2 = float(_lack_of_fit(resid, sigma, tests).sum())
+    s2 = chi2 / dof if dof > 0 else math.nan  # NaN: the noise is unknown
+    if not estimated:  # the file's standard deviations are a floor of the noise
+        s2 = max(s2, 1.0) if dof > 0 else 1.0
     cond, vif, G = _covariance(flat, norm, active)
+    lone, lone_line = _on_one_pair(Aw, norm, active, tests, meas.line_numbers)
     with np.errstate(divide="ignore", invalid="ignore"):
         cov = s2 * G
         se_c = np.sqrt(np.diag(cov))
-        tq = float(special.stdtrit(dof, 0.975))  # Student's t quantile, scipy.stats.t.ppf's own
+        # Student's t quantile (scipy.stats.t.ppf's own); the normal one for a known noise
+        tq = float(special.stdtrit(dof, 0.975) if dof > 0 else special.ndtri(0.975))
         lo, hi = c - tq * se_c, c + tq * se_c
         k = 1.0 / c
         se_k = se_c / c**2
         ci = np.stack([1.0 / hi, np.where(lo > 0, 1.0 / lo, np.inf)], axis=1)
         rel = se_c / c
-        d = np.sqrt(np.diag(cov))
-        corr = cov / np.outer(d, d)
+        d = np.sqrt(np.diag(G))
+        corr = G / np.outer(d, d)
     rel = np.where(np.isnan(rel), np.inf, rel)
-    identifiable = (rel <= MAX_RELATIVE_SE) & (vif <= MAX_VIF)
-    reasons = tuple(
-        "" if identifiable[i] else _reason(i, J, meas, A, active, rel, vif, corr) for i in range(6)
-    )
-    loo = _leave_one_out(Aw, G, active, rw) * sigma
+    identifiable = (rel <= MAX_RELATIVE_SE) & (vif <= MAX_VIF) & ~lone
+    why = _Why(J, meas, active, rel, vif, corr, lone, lone_line, tests, dof, m)
+    reasons = tuple("" if identifiable[i] else _reason(i, why) for i in range(6))
+    loo = _leave_one_out(Aw, G, active, rw) * weight
+    if dof <= 0:  # every distinct test is fitted exactly: nothing left out is predicted
+        loo[:] = np.nan
     predicted = np.full((n, 6), np.nan)
     predicted[:, :m] = y - resid
     measured = np.full((n, 6), np.nan)
     measured[:, :m] = y
     rms = np.full(6, np.nan)
     rms[:m] = np.sqrt(np.mean(resid**2, axis=0))
-    outliers = _outliers(meas, rw, s2)
+    outliers = _outliers(meas, resid / sigma, s2)
     status = _test_status(robot, q, J)
     messages = _messages(meas, identifiable, reasons, outliers, status)
     for message in messages:
@@ -291,8 +378,8 @@ def _report(
         rms_residual=rms,
         loo_rms_mm=float(np.sqrt(np.mean(loo[:, :3] ** 2))),
         loo_rms_rad=float(np.sqrt(np.mean(loo[:, 3:] ** 2))) if rot else math.nan,
-        sigma_mm=float(np.median(sigma[:, 0])),
-        sigma_rad=float(np.median(sigma[:, 3])) if rot else math.nan,
+        sigma_mm=float(np.median(sigma[:, 0])) if not estimated or dof > 0 else math.nan,
+        sigma_rad=float(np.median(sigma[:, 3])) if rot and (not estimated or dof > 0) else math.nan,
         noise_estimated=estimated,
         condition_number=cond,
         predicted=predicted,
@@ -304,6 +391,35 @@ def _report(
         source=meas.source,
         geometric=geometric,
     )
+
+
+def _on_one_pair(
+    Aw: NDArray, norm: NDArray, active: NDArray, tests: _Tests, lines: NDArray
+) -> tuple[NDArray[np.bool_], NDArray[np.int64]]:
+    """The leverage test: ``(6,)`` whether a joint's estimate rests on one distinct (pose,
+    load direction) pair alone (without that pair's rows, its column is lost or its variance
+    inflation factor exceeds :data:`MAX_VIF`), and ``(6,)`` the file line of that pair's first
+    row (0 where none). ``Aw (n, m, 6)`` is the weighted design, ``norm (6,)`` its column norms."""
+    lone = np.zeros(6, dtype=bool)
+    line = np.zeros(6, dtype=np.int64)
+    idx = np.flatnonzero(active)
+    if idx.size == 0:
+        return lone, line
+    X = Aw[:, :, idx] / norm[idx]
+    M_pair = np.zeros((tests.n_pairs, idx.size, idx.size))
+    np.add.at(M_pair, tests.pair, np.einsum("nri,nrj->nij", X, X))
+    R = M_pair.sum(axis=0)[None] - M_pair  # the information without each pair in turn
+    w, V = np.linalg.eigh(R)
+    col = np.diagonal(R, axis1=1, axis2=2)
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        vif = col * np.sum(V**2 / np.where(w > 0, w, 0.0)[:, None, :], axis=2)
+    vif = np.where((col > 1e-12) & np.isfinite(vif), vif, np.inf)  # (n_pairs, p)
+    worst = np.argmax(vif, axis=0)
+    first = np.full(tests.n_pairs, len(lines) - 1)
+    np.minimum.at(first, tests.pair, np.arange(len(lines)))
+    lone[idx] = vif[worst, np.arange(idx.size)] > MAX_VIF
+    line[idx] = lines[first[worst]]
+    return lone, line
 
 
 def _covariance(flat: NDArray, norm: NDArray, active: NDArray) -> tuple[float, NDArray, NDArray]:
@@ -343,21 +459,33 @@ def _outliers(meas: Measurements, rw: NDArray, s2: float) -> tuple[tuple[int, st
     )
 
 
-def _reason(
-    i: int,
-    J: NDArray,
-    meas: Measurements,
-    A: NDArray,
-    active: NDArray,
-    rel: NDArray,
-    vif: NDArray,
-    corr: NDArray,
-) -> str:
+@dataclass(frozen=True)
+class _Why:
+    """What :func:`_reason` reads: the Jacobians ``J (n, 6, 6)``, the tests, and per joint
+    ``(6,)`` whether it is loaded, its relative standard error, variance inflation factor,
+    correlations ``(6, 6)``, whether it rests on one (pose, load direction) pair and that pair's
+    line; the distinct tests, the degrees of freedom left for the noise and the measured axes."""
+
+    J: NDArray
+    meas: Measurements
+    active: NDArray
+    rel: NDArray
+    vif: NDArray
+    corr: NDArray
+    lone: NDArray
+    lone_line: NDArray
+    tests: _Tests
+    dof: int
+    m: int
+
+
+def _reason(i: int, why: _Why) -> str:
     """Why joint ``i`` is not identifiable and which tests would excite it."""
     name = f"k{i + 1}"
+    J, meas = why.J, why.meas
     tau = np.einsum("nr,nr->n", J[:, :, i], meas.wrench)
     lever = np.linalg.norm(J[:, :3, i], axis=1)  # |z_i × (p − o_i)|, mm
-    if not active[i]:
+    if not why.active[i]:
         if np.max(np.abs(tau)) == 0 or np.max(np.abs(tau)) < 1e-9 * np.max(np.abs(meas.wrench)):
             return (
                 f"{name}: no test loads joint {i + 1} (its torque is zero in every test); "
@@ -370,21 +498,35 @@ def _reason(
                 f"(rx_rad, ry_rad, rz_rad)"
             )
         return f"{name}: no measured displacement depends on joint {i + 1}; vary the poses"
-    if vif[i] > MAX_VIF:
-        partners = [f"k{j + 1}" for j in np.argsort(-np.abs(np.nan_to_num(corr[i])))
-                    if j != i and abs(np.nan_to_num(corr[i, j])) > 0.5]  # fmt: skip
+    if why.vif[i] > MAX_VIF:
+        corr = np.nan_to_num(why.corr[i])
+        partners = [f"k{j + 1}" for j in np.argsort(-np.abs(corr))
+                    if j != i and abs(corr[j]) > 0.5]  # fmt: skip
         with_ = f" ({', '.join(partners)})" if partners else ""
         return (
             f"{name}: its effect is nearly the same as other joints'{with_}; vary the pose "
             f"between tests (other joint angles and load directions)"
         )
-    if not np.isfinite(rel[i]):
+    if why.lone[i]:
+        return (
+            f"{name}: it rests on the tests at one pose and load direction alone (line "
+            f"{why.lone_line[i]}; {why.tests.n_pairs} distinct pose and load direction pair(s) "
+            f"in {meas.n_tests} rows, repeated rows count once), so no other test checks it; "
+            f"add tests at other poses or load directions"
+        )
+    if why.dof <= 0:
+        return (
+            f"{name}: the noise is unknown: {why.tests.n_tests} distinct tests give "
+            f"{why.tests.n_equations(why.m)} equations for {int(why.active.sum())} compliances "
+            f"and none is left to estimate it; give sigma_mm (sigma_rad) or more distinct tests"
+        )
+    if not np.isfinite(why.rel[i]):
         return (
             f"{name}: the compliance estimate is 0 (its bound), no finite stiffness fits; add "
             f"tests with a larger torque about joint {i + 1}"
         )
     return (
-        f"{name}: relative standard error {rel[i]:.0%} exceeds {MAX_RELATIVE_SE:.0%}; "
+        f"{name}: relative standard error {why.rel[i]:.0%} exceeds {MAX_RELATIVE_SE:.0%}; "
         f"add tests with a larger torque about joint {i + 1} (largest so far "
         f"{np.max(np.abs(tau)) / 1000:.3g} N·m) or larger loads"
     )

@@ -45,6 +45,9 @@ MAX_WRENCH = 1e12
 """Largest accepted |force| (N) or |moment| (N·mm)."""
 MAX_DISPLACEMENT = 1e6
 """Largest accepted |displacement| (mm) or |rotation| (rad)."""
+MIN_SIGMA = 1e-12
+"""Smallest accepted standard deviation, mm or rad: a smaller one is no instrument's (a
+femtometre), and its weight ``1/σ`` overflows the least-squares products."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -221,7 +224,15 @@ def _read_rows(
     rows: list[list[float]] = []
     lines: list[int] = []
     bounds = [(limit, positive, f"{limit:g}") for limit, positive in map(_limit, columns)]
+    sigmas = [i for i, name in enumerate(columns) if name in SIGMA]
     for numbers in numeric_rows(reader, columns, bounds, source):
+        for i in sigmas:
+            if numbers[i] < MIN_SIGMA:
+                raise InputError(
+                    source,
+                    f"line {reader.line_num}, column {columns[i]}",
+                    f"expected a standard deviation ≥ {MIN_SIGMA:g}, got {numbers[i]:g}",
+                )
         rows.append(numbers)
         lines.append(reader.line_num)
     return rows, lines
