@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import re
 import tomllib
 import unicodedata
 from collections.abc import Iterable, Mapping
@@ -13,7 +14,9 @@ from stiffmap.errors import InputError
 from stiffmap.limits import MAX_TEXT_BYTES, read_regular
 
 __all__ = [
+    "DECIMAL_SYNTAX",
     "Fields",
+    "decimal",
     "display_name",
     "load_toml",
     "read_toml_text",
@@ -27,6 +30,23 @@ def display_name(path: str | Path) -> str:
     if any(unicodedata.category(c) in ("Cc", "Zl", "Zp") for c in text):
         return repr(text)[1:-1]
     return text
+
+
+_DECIMAL = re.compile(r"[+-]?(?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:[eE][+-]?[0-9]+)?|[+-]?(?:nan|inf)",
+                      re.ASCII | re.IGNORECASE)  # fmt: skip
+DECIMAL_SYNTAX = "a plain decimal number such as 1000, -2.5 or 1.5e3"
+"""The documented number syntax of CSV and URDF values, for messages."""
+
+
+def decimal(text: str) -> float:
+    """The number of ``text`` (spaces around it ignored) in the documented syntax of CSV and
+    URDF values: a plain decimal (``nan`` and ``inf`` read as such, for the caller's
+    finiteness check); a ``ValueError`` for anything else, among it what Python's ``float``
+    also takes (``1_000``, ``infinity``, non-ASCII digits such as ``١``)."""
+    text = text.strip()
+    if _DECIMAL.fullmatch(text) is None:
+        raise ValueError(f"not a plain decimal number: {text!r}")
+    return float(text)
 
 
 def load_toml(path: str | Path, what: str) -> dict[str, Any]:

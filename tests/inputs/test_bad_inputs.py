@@ -117,6 +117,10 @@ MESSAGES = {
     "points-unknown-column.csv": (None, f"line 1: unknown column 'w' (column 6): {HEADER}"),
     "points-short-row.csv": (None, "line 3: expected 6 values (x,y,z,i,j,k), got 3"),
     "points-one-point.csv": (None, "a feed run does not move: it needs two distinct points"),
+    "points-underscore.csv": (None, "line 3, column x: expected a plain decimal number such as 1000, -2.5 or 1.5e3, got '1_000'"),
+    "points-hex.csv": (None, "line 3, column y: expected a finite number, got '0x10'"),
+    "points-infinity.csv": (None, "line 3, column z: expected a plain decimal number such as 1000, -2.5 or 1.5e3, got 'Infinity'"),
+    "points-arabic-digits.csv": (None, "line 3, column x: expected a plain decimal number such as 1000, -2.5 or 1.5e3, got '\u0662\u0660'"),
 }  # fmt: skip
 CRLF = ["robot-crlf.toml", "study-crlf.toml", "path-crlf.gcode", "points-crlf.csv"]
 SEED_OF = {

@@ -108,6 +108,10 @@ BAD_FILES = {
     "measurements-zero-sigma.csv": "line 3, column sigma_mm: expected a number > 0",
     "measurements-huge-joint.csv": "line 2, column j3_deg: expected a number within ±10000",
     "measurements-short-row.csv": "line 8: expected 20 values",
+    "measurements-underscore.csv": "line 3, column fx_N: expected a plain decimal number such as "
+    "1000, -2.5 or 1.5e3, got '1_000'",
+    "measurements-tiny-sigma.csv": "line 4, column sigma_mm: expected a standard deviation ≥ "
+    "1e-12, got 1e-300",
 }
 
 

@@ -125,7 +125,7 @@ def read_measurements(path: str | PathLike[str], *, displacements: bool = True) 
     source = display_name(path)
     handle = open_input(path, source, "measurement CSV", MAX_TEXT_BYTES)
     with handle:
-        reader = csv.reader(text_lines(handle, source), strict=True)
+        reader = csv.reader(text_lines(handle, source, "measurement CSV"), strict=True)
         try:
             columns = _read_header(reader, source, displacements)
             rows, lines = _read_rows(reader, columns, source)

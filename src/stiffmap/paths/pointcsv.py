@@ -3,6 +3,10 @@
 The file has a header line naming its columns, in any order: ``x, y, z`` (mm), and optionally
 ``i, j, k``, the unit tool axis at each point. Names are case-insensitive; spaces around
 names and values are ignored; blank lines are skipped.
+
+Numbers are plain decimals (:func:`decimal`): digits with an optional sign, one ``.`` and an
+exponent ``e``/``E``; Python's other float spellings (``1_000``, ``infinity``, non-ASCII
+digits) are refused, as ``0x10`` is.
 """
 
 from __future__ import annotations
@@ -19,7 +23,7 @@ import numpy as np
 from stiffmap.errors import InputError
 from stiffmap.limits import MAX_STREAM_BYTES, open_input
 from stiffmap.paths.toolpath import DEFAULT_THRESHOLD_DEG, MAX_COORDINATE_MM, Toolpath
-from stiffmap.validate import display_name
+from stiffmap.validate import DECIMAL_SYNTAX, decimal, display_name
 
 __all__ = ["read_points_csv", "write_points_csv"]
 
@@ -78,14 +82,15 @@ def read_points_csv(
     )
 
 
-def text_lines(handle: BinaryIO, source: str) -> Iterator[str]:
-    """Lines of a binary file as text, failing on the first line that is not UTF-8 text."""
+def text_lines(handle: BinaryIO, source: str, what: str = "points CSV") -> Iterator[str]:
+    """Lines of a binary file (a ``what`` file, for messages) as text, failing on the first
+    line that is not UTF-8 text or is longer than 1 MiB."""
     number = 0
     while raw := handle.readline(_MAX_LINE + 1):
         number += 1
         if len(raw) > _MAX_LINE:
             raise InputError(
-                source, f"line {number}", f"longer than {_MAX_LINE} bytes: not a points CSV file"
+                source, f"line {number}", f"longer than {_MAX_LINE} bytes: not a {what} file"
             )
         if number == 1 and raw.startswith(_UTF16_32_BOMS):
             raise InputError(
@@ -143,12 +148,21 @@ def shown(text: str) -> str:
 
 
 def is_number(text: str) -> bool:
-    """Whether ``text`` reads as a float."""
+    """Whether ``text`` reads as a number (:func:`decimal`)."""
     try:
-        float(text)
+        decimal(text)
     except ValueError:
         return False
     return True
+
+
+def not_decimal(text: str) -> str:
+    """The problem of a CSV value that :func:`decimal` refuses, for a message."""
+    try:
+        float(text)
+    except ValueError:
+        return f"expected a finite number, got {shown(text.strip())}"
+    return f"expected {DECIMAL_SYNTAX}, got {shown(text.strip())}"
 
 
 def _read_rows(reader: Iterator[list[str]], columns: list[str], source: str) -> array:
@@ -198,9 +212,11 @@ def numeric_rows(
         numbers = []
         for name, (limit, positive, bound), cell in zip(columns, bounds, row, strict=True):
             try:
-                value = float(cell)
+                value = decimal(cell)
             except ValueError:
-                value = math.nan
+                raise InputError(
+                    source, f"line {reader.line_num}, column {name}", not_decimal(cell)
+                ) from None
             if not (math.isfinite(value) and abs(value) <= limit and (value > 0 or not positive)):
                 what = (
                     "a finite number"

@@ -26,6 +26,7 @@ path's local frame, turning with the placement), ``path`` (feed, across, axis as
 from __future__ import annotations
 
 import csv
+import itertools
 import math
 from dataclasses import dataclass
 from os import PathLike
@@ -34,10 +35,11 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from stiffmap.errors import InputError
-from stiffmap.limits import MAX_STREAM_BYTES, read_regular
+from stiffmap.limits import MAX_STREAM_BYTES, open_input
 from stiffmap.paths.placement import Placement
+from stiffmap.paths.pointcsv import text_lines
 from stiffmap.paths.toolpath import Toolpath
-from stiffmap.validate import display_name
+from stiffmap.validate import DECIMAL_SYNTAX, decimal, display_name
 
 __all__ = ["FRAMES", "PathLoad", "PointLoads", "feed_directions", "path_frames", "read_point_loads"]
 
@@ -185,9 +187,15 @@ def path_frames(
 
 def _number(text: str, source: str, where: str, column: str) -> float:
     try:
-        value = float(text)
+        value = decimal(text)
     except ValueError:
-        raise InputError(source, where, f"{column}: expected a number, got {text!r}") from None
+        try:
+            float(text)
+        except ValueError:
+            raise InputError(source, where, f"{column}: expected a number, got {text!r}") from None
+        raise InputError(
+            source, where, f"{column}: expected {DECIMAL_SYNTAX}, got {text!r}"
+        ) from None
     if not math.isfinite(value):
         raise InputError(source, where, f"{column}: expected a finite number, got {text!r}")
     return value
@@ -196,6 +204,10 @@ def _number(text: str, source: str, where: str, column: str) -> float:
 def read_point_loads(path: str | PathLike[str], n_points: int) -> PointLoads:
     """Read a per-point load file (module docstring) for a path of ``n_points`` points.
 
+    The file is read line by line within the G-code reader's caps (a regular file of at most
+    :data:`~stiffmap.limits.MAX_STREAM_BYTES`, lines of at most 1 MiB, UTF-8 text): a bad line
+    is refused when it is reached, the rest unread.
+
     Raises
     ------
     InputError
@@ -203,38 +215,66 @@ def read_point_loads(path: str | PathLike[str], n_points: int) -> PointLoads:
         outside 1..N or given twice, points left out, no frame or an unknown one.
     """
     source = display_name(path)
-    try:
-        raw = read_regular(path, source, "point load CSV", MAX_STREAM_BYTES)
-        lines = raw.decode("utf-8-sig").splitlines()
-    except OSError as exc:
-        raise InputError(source, None, f"cannot open the file: {exc.strerror or exc}") from None
-    except UnicodeDecodeError:
-        raise InputError(source, None, "not UTF-8 text") from None
-    frame = None
-    first = 0
-    if lines and lines[0].lstrip().startswith("#"):
-        key, _, value = lines[0].lstrip("# ").partition("=")
-        if key.strip() != "frame" or not value.strip():
-            raise InputError(source, "line 1", "expected '# frame = base|part|path|tool'")
-        frame = value.strip()
-        first = 1
-    rows = list(csv.reader(lines[first:]))
-    if not rows:
+    with open_input(path, source, "point load CSV", MAX_STREAM_BYTES) as handle:
+        lines = text_lines(handle, source, "point load CSV")
+        head = next(lines, "")
+        frame = None
+        first = 0
+        if head.lstrip().startswith("#"):
+            key, _, value = head.lstrip("# ").partition("=")
+            if key.strip() != "frame" or not value.strip():
+                raise InputError(source, "line 1", "expected '# frame = base|part|path|tool'")
+            frame = value.strip()
+            first = 1
+        else:
+            lines = itertools.chain([head], lines)
+        reader = csv.reader(lines, strict=True)
+        try:
+            wrench, frames = _read_rows(reader, first, frame, n_points, source)
+        except csv.Error as exc:
+            raise InputError(
+                source, f"line {first + reader.line_num}", f"not a CSV line: {exc}"
+            ) from None
+    (name,) = frames
+    if name not in FRAMES:
+        raise InputError(source, "frame", f"expected one of {', '.join(FRAMES)}, got {name!r}")
+    absent = np.flatnonzero(np.isnan(wrench[:, 0]))
+    if len(absent):
+        raise InputError(
+            source, None, f"{len(absent)} of {n_points} path points have no row "
+            f"(first: point {absent[0] + 1}); expected one row per point"
+        )  # fmt: skip
+    return PointLoads(wrench=wrench, frame=name, source=source)
+
+
+def _read_rows(
+    reader: csv.Reader, first: int, frame: str | None, n_points: int, source: str
+) -> tuple[NDArray[np.float64], set[str]]:
+    """The ``(n_points, 6)`` wrenches (NaN rows for points not given) and the set of frames
+    named, from the header and rows of ``reader`` (file lines ``first + reader.line_num``)."""
+    header = next(reader, None)
+    while header is not None and not any(cell.strip() for cell in header):
+        header = next(reader, None)
+    if header is None:
         raise InputError(source, None, "no header: expected point, fx_N, fy_N, fz_N")
-    header = [h.strip() for h in rows[0]]
+    header = [h.strip() for h in header]
+    at = f"line {first + reader.line_num}"
     missing = [c for c in ("point", *_FORCE) if c not in header]
     if missing:
-        raise InputError(source, f"line {first + 1}", f"missing column(s) {', '.join(missing)}")
+        raise InputError(source, at, f"missing column(s) {', '.join(missing)}")
     has_moment = [c in header for c in _MOMENT]
     if any(has_moment) and not all(has_moment):
-        raise InputError(source, f"line {first + 1}", "give all of mx_Nmm, my_Nmm, mz_Nmm or none")
+        raise InputError(source, at, "give all of mx_Nmm, my_Nmm, mz_Nmm or none")
     if "frame" in header and frame is not None:
-        raise InputError(source, f"line {first + 1}", "frame given in the header and a column")
+        raise InputError(source, at, "frame given in the header and a column")
+    if frame is None and "frame" not in header:
+        raise InputError(source, None, "no frame: add a 'frame' column or '# frame = NAME' first")
     col = {name: header.index(name) for name in header}
+    names = _FORCE + (_MOMENT if all(has_moment) else ())
     wrench = np.full((n_points, 6), np.nan)
     frames: set[str] = set() if frame is None else {frame}
-    for k, row in enumerate(rows[1:]):
-        where = f"line {first + k + 2}"
+    for row in reader:
+        where = f"line {first + reader.line_num}"
         if not row or all(not c.strip() for c in row):
             continue
         if len(row) != len(header):
@@ -245,23 +285,14 @@ def read_point_loads(path: str | PathLike[str], n_points: int) -> PointLoads:
         i = int(point) - 1
         if not np.isnan(wrench[i, 0]):
             raise InputError(source, where, f"point {i + 1} is given twice")
-        names = _FORCE + (_MOMENT if all(has_moment) else ())
         values = [_number(row[col[c]], source, where, c) for c in names]
         wrench[i, : len(values)] = values
         wrench[i, len(values) :] = 0.0
         if "frame" in col:
             frames.add(row[col["frame"]].strip())
-    if frame is None and "frame" not in col:
-        raise InputError(source, None, "no frame: add a 'frame' column or '# frame = NAME' first")
-    if len(frames) > 1:
-        raise InputError(source, "frame", f"expected one frame for every row, got {sorted(frames)}")
-    (name,) = frames or {frame}
-    if name not in FRAMES:
-        raise InputError(source, "frame", f"expected one of {', '.join(FRAMES)}, got {name!r}")
-    absent = np.flatnonzero(np.isnan(wrench[:, 0]))
-    if len(absent):
-        raise InputError(
-            source, None, f"{len(absent)} of {n_points} path points have no row "
-            f"(first: point {absent[0] + 1}); expected one row per point"
-        )  # fmt: skip
-    return PointLoads(wrench=wrench, frame=name, source=source)
+            if len(frames) > 1:
+                raise InputError(
+                    source, where, f"frame: expected one frame for every row, got "
+                    f"{', '.join(sorted(frames))}"
+                )  # fmt: skip
+    return wrench, frames or {frame}

@@ -122,6 +122,10 @@ def main() -> None:
         "points-unknown-column.csv": sub(points, "x,y,z,i,j,k", "x,y,z,i,j,w"),
         "points-short-row.csv": sub(points, "20,0,0,0,0,-1", "20,0,0"),
         "points-one-point.csv": "x,y,z\n1,2,3\n1,2,3\n",
+        "points-underscore.csv": sub(points, "20,0,0,0,0,-1", "1_000,0,0,0,0,-1"),
+        "points-hex.csv": sub(points, "20,0,0,0,0,-1", "20,0x10,0,0,0,-1"),
+        "points-infinity.csv": sub(points, "20,0,0,0,0,-1", "20,0,Infinity,0,0,-1"),
+        "points-arabic-digits.csv": sub(points, "20,0,0,0,0,-1", "\u0662\u0660,0,0,0,0,-1"),
     }
     for name, content in files.items():
         data = content.encode() if isinstance(content, str) else content

@@ -37,6 +37,8 @@ def main() -> None:
         "measurements-zero-sigma.csv": with_cell(1, "sigma_mm", "0"),
         "measurements-huge-joint.csv": with_cell(0, "j3_deg", "1e6"),
         "measurements-short-row.csv": seed + "1,2,3\n",
+        "measurements-underscore.csv": with_cell(1, "fx_N", "1_000"),
+        "measurements-tiny-sigma.csv": with_cell(2, "sigma_mm", "1e-300"),
     }
     for name, text in files.items():
         (HERE / name).write_text(text)
