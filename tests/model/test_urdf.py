@@ -307,7 +307,8 @@ def test_more_bad_urdfs(nachi_file: Path, tmp_path: Path) -> None:
         two.replace('<axis xyz="0.0 1.0 0.0"/>', '<axis xyz="0 1"/>', 1)
     )
     assert _message(tmp_path / "two.urdf") == (
-        f"{tmp_path / 'two.urdf'}: joint 'j1': expected a non-zero, finite <axis xyz> of 3 numbers"
+        f"{tmp_path / 'two.urdf'}: joint 'j1': <axis xyz>: expected 3 finite numbers (plain "
+        "decimals), got '0 1'"
     )
     degrees = [dict(j, limit=(-190.0, 45.0)) if j["name"] == "j2" else j for j in joints]
     deg_file = write_urdf(tmp_path / "deg.urdf", degrees)

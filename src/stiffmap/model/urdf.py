@@ -28,7 +28,7 @@ from stiffmap.model.offset_wrist import offset_wrist_geometry
 from stiffmap.model.robot import STIFFNESS_UNITS, Robot
 from stiffmap.model.ros import expand_xacro, xml_kind
 from stiffmap.model.rotations import is_rigid
-from stiffmap.validate import Fields, display_name, load_toml
+from stiffmap.validate import Fields, decimal, display_name, load_toml
 
 if TYPE_CHECKING:
     from numpy.typing import ArrayLike, NDArray
@@ -115,6 +115,7 @@ def _load(
                     source, tag, f"two <{tag}> elements named {name!r}: expected unique names"
                 )
             seen.add(name)
+    _check_numbers(root, source)
     logger = logging.getLogger("yourdfpy")
     level = logger.level
     logger.setLevel(logging.CRITICAL)
@@ -130,6 +131,45 @@ def _load(
         raise InputError(source, None, f"cannot read as URDF: {type(exc).__name__} {exc}") from None
     finally:
         logger.setLevel(level)
+
+
+#: The numeric attributes checked before yourdfpy reads them (it takes any count and any
+#: spelling Python's ``float`` takes): element → attribute → how many numbers.
+_NUMBERS = {
+    "origin": {"xyz": 3, "rpy": 3},
+    "axis": {"xyz": 3},
+    "limit": {"lower": 1, "upper": 1, "effort": 1, "velocity": 1},
+}
+
+
+def _check_numbers(root: Any, source: str) -> None:
+    """Every ``<origin xyz rpy>``, ``<axis xyz>`` and ``<limit>`` value of the URDF tree
+    ``root``: exactly as many finite plain decimals as the attribute takes (3 for a vector),
+    else an InputError naming the element and its joint or link."""
+    for element in root.iter(*_NUMBERS):
+        for attribute, count in _NUMBERS[element.tag].items():
+            text = element.get(attribute)
+            if text is None:
+                continue
+            try:
+                values = [decimal(part) for part in text.split()]
+            except ValueError:
+                values = None
+            if values is not None and len(values) == count and all(map(math.isfinite, values)):
+                continue
+            inner, owner = [element.tag], None
+            for above in element.iterancestors():
+                if above.tag in ("joint", "link", "robot"):
+                    owner = above if above.tag != "robot" else None
+                    break
+                inner.append(str(above.tag))
+            where = "".join(f"<{tag}>" for tag in reversed(inner[1:]))
+            where += f"<{element.tag} {attribute}>"
+            if owner is not None:
+                where = f"{owner.tag} {owner.get('name')!r}: {where}"
+            what = f"{count} finite numbers" if count > 1 else "a finite number"
+            shown = text if len(text) <= 40 else text[:40] + "..."
+            raise InputError(source, where, f"expected {what} (plain decimals), got {shown!r}")
 
 
 MAX_DEVIATION_MM = 1e-3
@@ -194,9 +234,9 @@ def read_urdf_chain(
     for key, link in (("base_link", base_link), ("tip_link", tip_link)):
         if link not in links:
             raise InputError(source, key, f"no link named {link!r} (links: {_names(links)})")
-    above_tip = _ancestors(tip_link, by_child, source)
+    above_tip, up_from_tip = _ancestors(tip_link, by_child, source)
     # Up from base_link to the root-to-tip path: fixed joints only, folded in inverted.
-    above_base = set(_ancestors(base_link, by_child, source)) - {base_link}
+    above_base = set(_ancestors(base_link, by_child, source)[0]) - {base_link}
     pending = np.eye(4)
     link = base_link
     seen = {link}
@@ -218,7 +258,7 @@ def read_urdf_chain(
         pending = pending @ np.linalg.inv(_origin(joint, source))
         link = joint.parent
         seen.add(link)
-    path_joints = above_tip[link]
+    path_joints = up_from_tip[: above_tip[link]][::-1]
     origins, axes, names, limits = [], [], [], []
     for joint in path_joints:  # ``pending``: fixed transforms since the last revolute joint
         where = f"joint {joint.name!r}"
@@ -278,19 +318,21 @@ def _origin(joint: Any, source: str) -> NDArray[np.float64]:
     return origin
 
 
-def _ancestors(tip: str, by_child: Mapping[str, Any], source: str) -> dict[str, list[Any]]:
-    """Every link from ``tip`` up to the root → the joints from it down to ``tip``, in order."""
-    out: dict[str, list[Any]] = {tip: []}
-    below: list[Any] = []
+def _ancestors(tip: str, by_child: Mapping[str, Any], source: str) -> tuple[dict[str, int], list]:
+    """Every link from ``tip`` up to the root → how many joints lie between it and ``tip``;
+    and those joints from ``tip`` upward (linear in the number of links: the joints from a
+    link ``l`` down to ``tip`` are ``up[: depth[l]][::-1]``)."""
+    depth: dict[str, int] = {tip: 0}
+    up: list[Any] = []
     link = tip
     while (joint := by_child.get(link)) is not None:
-        if joint.parent in out:
+        if joint.parent in depth:
             raise InputError(source, f"joint {joint.name!r}", "closes a loop of links: "
                              "expected a tree of links")  # fmt: skip
-        below = [joint, *below]
+        up.append(joint)
         link = joint.parent
-        out[link] = below
-    return out
+        depth[link] = len(up)
+    return depth, up
 
 
 def joint_stiffness(
