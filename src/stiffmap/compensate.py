@@ -24,7 +24,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from stiffmap.engine.kinematics import ik
 from stiffmap.errors import InputError
-from stiffmap.model.robot import Robot
+from stiffmap.model.robot import Robot, require_robot
 from stiffmap.model.rotations import matrix_from_rotvec, rotvec_from_matrix
 from stiffmap.paths.placement import Placement, tcp_poses
 from stiffmap.paths.processload import PathLoad, PointLoads, path_frames
@@ -196,6 +196,7 @@ def compensate(
     -------
     Compensation
     """
+    require_robot(robot)
     if point_loads is not None and len(point_loads.wrench) != len(toolpath.points):
         raise InputError(
             point_loads.source, None,

@@ -10,6 +10,9 @@ from collections.abc import Iterable, Mapping
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+from numpy.typing import NDArray
+
 from stiffmap.errors import InputError
 from stiffmap.limits import MAX_TEXT_BYTES, read_regular
 
@@ -20,6 +23,7 @@ __all__ = [
     "display_name",
     "load_toml",
     "read_toml_text",
+    "real_array",
 ]
 
 
@@ -49,12 +53,44 @@ def decimal(text: str) -> float:
     return float(text)
 
 
+_NOT_REAL = {
+    "c": "complex numbers (the imaginary part would be dropped)",
+    "b": "booleans",
+    "O": "Python objects (None or values that are not numbers among them)",
+    "U": "strings",
+    "S": "bytes",
+    "V": "structured or raw data",
+    "M": "dates",
+    "m": "time spans",
+}
+
+
+def real_array(value: Any, name: str, source: str = "argument") -> NDArray[np.float64]:
+    """``value`` as a float64 array (no copy when it is one): real numbers of any shape, as
+    NumPy reads nested sequences; ``None``, complex, boolean, object (a ``None`` or a
+    string inside a list), string and ragged input are an InputError naming ``name``."""
+    if value is None:
+        raise InputError(source, name, "expected real numbers, got None")
+    try:
+        arr = np.asarray(value)
+    except (ValueError, TypeError) as exc:  # ragged nesting, a failing __array__
+        raise InputError(
+            source, name, f"expected an array of real numbers, got {type(value).__name__} "
+            f"({_one_line(str(exc))})"
+        ) from None  # fmt: skip
+    if arr.dtype.kind not in "fiu":
+        raise InputError(
+            source, name, f"expected real numbers, got {_NOT_REAL.get(arr.dtype.kind, arr.dtype)}"
+        )
+    return arr.astype(np.float64, copy=False)
+
+
 def load_toml(path: str | Path, what: str) -> dict[str, Any]:
     """Read a TOML file; a missing, binary or malformed file raises InputError."""
     name = display_name(path)
     text = read_toml_text(path, what)
     try:
-        return tomllib.loads(text)
+        table = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise InputError(name, None, f"not valid TOML: {exc}") from None
     except RecursionError:
@@ -62,6 +98,7 @@ def load_toml(path: str | Path, what: str) -> dict[str, Any]:
     except ValueError as exc:  # Python refuses integers of more than 4300 digits
         why = "an integer of more than 4300 digits" if "digits" in str(exc) else str(exc)
         raise InputError(name, None, f"not valid TOML: {_one_line(why)}") from None
+    return table
 
 
 def read_toml_text(path: str | Path, what: str) -> str:

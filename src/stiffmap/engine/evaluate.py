@@ -56,6 +56,7 @@ from stiffmap.engine.kernels.layout import (
 from stiffmap.engine.launch import CHUNK_POSES, as_poses, chunks, kernel_array, launch, packed
 from stiffmap.errors import InputError
 from stiffmap.indices import INDICES
+from stiffmap.model.robot import require_robot
 from stiffmap.paths.placement import TOOL_DOWN, place_points, tcp_poses
 from stiffmap.reference import stiffness
 from stiffmap.reference.ik import LIMIT_SLACK, branch_mask, ik, ik_path
@@ -67,6 +68,7 @@ from stiffmap.reference.pipeline import (
     check_placement_inputs,
     fold_along_path,
 )
+from stiffmap.validate import real_array
 
 if TYPE_CHECKING:
     from numpy.typing import ArrayLike, NDArray
@@ -189,6 +191,7 @@ def evaluate_poses(
         ``(...)`` int8 :class:`~stiffmap.status.Status`: the IK status, raised to SINGULAR by
         the condition-number rule of :func:`stiffmap.reference.stiffness.cartesian_stiffness`.
     """
+    require_robot(robot)
     check_index(index, load, geometric)
     T = as_poses(T)
     batch = T.shape[:-2]
@@ -307,6 +310,7 @@ def evaluate_placements(
     PlacementResult
         Arrays of shape ``(P, A)`` (and ``(P, A, N)`` per point).
     """
+    require_robot(robot)
     check_index(index, load, geometric)
     pts, pos, ang, rot = check_placement_inputs(points, positions, angles, rotation, aggregate)
     if not robot.closed_form:
@@ -387,9 +391,9 @@ def evaluate_pairs(
         Arrays of shape ``(S,)`` (and ``(S, N)`` per point).
     """
     check_index(index, load, geometric)
-    rots = np.asarray(rotations, dtype=float)
-    pos = np.asarray(positions, dtype=float)
-    ang = np.asarray(angles, dtype=float)
+    rots = real_array(rotations, "rotations")
+    pos = real_array(positions, "positions")
+    ang = real_array(angles, "angles")
     if pos.ndim != 2 or ang.shape != pos.shape[:1] or rots.shape != (len(pos), 3, 3):
         raise InputError(
             "argument",

@@ -16,9 +16,11 @@ from stiffmap.engine.kernels.ik import ik_stripe
 from stiffmap.engine.kernels.kinematics import fk_stripe, jacobian_stripe
 from stiffmap.engine.kernels.layout import switches
 from stiffmap.engine.launch import CHUNK_POSES, as_poses, as_q, chunks, kernel_array, launch, packed
+from stiffmap.model.robot import require_robot
 from stiffmap.reference import ik as reference_ik
 from stiffmap.reference.ik import IKResult, branch_mask
 from stiffmap.reference.kinematics import Frame
+from stiffmap.validate import real_array
 
 if TYPE_CHECKING:
     from numpy.typing import ArrayLike, NDArray
@@ -45,6 +47,7 @@ def fk(robot: Robot, q: ArrayLike, *, frames: bool = False) -> NDArray[np.float6
     ``(..., 4, 4)`` TCP pose ``T_world_tcp`` (mm); with ``frames=True`` ``(..., 8, 4, 4)``: the
     base (identity), frames 1–6 of the DH chain, then the TCP.
     """
+    require_robot(robot)
     q = as_q(q)
     batch = q.shape[:-1]
     flat = q.reshape(-1, 6)
@@ -77,6 +80,7 @@ def jacobian(robot: Robot, q: ArrayLike, frame: Frame = "base") -> NDArray[np.fl
     ``(..., 6, 6)``, rows ``(vx, vy, vz, ωx, ωy, ωz)``: translational rows mm/rad, rotational
     rows rad/rad.
     """
+    require_robot(robot)
     if frame not in ("base", "tool"):
         raise ValueError(f"frame must be 'base' or 'tool', got {frame!r}")
     q = as_q(q)
@@ -125,6 +129,7 @@ def ik(
     IKResult
         ``q (..., 6)`` rad (NaN where unusable), ``status (...)`` and ``branch (...)`` int8.
     """
+    require_robot(robot)
     if not robot.closed_form:
         return reference_ik.ik(robot, T, branch=branch, q_prev=q_prev)
     T = as_poses(T)
@@ -136,7 +141,7 @@ def ik(
         ref = robot.home.reshape(1, 6).copy()
         shared = True
     else:
-        r = np.asarray(q_prev, dtype=float)
+        r = real_array(q_prev, "q_prev")
         r = np.where(np.isfinite(r), r, robot.home)
         shared = r.shape[:-1] == () or all(s == 1 for s in r.shape[:-1])
         ref = r.reshape(1, 6) if shared else np.broadcast_to(r, (*batch, 6)).reshape(-1, 6)

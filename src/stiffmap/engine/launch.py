@@ -26,6 +26,7 @@ import numpy as np
 
 from stiffmap.engine.kernels.layout import pack_robot
 from stiffmap.engine.split_compile import compile_stripe
+from stiffmap.validate import real_array
 
 if TYPE_CHECKING:
     from numba.core.dispatcher import Dispatcher
@@ -67,7 +68,7 @@ def packed(robot: Robot) -> NDArray[np.float64]:
 
 def as_q(q: ArrayLike) -> NDArray[np.float64]:
     """Joint vectors ``(..., 6)`` as floats, or a ValueError naming the shape."""
-    q = np.asarray(q, dtype=float)
+    q = real_array(q, "q")
     if q.shape[-1:] != (6,):
         raise ValueError(f"q must have shape (..., 6), got {q.shape}")
     return q
@@ -75,7 +76,7 @@ def as_q(q: ArrayLike) -> NDArray[np.float64]:
 
 def as_poses(T: ArrayLike) -> NDArray[np.float64]:
     """Poses ``(..., 4, 4)`` as floats, or a ValueError naming the shape."""
-    T = np.asarray(T, dtype=float)
+    T = real_array(T, "T")
     if T.shape[-2:] != (4, 4):
         raise ValueError(f"T must have shape (..., 4, 4), got {T.shape}")
     return T

@@ -25,7 +25,7 @@ from numpy.typing import NDArray
 from stiffmap.errors import InputError
 from stiffmap.identification.measurements import MIN_SIGMA, Measurements
 from stiffmap.identification.model import AXES, IdentifiabilityWarning, design_matrix
-from stiffmap.model.robot import Robot
+from stiffmap.model.robot import Robot, require_robot
 from stiffmap.reference.stiffness import condition_number
 from stiffmap.status import Status
 
@@ -169,6 +169,7 @@ def identify(
     InputError
         No displacements, or fewer observations than loaded joints.
     """
+    require_robot(robot)
     src = measurements.source
     if measurements.displacement is None:
         raise InputError(src, None, "no displacement columns (dx_mm, dy_mm, dz_mm): a plan?")

@@ -22,7 +22,7 @@ from numpy.typing import ArrayLike, NDArray
 from stiffmap.errors import InputError
 from stiffmap.identification.measurements import Measurements
 from stiffmap.identification.model import IdentifiabilityWarning, design_matrix
-from stiffmap.model.robot import Robot
+from stiffmap.model.robot import Robot, require_robot
 from stiffmap.reference.kinematics import fk, jacobian
 from stiffmap.reference.stiffness import condition_number
 
@@ -112,17 +112,25 @@ def _candidate_poses(
     return q
 
 
+_AXES = np.vstack([np.eye(3), -np.eye(3)])
+"""±x, ±y, ±z: the force directions, in the base frame and in the tool frame."""
+_FORCES_PER_POSE = 2 * len(_AXES)
+"""Candidate force directions of a pose: ±x, ±y, ±z of the base frame and of the tool frame."""
+_LEVERS = np.array([[1, 0, 0], [0, 1, 0], [-1, 0, 0], [0, -1, 0]])
+"""Lever directions along ±x, ±y of the tool frame."""
+
+
 def _candidate_wrenches(robot: Robot, q: NDArray, force_N: float, lever_mm: float) -> NDArray:
     """``(P, L, 6)`` wrenches per candidate pose: the force ``force_N`` along ±x, ±y, ±z of the
     base frame, applied at the TCP or, with ``lever_mm > 0``, at the end of a lever of that
     length along ±x or ±y of the tool frame."""
     R = fk(robot, q)[:, :3, :3]
-    axes = np.vstack([np.eye(3), -np.eye(3)]) * force_N  # (6, 3)
+    axes = _AXES * force_N  # (6, 3)
     dirs = np.concatenate(
         [np.broadcast_to(axes, (len(q), 6, 3)), np.einsum("pab,db->pda", R, axes)], axis=1
     )  # (P, 12, 3)
     if lever_mm > 0:
-        levers_tool = np.array([[1, 0, 0], [0, 1, 0], [-1, 0, 0], [0, -1, 0]]) * lever_mm
+        levers_tool = _LEVERS * lever_mm
     else:
         levers_tool = np.zeros((1, 3))
     r = np.einsum("pab,lb->pla", R, levers_tool)  # (P, levers, 3) base frame
@@ -181,13 +189,23 @@ def plan_experiment(
     Plan
         The tests and the predicted standard errors, beside those of random tests.
     """
+    require_robot(robot)
     for name, value in (("force_N", force_N), ("noise_mm", noise_mm), ("lever_mm", lever_mm)):
         if not (math.isfinite(value) and value >= 0 and (value > 0 or name == "lever_mm")):
             raise InputError("argument", name, f"expected a finite number > 0, got {value!r}")
     if noise_rad is not None and not (math.isfinite(noise_rad) and noise_rad > 0):
         raise InputError("argument", "noise_rad", f"expected a finite number > 0, got {noise_rad}")
-    if n_tests < 1:
-        raise InputError("argument", "tests", f"expected at least 1 test, got {n_tests}")
+    for name, value, low in (("tests", n_tests, 1), ("n_candidates", n_candidates, 1),
+                             ("seed", seed, 0)):  # fmt: skip
+        if isinstance(value, bool) or not isinstance(value, int | np.integer) or value < low:
+            raise InputError("argument", name, f"expected an integer ≥ {low}, got {value!r}")
+    # Before any work: at most one test per candidate pose and load.
+    loads = _FORCES_PER_POSE * (len(_LEVERS) if lever_mm > 0 else 1)
+    if n_tests > n_candidates * loads:
+        raise InputError(
+            "argument", "tests", f"expected at most {n_candidates * loads:,} tests (the "
+            f"{n_candidates:,} candidate poses × {loads} loads to choose from), got {n_tests:,}"
+        )  # fmt: skip
     rng = np.random.default_rng(seed)
     q = _candidate_poses(robot, n_candidates, region, rng)
     wrenches = _candidate_wrenches(robot, q, force_N, lever_mm)  # (P, L, 6)

@@ -55,6 +55,8 @@ def simulate_measurements(
         The plan's tests with ``displacement`` ``(n, 6)`` and ``sigma_mm`` (and ``sigma_rad``)
         set to the noise levels (``None`` where the noise is 0).
     """
+    if isinstance(seed, bool) or not isinstance(seed, int | np.integer) or seed < 0:
+        raise InputError("argument", "seed", f"expected an integer ≥ 0, got {seed!r}")
     for name, value in (("noise_mm", noise_mm), ("noise_rad", noise_rad)):
         if value is not None and not (math.isfinite(value) and value >= 0):
             raise InputError("argument", name, f"expected a finite number ≥ 0, got {value!r}")

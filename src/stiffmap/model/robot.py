@@ -36,13 +36,13 @@ from stiffmap.model.chain import KinematicChain
 from stiffmap.model.offset_wrist import OffsetWristGeometry, offset_wrist_geometry
 from stiffmap.model.opw import OPWGeometry, opw_geometry
 from stiffmap.model.rotations import is_rigid, matrix_from_zyx, zyx_from_matrix
-from stiffmap.validate import Fields, display_name, load_toml
+from stiffmap.validate import Fields, display_name, load_toml, real_array
 
 if TYPE_CHECKING:
     from numpy.typing import ArrayLike, NDArray
 
 
-__all__ = ["Robot", "presets"]
+__all__ = ["Robot", "presets", "require_robot"]
 
 N_JOINTS = 6
 LENGTH_UNITS = {"mm": 1.0, "m": 1000.0}
@@ -75,8 +75,11 @@ _JOINT_KEYS = {
 }
 
 
-def _frozen(values: ArrayLike, shape: tuple[int, ...]) -> NDArray[np.float64]:
-    arr = np.array(values, dtype=float).reshape(shape)
+def _frozen(values: ArrayLike, shape: tuple[int, ...], name: str) -> NDArray[np.float64]:
+    arr = np.array(real_array(values, name))
+    if arr.size != math.prod(shape):
+        raise InputError("argument", name, f"expected shape {shape}, got {arr.shape}")
+    arr = arr.reshape(shape)
     arr.setflags(write=False)
     return arr
 
@@ -136,19 +139,23 @@ class Robot:
     def __post_init__(self) -> None:
         set_ = object.__setattr__
         for attr in ("d", "a", "alpha", "theta_offset", "joint_stiffness", "home"):
-            set_(self, attr, _frozen(getattr(self, attr), (N_JOINTS,)))
-        set_(self, "tool", _frozen(self.tool, (4, 4)))
-        base = _frozen(self.base, (4, 4))
+            set_(self, attr, _frozen(getattr(self, attr), (N_JOINTS,), attr))
+        set_(self, "tool", _frozen(self.tool, (4, 4), "tool"))
+        base = _frozen(self.base, (4, 4), "base")
         if not is_rigid(base):
             raise ValueError("base must be a rigid transform (orthonormal rotation, det +1)")
         set_(self, "base", base)
-        set_(self, "_base_inv", _frozen(np.linalg.inv(base), (4, 4)))
-        set_(self, "joint_limits", _frozen(self.joint_limits, (N_JOINTS, 2)))
-        sign = _frozen(self.controller_sign, (N_JOINTS,))
+        set_(self, "_base_inv", _frozen(np.linalg.inv(base), (4, 4), "base"))
+        set_(self, "joint_limits", _frozen(self.joint_limits, (N_JOINTS, 2), "joint_limits"))
+        sign = _frozen(self.controller_sign, (N_JOINTS,), "controller_sign")
         if not np.all(np.abs(sign) == 1.0):
             raise ValueError("controller_sign must be +1 or -1 for every joint")
         set_(self, "controller_sign", sign)
-        set_(self, "controller_offset", _frozen(self.controller_offset, (N_JOINTS,)))
+        set_(
+            self,
+            "controller_offset",
+            _frozen(self.controller_offset, (N_JOINTS,), "controller_offset"),
+        )
         if np.any(self.joint_limits[:, 0] >= self.joint_limits[:, 1]):
             raise ValueError("every joint's lower limit must be below its upper limit")
         if np.any(self.joint_stiffness <= 0):
@@ -267,7 +274,7 @@ class Robot:
     # ------------------------------------------------------------------ joint conventions
     def controller_from_joints_rad(self, q: ArrayLike) -> NDArray[np.float64]:
         """Controller joint values (radians) ``(..., 6)`` of DH joint variables ``q``."""
-        return self.controller_sign * np.asarray(q, dtype=float) + self.controller_offset
+        return self.controller_sign * real_array(q, "q") + self.controller_offset
 
     def controller_from_joints(self, q: ArrayLike) -> NDArray[np.float64]:
         """The joint values the controller displays, in degrees ``(..., 6)``, for ``q`` (rad)."""
@@ -275,12 +282,12 @@ class Robot:
 
     def joints_from_controller(self, degrees: ArrayLike) -> NDArray[np.float64]:
         """DH joint variables ``q`` (radians) ``(..., 6)`` for controller values in degrees."""
-        ctrl = np.radians(np.asarray(degrees, dtype=float))
+        ctrl = np.radians(real_array(degrees, "degrees"))
         return self.controller_sign * (ctrl - self.controller_offset)
 
     def within_limits(self, q: ArrayLike) -> NDArray[np.bool_]:
         """``(...)`` True where every joint of ``q`` ``(..., 6)`` is within its limits."""
-        q = np.asarray(q, dtype=float)
+        q = real_array(q, "q")
         return np.all((q >= self.joint_limits[:, 0]) & (q <= self.joint_limits[:, 1]), axis=-1)
 
     @property
@@ -455,6 +462,20 @@ def _ranged(fields: Fields, name: str, kind: str, value: float) -> float:
     if problem is not None:
         raise fields.error(name, problem)
     return value
+
+
+def require_robot(robot: object, name: str = "robot") -> Robot:
+    """``robot`` if it is a :class:`Robot`, else an InputError naming the argument."""
+    if not isinstance(robot, Robot):
+        raise InputError(
+            "argument", name, f"expected a Robot (Robot.preset(...), Robot.from_file(...)), "
+            f"got {_type_name(robot)}"
+        )  # fmt: skip
+    return robot
+
+
+def _type_name(value: object) -> str:
+    return "None" if value is None else type(value).__name__
 
 
 def presets() -> list[str]:

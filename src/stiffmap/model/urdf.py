@@ -298,7 +298,8 @@ def read_urdf_chain(
         names.append(joint.name)
         limits.append((lo, hi))
     if len(names) != 6:
-        listed = f" ({', '.join(names)})" if names else ""
+        more = f" and {len(names) - _MAX_NAMES:,} more" if len(names) > _MAX_NAMES else ""
+        listed = f" ({', '.join(names[:_MAX_NAMES])}{more})" if names else ""
         raise InputError(
             source, f"chain {base_link!r} -> {tip_link!r}",
             f"has {len(names)} revolute joints{listed}, expected 6",

@@ -30,6 +30,7 @@ import numpy as np
 
 from stiffmap.errors import InputError
 from stiffmap.model.opw import OPWGeometry
+from stiffmap.model.robot import require_robot
 from stiffmap.model.rotations import transform_from_dh
 from stiffmap.reference.ik_common import (
     LIMIT_SLACK,
@@ -42,6 +43,7 @@ from stiffmap.reference.ik_common import (
 from stiffmap.reference.ik_numeric import solve
 from stiffmap.reference.ik_offset_wrist import offset_wrist_angles
 from stiffmap.status import Status
+from stiffmap.validate import real_array
 
 if TYPE_CHECKING:
     from numpy.typing import ArrayLike, NDArray
@@ -211,11 +213,11 @@ def ik_all(
         raise InputError(
             "robot", robot.name, "not ortho-parallel with a spherical wrist: no closed-form IK"
         )
-    T = np.asarray(T, dtype=float)
+    T = real_array(T, "T")
     if T.shape[-2:] != (4, 4):
         raise ValueError(f"T must have shape (..., 4, 4), got {T.shape}")
     q, status = _principal_solutions(robot, T)
-    ref = robot.home if reference is None else np.asarray(reference, dtype=float)
+    ref = robot.home if reference is None else real_array(reference, "reference")
     ref = np.where(np.isfinite(ref), ref, robot.home)
     return apply_limits(robot, q, status, np.broadcast_to(ref, (*T.shape[:-2], 6)))
 
@@ -259,6 +261,7 @@ def ik(
     -------
     IKResult
     """
+    require_robot(robot)
     if not robot.closed_form:
         if branch is not None:
             raise InputError(
@@ -268,8 +271,8 @@ def ik(
                 "pass q_prev to pick the solution",
             )
         return ik_numeric(robot, T, q0=q_prev)
-    T = np.asarray(T, dtype=float)
-    ref = robot.home if q_prev is None else np.asarray(q_prev, dtype=float)
+    T = real_array(T, "T")
+    ref = robot.home if q_prev is None else real_array(q_prev, "q_prev")
     ref = np.broadcast_to(np.where(np.isfinite(ref), ref, robot.home), (*T.shape[:-2], 6))
     q, status = ik_all(robot, T, reference=ref)
     q_sel, st_sel, idx = _select(q, status, branch_mask(branch), ref)
@@ -288,7 +291,7 @@ def ik_path(
 
     Returns an :class:`IKResult` with arrays of shape ``(..., N, 6)`` and ``(..., N)``.
     """
-    T = np.asarray(T, dtype=float)
+    T = real_array(T, "T")
     if T.ndim < 3:
         raise ValueError(f"T must have shape (..., N, 4, 4), got {T.shape}")
     batch, n = T.shape[:-3], T.shape[-3]

@@ -35,6 +35,7 @@ from stiffmap.reference.ik_common import (
 )
 from stiffmap.reference.kinematics import fk, jacobian
 from stiffmap.status import Status
+from stiffmap.validate import real_array
 
 if TYPE_CHECKING:
     from numpy.typing import ArrayLike, NDArray
@@ -140,7 +141,7 @@ def solve(
     docstring). Each joint of a solution is taken modulo 2π within its limits nearest the
     reference. Returns ``q (..., 6)`` (NaN unless OK or SINGULAR), ``status (...)`` and
     ``branch`` −1."""
-    T = np.asarray(T, dtype=float)
+    T = real_array(T, "T")
     batch = T.shape[:-2]
     flat = T.reshape(-1, 4, 4)
     n = len(flat)

@@ -9,7 +9,9 @@ from typing import TYPE_CHECKING, Literal
 
 import numpy as np
 
+from stiffmap.model.robot import require_robot
 from stiffmap.model.rotations import transform_from_dh
+from stiffmap.validate import real_array
 
 if TYPE_CHECKING:
     from numpy.typing import ArrayLike, NDArray
@@ -48,7 +50,8 @@ def fk(robot: Robot, q: ArrayLike, *, frames: bool = False) -> NDArray:
     frame ``i − 1``. Everything is in the robot's base (world) frame:
     ``T = base · A_1 ⋯ A_6 · tool``.
     """
-    q = np.asarray(q, dtype=float)
+    require_robot(robot)
+    q = real_array(q, "q")
     links = _link_matrices(robot, q)
     out = np.empty((*q.shape[:-1], 8, 4, 4))
     out[..., 0, :, :] = robot.base
@@ -80,7 +83,8 @@ def jacobian(robot: Robot, q: ArrayLike, frame: Frame = "base") -> NDArray:
     -------
     ``(..., 6, 6)``; translational rows in mm/rad, rotational rows in rad/rad.
     """
-    q = np.asarray(q, dtype=float)
+    require_robot(robot)
+    q = real_array(q, "q")
     if frame == "base":
         frames = fk(robot, q, frames=True)
         z = frames[..., :6, :3, 2]  # (..., 6, 3) joint axes

@@ -46,6 +46,7 @@ from stiffmap.indices import INDICES
 from stiffmap.reference.kinematics import fk, jacobian
 from stiffmap.reference.loads import ToolLoad
 from stiffmap.status import Status
+from stiffmap.validate import real_array
 
 if TYPE_CHECKING:
     from numpy.typing import ArrayLike, NDArray
@@ -91,7 +92,7 @@ _EYE6 = np.eye(6)
 
 # ---------------------------------------------------------------------------- validation
 def _as_stack(a: ArrayLike, tail: tuple[int, ...], name: str) -> NDArray[np.float64]:
-    arr = np.asarray(a, dtype=float)
+    arr = real_array(a, name)
     if arr.ndim < len(tail) or arr.shape[arr.ndim - len(tail) :] != tail:
         want = ", ".join(["...", *map(str, tail)])
         raise InputError("argument", name, f"expected shape ({want}), got {arr.shape}")
@@ -594,7 +595,7 @@ def jacobian_derivative(robot: Robot, q: ArrayLike) -> NDArray[np.float64]:
     ``(..., 6, 6, 6)`` indexed ``[..., k, row, i]`` = ``∂J[row, i]/∂q_k``: translational rows
     mm/rad², rotational rows 1/rad.
     """
-    return _jacobian_derivative(jacobian(robot, np.asarray(q, dtype=float), frame="base"))
+    return _jacobian_derivative(jacobian(robot, real_array(q, "q"), frame="base"))
 
 
 def geometric_stiffness(
@@ -630,7 +631,7 @@ def geometric_stiffness(
     -------
     ``(..., 6, 6)`` ``K_g[..., i, k] = ∂τ_i/∂q_k``, N·mm/rad.
     """
-    q = np.asarray(q, dtype=float)
+    q = real_array(q, "q")
     J = jacobian(robot, q, frame="base")
     if isinstance(load, ToolLoad):
         T = fk(robot, q)

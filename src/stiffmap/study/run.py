@@ -13,6 +13,7 @@ import pandas as pd
 
 from stiffmap.distributed import evaluate_placements_distributed
 from stiffmap.engine.evaluate import FIELDS, evaluate_placements
+from stiffmap.errors import InputError
 from stiffmap.indices import INDICES
 from stiffmap.study.results import CaseDetail, StudyResult, case_table
 from stiffmap.study.spec import Case, Study
@@ -51,6 +52,11 @@ def run_study(
     per-point tool-axis mode runs locally). A robot comparison (``robots = [...]``) gives the
     main robot's result with the others' in :attr:`StudyResult.others`.
     """
+    if not isinstance(study, Study):
+        raise InputError(
+            "argument", "study", "expected a Study (load_study(path), paper_study()), got "
+            f"{'None' if study is None else type(study).__name__}"
+        )  # fmt: skip
     start = time.perf_counter()
     results = []
     for choice in study.robots:

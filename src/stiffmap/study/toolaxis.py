@@ -41,6 +41,7 @@ from stiffmap.errors import InputError
 from stiffmap.model.rotations import matrix_from_z_angle
 from stiffmap.paths.placement import TOOL_DOWN
 from stiffmap.status import Status, flag_overflow
+from stiffmap.validate import real_array
 
 __all__ = [
     "MODES",
@@ -139,10 +140,13 @@ class ToolAxis:
 
 def tool_rotation(tool_angle: ArrayLike, orientation: ArrayLike = TOOL_DOWN) -> NDArray:
     """Tool orientations ``orientation · Rz(γ)`` ``(..., 3, 3)`` for tool angles ``γ`` ``(...)``,
-    radians; ``orientation`` ``(3, 3)`` is the orientation at ``γ = 0``."""
-    return np.asarray(orientation, dtype=float) @ matrix_from_z_angle(
-        np.asarray(tool_angle, dtype=float)
-    )
+    radians; ``orientation`` ``(3, 3)`` is the orientation at ``γ = 0``. A tool angle that is
+    not a finite real number is an InputError."""
+    gamma = real_array(tool_angle, "tool angle")
+    if not np.all(np.isfinite(gamma)):
+        bad = gamma[~np.isfinite(gamma)].flat[0]
+        raise InputError("argument", "tool angle", f"expected a finite angle, got {bad}")
+    return np.asarray(orientation, dtype=float) @ matrix_from_z_angle(gamma)
 
 
 def choose_per_placement(
