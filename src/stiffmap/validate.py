@@ -98,7 +98,38 @@ def load_toml(path: str | Path, what: str) -> dict[str, Any]:
     except ValueError as exc:  # Python refuses integers of more than 4300 digits
         why = "an integer of more than 4300 digits" if "digits" in str(exc) else str(exc)
         raise InputError(name, None, f"not valid TOML: {_one_line(why)}") from None
+    _refuse_radix_integers(text, name)
     return table
+
+
+_RADIX = re.compile(r"([=\[,]\s*)0([xob])")
+_RADIX_NAMES = {"x": "hexadecimal", "o": "octal", "b": "binary"}
+_AT_LINE = re.compile(r"at line (\d+)")
+
+
+def _refuse_radix_integers(text: str, name: str) -> None:
+    """An InputError for the first hexadecimal, octal or binary integer value of the (valid)
+    TOML ``text``: TOML takes them, stiffmap's files are documented in decimals (a ``0x10``
+    for a length is a slip, not 16 mm). Underscores between digits (``1_000``) are TOML's
+    decimal syntax and stay.
+
+    Every ``0x``/``0o``/``0b`` after ``=``, ``[`` or ``,`` is made invalid (``@x``) and the
+    text parsed again: inside a string or a comment the change is harmless, as a value it is
+    the parser's first error, at its line."""
+    if "0x" not in text and "0o" not in text and "0b" not in text:
+        return
+    try:
+        tomllib.loads(_RADIX.sub(r"\1@\2", text))
+    except tomllib.TOMLDecodeError as exc:
+        at = _AT_LINE.search(str(exc))
+        line = int(at.group(1)) if at else 0
+        on_line = (m for m in _RADIX.finditer(text) if text.count("\n", 0, m.start(2)) + 1 == line)
+        match = next(on_line, None)
+        kind = _RADIX_NAMES[match.group(2)] if match else "hexadecimal, octal or binary"
+        raise InputError(
+            name, f"line {line}" if line else None,
+            f"a {kind} integer: expected a decimal number (0x, 0o and 0b are not read)",
+        ) from None  # fmt: skip
 
 
 def read_toml_text(path: str | Path, what: str) -> str:

@@ -51,6 +51,8 @@ MESSAGES = {
     # robot files
     "robot-empty.toml": (None, "units: missing (required)"),
     "robot-junk.toml": (None, "binary data (NUL bytes), expected a TOML robot file"),
+    "robot-hex.toml": (None, "line 18: a hexadecimal integer: expected a decimal number (0x, 0o and 0b are not read)"),
+    "robot-binary.toml": (None, "line 26: a binary integer: expected a decimal number (0x, 0o and 0b are not read)"),
     "robot-utf16.toml": (None, "UTF-16 text (byte-order mark), expected UTF-8 TOML"),
     "robot-nan.toml": (None, "joint[0].d: expected a finite number, got nan"),
     "robot-inf.toml": (None, "joint[0].stiffness: expected a finite number, got inf"),
@@ -145,7 +147,8 @@ def test_the_corpus_is_complete_and_up_to_date(tmp_path: Path) -> None:
     """Every file is in a table here, and make_bad_files.py makes exactly the files kept."""
     kept = {p.name for p in BAD.iterdir() if p.is_file() and p.suffix != ".py"}
     kept -= {p.name for p in BAD.glob("measurements-*")}  # test_fuzz_measurements.py's
-    assert kept == set(MESSAGES) | set(CRLF) | {"study-bom.toml", "path-huge-arc.gcode"}
+    assert kept == set(MESSAGES) | set(CRLF) | {"study-bom.toml", "path-huge-arc.gcode",
+                                                "robot-underscore.toml"}  # fmt: skip
     import importlib.util
 
     spec = importlib.util.spec_from_file_location("make_bad_files", BAD / "make_bad_files.py")
@@ -267,6 +270,12 @@ def test_a_file_name_with_a_nul_is_an_input_error(kind: str, tmp_path: Path) -> 
 
 
 # ---------------------------------------------------------------------------- study files
+def test_toml_underscores_between_digits_are_toml_decimals() -> None:
+    """``d = 1_070.0`` is TOML's own decimal syntax: the same robot as ``d = 1070.0``."""
+    robot = stiffmap.Robot.from_file(BAD / "robot-underscore.toml")
+    assert robot.d[0] == stiffmap.Robot.from_file(BAD / "seeds" / "robot.toml").d[0] == 1070.0
+
+
 def test_a_study_file_with_a_utf8_bom_parses() -> None:
     study = stiffmap.load_study(BAD / "study-bom.toml")
     assert [c.name for c in study.cases] == ["zigzag", "gcode", "csv"]

@@ -54,6 +54,13 @@ def main() -> None:
             "lower = -150.0\nupper = 150.0", "lower = -1e6\nupper = 1e6"
         ),
         "robot-home-outside.toml": joint1("home = 0.0", "home = 170.0"),
+        "robot-hex.toml": joint1("d = 1070.0", "d = 0x42E"),
+        "robot-binary.toml": sub(
+            joint1("home = 0.0", "home = 0.0  # =0x0 in a comment\nsign = 0b1"),
+            'angle = "deg"',
+            'angle = "deg"\nnote = "=0o7 in a string"',
+        ),
+        "robot-underscore.toml": joint1("d = 1070.0", "d = 1_070.0"),
         "robot-missing-units.toml": sub(
             robot, '[units]\nlength = "mm"\nangle = "deg"\njoint_stiffness = "N*m/rad"\n', ""
         ),
