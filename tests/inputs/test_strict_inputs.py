@@ -11,6 +11,7 @@ import os
 import subprocess
 import sys
 import textwrap
+from pathlib import Path
 
 import pytest
 
@@ -115,3 +116,39 @@ def test_an_800_mb_point_load_line_is_refused_in_one_line(tmp_path) -> None:
     assert (
         str(info.value) == f"{path}: line 3: longer than 1048576 bytes: not a point load CSV file"
     )
+
+
+def run_cli_warnings_as_errors(*args: str) -> subprocess.CompletedProcess[str]:
+    """The command line with every NumPy RuntimeWarning made an error (a traceback)."""
+    return subprocess.run(
+        [sys.executable, "-W", "error::RuntimeWarning", "-c",
+         "import sys; from stiffmap.cli import main; sys.exit(main())", *args],
+        capture_output=True, text=True, timeout=300,
+    )  # fmt: skip
+
+
+BAD = Path(__file__).parents[1] / "data" / "bad"
+
+
+def test_no_runtime_warning_for_refused_inputs_on_the_command_line(tmp_path: Path) -> None:
+    """``rpy="inf 0 0"`` in a URDF, ``--tool-angle inf``, ``sigma 1e-300`` in a measurement
+    file: one line and exit 2, with RuntimeWarnings as errors."""
+    from urdf_writer import nachi_urdf
+
+    urdf = nachi_urdf(tmp_path / "nachi.urdf")
+    urdf.write_text(urdf.read_text().replace('rpy="0.0 -0.0 0.7"', 'rpy="inf 0 0"', 1))
+    cases = [
+        (("robot", "show", str(urdf), "--out", str(tmp_path / "r.png"), "--stiffness-file",
+          str(tmp_path / "none.toml")),
+         f"{urdf}: joint 'mount': <origin rpy>: expected 3 finite numbers (plain decimals), "
+         "got 'inf 0 0'"),
+        (("evaluate", str(BAD / "seeds" / "study.toml"), "--at", "1200", "0", "500",
+          "--tool-angle", "inf"), "argument: tool angle: expected a finite angle, got inf"),
+        (("identify", "nachi-sc300f-02", str(BAD / "measurements-tiny-sigma.csv"), "--out",
+          str(tmp_path / "id")),
+         f"{BAD / 'measurements-tiny-sigma.csv'}: line 4, column sigma_mm: expected a standard "
+         "deviation ≥ 1e-12, got 1e-300"),
+    ]  # fmt: skip
+    for args, message in cases:
+        done = run_cli_warnings_as_errors(*args)
+        assert (done.returncode, done.stderr.strip()) == (2, f"stiffmap: error: {message}")
