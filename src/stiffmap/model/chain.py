@@ -45,6 +45,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from stiffmap.model.rotations import matrix_from_axis_angle, transform_from_dh
+from stiffmap.validate import real_array
 
 if TYPE_CHECKING:
     from numpy.typing import ArrayLike, NDArray
@@ -71,8 +72,8 @@ _EXACT_MEET_MM = 1e-9
 _CHECK_Q = np.vstack([np.zeros(6), np.random.default_rng(20160).uniform(-np.pi, np.pi, (7, 6))])
 
 
-def _frozen(values: ArrayLike, shape: tuple[int, ...]) -> NDArray[np.float64]:
-    arr = np.array(values, dtype=float).reshape(shape)
+def _frozen(values: ArrayLike, shape: tuple[int, ...], name: str = "value") -> NDArray[np.float64]:
+    arr = np.array(real_array(values, name)).reshape(shape)
     arr.setflags(write=False)
     return arr
 
@@ -121,7 +122,7 @@ class DHForm:
     def fk(self, q: ArrayLike, *, frames: bool = False) -> NDArray[np.float64]:
         """Poses of the DH model at the chain's joint values ``q (..., 6)``: the TCP
         ``(..., 4, 4)``, or with ``frames=True`` ``(..., 8, 4, 4)``: base, DH frames 1–6, TCP."""
-        q = np.asarray(q, dtype=float)
+        q = real_array(q, "q")
         links = transform_from_dh(self.sign * q + self.theta_offset, self.d, self.a, self.alpha)
         out = np.empty((*q.shape[:-1], 8, 4, 4))
         out[..., 0, :, :] = self.base
@@ -156,13 +157,13 @@ class KinematicChain:
 
     def __post_init__(self) -> None:
         set_ = object.__setattr__
-        set_(self, "origins", _frozen(self.origins, (6, 4, 4)))
-        axes = np.array(self.axes, dtype=float).reshape(6, 3)
+        set_(self, "origins", _frozen(self.origins, (6, 4, 4), "origins"))
+        axes = np.array(real_array(self.axes, "axes")).reshape(6, 3)
         norms = np.linalg.norm(axes, axis=1)
         if not np.all(np.isfinite(norms) & (norms > 0)):
             raise ValueError("every joint axis must be a finite, non-zero vector")
         set_(self, "axes", _frozen(axes / norms[:, None], (6, 3)))
-        set_(self, "tool", _frozen(self.tool, (4, 4)))
+        set_(self, "tool", _frozen(self.tool, (4, 4), "tool"))
         if len(self.joint_names) != 6:
             raise ValueError("a chain has six joint names")
         set_(self, "joint_names", tuple(self.joint_names))
@@ -181,9 +182,10 @@ class KinematicChain:
         """The chain of DH rows (each ``(6,)``, mm and radians) with ``base`` (world → DH frame
         0) and ``tool`` (DH frame 6 → TCP), both ``(4, 4)`` (default identity). Joint ``i``'s
         frame is DH frame ``i − 1`` turned by ``theta_offset_i``; every axis is its z."""
-        d, a, alpha, off = (np.asarray(v, dtype=float) for v in (d, a, alpha, theta_offset))
-        base = np.eye(4) if base is None else np.asarray(base, dtype=float)
-        tool = np.eye(4) if tool is None else np.asarray(tool, dtype=float)
+        d, a, alpha = real_array(d, "d"), real_array(a, "a"), real_array(alpha, "alpha")
+        off = real_array(theta_offset, "theta_offset")
+        base = np.eye(4) if base is None else real_array(base, "base")
+        tool = np.eye(4) if tool is None else real_array(tool, "tool")
         turn = transform_from_dh(off, 0.0, 0.0, 0.0)  # Rz(θ_offset), (6, 4, 4)
         links = transform_from_dh(0.0, d, a, alpha)  # Tz(d) Tx(a) Rx(α), (6, 4, 4)
         origins = np.empty((6, 4, 4))
@@ -209,7 +211,7 @@ class KinematicChain:
         (identity), the six joint frames ``F_1 … F_6`` (joint ``i`` turns about its own frame's
         axis ``axes[i − 1]``, through its origin), the TCP.
         """
-        q = np.asarray(q, dtype=float)
+        q = real_array(q, "q")
         if q.shape[-1:] != (6,):
             raise ValueError(f"q must have shape (..., 6), got {q.shape}")
         out = np.zeros((*q.shape[:-1], 8, 4, 4))
