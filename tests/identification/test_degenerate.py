@@ -83,7 +83,7 @@ def test_one_row_copied_12_times_identifies_nothing(nachi, example, sigma) -> No
         assert np.all(result.std_error / result.stiffness > 1e-3)
     else:  # no degree of freedom is left for the noise: no standard error is claimed
         assert np.isnan(result.std_error).all() and np.isnan(result.sigma_mm)
-        assert np.isnan(result.loo_rms_mm)
+        assert np.isnan(result.ci95).all() and np.isnan(result.loo_rms_mm)
 
 
 def test_the_example_keeps_its_stiffness_and_gets_the_files_noise(nachi, example) -> None:

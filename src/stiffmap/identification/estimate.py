@@ -56,7 +56,8 @@ class Identification:
         when the noise is unknown (no sigma columns and no degree of freedom left).
     ci95
         ``(6, 2)`` 95 % confidence interval of each stiffness, N·mm/rad: the inverted interval
-        of the compliance, ``[1/c_hi, 1/c_lo]`` (upper bound ``inf`` when ``c_lo ≤ 0``).
+        of the compliance, ``[1/c_hi, 1/c_lo]`` (upper bound ``inf`` when ``c_lo ≤ 0``; NaN
+        when the standard error is).
     identifiable
         ``(6,)`` False for a joint whose relative standard error exceeds
         :data:`MAX_RELATIVE_SE`, whose column is nearly dependent on others, or whose estimate
@@ -347,6 +348,7 @@ def _report(
         k = 1.0 / c
         se_k = se_c / c**2
         ci = np.stack([1.0 / hi, np.where(lo > 0, 1.0 / lo, np.inf)], axis=1)
+        ci[np.isnan(se_c)] = np.nan  # the noise is unknown: no interval
         rel = se_c / c
         d = np.sqrt(np.diag(G))
         corr = G / np.outer(d, d)
