@@ -77,6 +77,7 @@ MESSAGES = {
     "study-junk.toml": (None, "binary data (NUL bytes), expected a TOML study file"),
     "study-utf16.toml": (None, "UTF-16 text (byte-order mark), expected UTF-8 TOML"),
     "study-nan.toml": (None, "study[0].angles[1]: expected a finite number, got nan"),
+    "study-hex.toml": (None, "line 36: a hexadecimal integer: expected a decimal number (0x, 0o and 0b are not read)"),
     "study-inf.toml": (None, "study[0].placements.cube: expected a finite number, got inf"),
     "study-huge-mass.toml": (None, "load.mass_kg: expected a mass within [0, 100000] kg, got 1e+300 kg"),
     "study-huge-force.toml": (None, "load.process_force: expected a force within [-1e+07, 1e+07] N, got 1e+305 N"),
@@ -145,7 +146,7 @@ def assert_one_line(message: str) -> None:
 
 def test_the_corpus_is_complete_and_up_to_date(tmp_path: Path) -> None:
     """Every file is in a table here, and make_bad_files.py makes exactly the files kept."""
-    kept = {p.name for p in BAD.iterdir() if p.is_file() and p.suffix != ".py"}
+    kept = {p.name for p in BAD.iterdir() if p.is_file() and p.suffix not in (".py", ".md")}
     kept -= {p.name for p in BAD.glob("measurements-*")}  # test_fuzz_measurements.py's
     assert kept == set(MESSAGES) | set(CRLF) | {"study-bom.toml", "path-huge-arc.gcode",
                                                 "robot-underscore.toml"}  # fmt: skip

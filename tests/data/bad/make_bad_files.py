@@ -77,6 +77,7 @@ def main() -> None:
         "study-crlf.toml": study.replace("\n", "\r\n").encode(),
         "study-bom.toml": b"\xef\xbb\xbf" + study.encode(),
         "study-nan.toml": sub(study, "angles = [0, 60, 120]", "angles = [0, nan, 120]"),
+        "study-hex.toml": sub(study, "cube = 200.0", "cube = 0xC8"),
         "study-inf.toml": sub(study, "cube = 200.0", "cube = inf"),
         "study-huge-mass.toml": sub(study, "mass_kg = 226.8", "mass_kg = 1e300"),
         "study-huge-force.toml": sub(
