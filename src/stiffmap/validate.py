@@ -3,20 +3,27 @@
 from __future__ import annotations
 
 import math
+import re
 import tomllib
 import unicodedata
 from collections.abc import Iterable, Mapping
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+from numpy.typing import NDArray
+
 from stiffmap.errors import InputError
 from stiffmap.limits import MAX_TEXT_BYTES, read_regular
 
 __all__ = [
+    "DECIMAL_SYNTAX",
     "Fields",
+    "decimal",
     "display_name",
     "load_toml",
     "read_toml_text",
+    "real_array",
 ]
 
 
@@ -29,12 +36,61 @@ def display_name(path: str | Path) -> str:
     return text
 
 
+_DECIMAL = re.compile(r"[+-]?(?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:[eE][+-]?[0-9]+)?|[+-]?(?:nan|inf)",
+                      re.ASCII | re.IGNORECASE)  # fmt: skip
+DECIMAL_SYNTAX = "a plain decimal number such as 1000, -2.5 or 1.5e3"
+"""The documented number syntax of CSV and URDF values, for messages."""
+
+
+def decimal(text: str) -> float:
+    """The number of ``text`` (spaces around it ignored) in the documented syntax of CSV and
+    URDF values: a plain decimal (``nan`` and ``inf`` read as such, for the caller's
+    finiteness check); a ``ValueError`` for anything else, among it what Python's ``float``
+    also takes (``1_000``, ``infinity``, non-ASCII digits such as ``١``)."""
+    text = text.strip()
+    if _DECIMAL.fullmatch(text) is None:
+        raise ValueError(f"not a plain decimal number: {text!r}")
+    return float(text)
+
+
+_NOT_REAL = {
+    "c": "complex numbers (the imaginary part would be dropped)",
+    "b": "booleans",
+    "O": "Python objects (None or values that are not numbers among them)",
+    "U": "strings",
+    "S": "bytes",
+    "V": "structured or raw data",
+    "M": "dates",
+    "m": "time spans",
+}
+
+
+def real_array(value: Any, name: str, source: str = "argument") -> NDArray[np.float64]:
+    """``value`` as a float64 array (no copy when it is one): real numbers of any shape, as
+    NumPy reads nested sequences; ``None``, complex, boolean, object (a ``None`` or a
+    string inside a list), string and ragged input are an InputError naming ``name``."""
+    if value is None:
+        raise InputError(source, name, "expected real numbers, got None")
+    try:
+        arr = np.asarray(value)
+    except (ValueError, TypeError) as exc:  # ragged nesting, a failing __array__
+        raise InputError(
+            source, name, f"expected an array of real numbers, got {type(value).__name__} "
+            f"({_one_line(str(exc))})"
+        ) from None  # fmt: skip
+    if arr.dtype.kind not in "fiu":
+        raise InputError(
+            source, name, f"expected real numbers, got {_NOT_REAL.get(arr.dtype.kind, arr.dtype)}"
+        )
+    return arr.astype(np.float64, copy=False)
+
+
 def load_toml(path: str | Path, what: str) -> dict[str, Any]:
     """Read a TOML file; a missing, binary or malformed file raises InputError."""
     name = display_name(path)
     text = read_toml_text(path, what)
     try:
-        return tomllib.loads(text)
+        table = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise InputError(name, None, f"not valid TOML: {exc}") from None
     except RecursionError:
@@ -42,6 +98,38 @@ def load_toml(path: str | Path, what: str) -> dict[str, Any]:
     except ValueError as exc:  # Python refuses integers of more than 4300 digits
         why = "an integer of more than 4300 digits" if "digits" in str(exc) else str(exc)
         raise InputError(name, None, f"not valid TOML: {_one_line(why)}") from None
+    _refuse_radix_integers(text, name)
+    return table
+
+
+_RADIX = re.compile(r"([=\[,]\s*)0([xob])")
+_RADIX_NAMES = {"x": "hexadecimal", "o": "octal", "b": "binary"}
+_AT_LINE = re.compile(r"at line (\d+)")
+
+
+def _refuse_radix_integers(text: str, name: str) -> None:
+    """An InputError for the first hexadecimal, octal or binary integer value of the (valid)
+    TOML ``text``: TOML takes them, stiffmap's files are documented in decimals (a ``0x10``
+    for a length is a slip, not 16 mm). Underscores between digits (``1_000``) are TOML's
+    decimal syntax and stay.
+
+    Every ``0x``/``0o``/``0b`` after ``=``, ``[`` or ``,`` is made invalid (``@x``) and the
+    text parsed again: inside a string or a comment the change is harmless, as a value it is
+    the parser's first error, at its line."""
+    if "0x" not in text and "0o" not in text and "0b" not in text:
+        return
+    try:
+        tomllib.loads(_RADIX.sub(r"\1@\2", text))
+    except tomllib.TOMLDecodeError as exc:
+        at = _AT_LINE.search(str(exc))
+        line = int(at.group(1)) if at else 0
+        on_line = (m for m in _RADIX.finditer(text) if text.count("\n", 0, m.start(2)) + 1 == line)
+        match = next(on_line, None)
+        kind = _RADIX_NAMES[match.group(2)] if match else "hexadecimal, octal or binary"
+        raise InputError(
+            name, f"line {line}" if line else None,
+            f"a {kind} integer: expected a decimal number (0x, 0o and 0b are not read)",
+        ) from None  # fmt: skip
 
 
 def read_toml_text(path: str | Path, what: str) -> str:

@@ -51,6 +51,8 @@ MESSAGES = {
     # robot files
     "robot-empty.toml": (None, "units: missing (required)"),
     "robot-junk.toml": (None, "binary data (NUL bytes), expected a TOML robot file"),
+    "robot-hex.toml": (None, "line 18: a hexadecimal integer: expected a decimal number (0x, 0o and 0b are not read)"),
+    "robot-binary.toml": (None, "line 26: a binary integer: expected a decimal number (0x, 0o and 0b are not read)"),
     "robot-utf16.toml": (None, "UTF-16 text (byte-order mark), expected UTF-8 TOML"),
     "robot-nan.toml": (None, "joint[0].d: expected a finite number, got nan"),
     "robot-inf.toml": (None, "joint[0].stiffness: expected a finite number, got inf"),
@@ -75,6 +77,7 @@ MESSAGES = {
     "study-junk.toml": (None, "binary data (NUL bytes), expected a TOML study file"),
     "study-utf16.toml": (None, "UTF-16 text (byte-order mark), expected UTF-8 TOML"),
     "study-nan.toml": (None, "study[0].angles[1]: expected a finite number, got nan"),
+    "study-hex.toml": (None, "line 36: a hexadecimal integer: expected a decimal number (0x, 0o and 0b are not read)"),
     "study-inf.toml": (None, "study[0].placements.cube: expected a finite number, got inf"),
     "study-huge-mass.toml": (None, "load.mass_kg: expected a mass within [0, 100000] kg, got 1e+300 kg"),
     "study-huge-force.toml": (None, "load.process_force: expected a force within [-1e+07, 1e+07] N, got 1e+305 N"),
@@ -117,6 +120,10 @@ MESSAGES = {
     "points-unknown-column.csv": (None, f"line 1: unknown column 'w' (column 6): {HEADER}"),
     "points-short-row.csv": (None, "line 3: expected 6 values (x,y,z,i,j,k), got 3"),
     "points-one-point.csv": (None, "a feed run does not move: it needs two distinct points"),
+    "points-underscore.csv": (None, "line 3, column x: expected a plain decimal number such as 1000, -2.5 or 1.5e3, got '1_000'"),
+    "points-hex.csv": (None, "line 3, column y: expected a finite number, got '0x10'"),
+    "points-infinity.csv": (None, "line 3, column z: expected a plain decimal number such as 1000, -2.5 or 1.5e3, got 'Infinity'"),
+    "points-arabic-digits.csv": (None, "line 3, column x: expected a plain decimal number such as 1000, -2.5 or 1.5e3, got '\u0662\u0660'"),
 }  # fmt: skip
 CRLF = ["robot-crlf.toml", "study-crlf.toml", "path-crlf.gcode", "points-crlf.csv"]
 SEED_OF = {
@@ -139,10 +146,11 @@ def assert_one_line(message: str) -> None:
 
 def test_the_corpus_is_complete_and_up_to_date(tmp_path: Path) -> None:
     """Every file is in a table here, and make_bad_files.py makes exactly the files kept."""
-    kept = {p.name for p in BAD.iterdir() if p.is_file() and p.suffix != ".py"}
+    kept = {p.name for p in BAD.iterdir() if p.is_file() and p.suffix not in (".py", ".md")}
     kept -= {p.name for p in BAD.glob("measurements-*")}  # test_fuzz_measurements.py's
     kept -= {p.name for p in BAD.glob("xacro-*")}  # tests/model/test_xacro_attacks.py's
-    assert kept == set(MESSAGES) | set(CRLF) | {"study-bom.toml", "path-huge-arc.gcode"}
+    assert kept == set(MESSAGES) | set(CRLF) | {"study-bom.toml", "path-huge-arc.gcode",
+                                                "robot-underscore.toml"}  # fmt: skip
     import importlib.util
 
     spec = importlib.util.spec_from_file_location("make_bad_files", BAD / "make_bad_files.py")
@@ -264,6 +272,12 @@ def test_a_file_name_with_a_nul_is_an_input_error(kind: str, tmp_path: Path) -> 
 
 
 # ---------------------------------------------------------------------------- study files
+def test_toml_underscores_between_digits_are_toml_decimals() -> None:
+    """``d = 1_070.0`` is TOML's own decimal syntax: the same robot as ``d = 1070.0``."""
+    robot = stiffmap.Robot.from_file(BAD / "robot-underscore.toml")
+    assert robot.d[0] == stiffmap.Robot.from_file(BAD / "seeds" / "robot.toml").d[0] == 1070.0
+
+
 def test_a_study_file_with_a_utf8_bom_parses() -> None:
     study = stiffmap.load_study(BAD / "study-bom.toml")
     assert [c.name for c in study.cases] == ["zigzag", "gcode", "csv"]

@@ -54,6 +54,13 @@ def main() -> None:
             "lower = -150.0\nupper = 150.0", "lower = -1e6\nupper = 1e6"
         ),
         "robot-home-outside.toml": joint1("home = 0.0", "home = 170.0"),
+        "robot-hex.toml": joint1("d = 1070.0", "d = 0x42E"),
+        "robot-binary.toml": sub(
+            joint1("home = 0.0", "home = 0.0  # =0x0 in a comment\nsign = 0b1"),
+            'angle = "deg"',
+            'angle = "deg"\nnote = "=0o7 in a string"',
+        ),
+        "robot-underscore.toml": joint1("d = 1070.0", "d = 1_070.0"),
         "robot-missing-units.toml": sub(
             robot, '[units]\nlength = "mm"\nangle = "deg"\njoint_stiffness = "N*m/rad"\n', ""
         ),
@@ -70,6 +77,7 @@ def main() -> None:
         "study-crlf.toml": study.replace("\n", "\r\n").encode(),
         "study-bom.toml": b"\xef\xbb\xbf" + study.encode(),
         "study-nan.toml": sub(study, "angles = [0, 60, 120]", "angles = [0, nan, 120]"),
+        "study-hex.toml": sub(study, "cube = 200.0", "cube = 0xC8"),
         "study-inf.toml": sub(study, "cube = 200.0", "cube = inf"),
         "study-huge-mass.toml": sub(study, "mass_kg = 226.8", "mass_kg = 1e300"),
         "study-huge-force.toml": sub(
@@ -122,6 +130,10 @@ def main() -> None:
         "points-unknown-column.csv": sub(points, "x,y,z,i,j,k", "x,y,z,i,j,w"),
         "points-short-row.csv": sub(points, "20,0,0,0,0,-1", "20,0,0"),
         "points-one-point.csv": "x,y,z\n1,2,3\n1,2,3\n",
+        "points-underscore.csv": sub(points, "20,0,0,0,0,-1", "1_000,0,0,0,0,-1"),
+        "points-hex.csv": sub(points, "20,0,0,0,0,-1", "20,0x10,0,0,0,-1"),
+        "points-infinity.csv": sub(points, "20,0,0,0,0,-1", "20,0,Infinity,0,0,-1"),
+        "points-arabic-digits.csv": sub(points, "20,0,0,0,0,-1", "\u0662\u0660,0,0,0,0,-1"),
     }
     for name, content in files.items():
         data = content.encode() if isinstance(content, str) else content
