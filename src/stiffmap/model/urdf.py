@@ -125,6 +125,7 @@ def _load(
                 )
             seen.add(name)
     _check_numbers(root, source)
+    del root, raw  # yourdfpy parses the text again: never hold two trees of a large file
     logger = logging.getLogger("yourdfpy")
     level = logger.level
     logger.setLevel(logging.CRITICAL)
