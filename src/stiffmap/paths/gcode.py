@@ -27,6 +27,7 @@ import numpy as np
 
 from stiffmap.errors import InputError
 from stiffmap.limits import MAX_STREAM_BYTES, open_input
+from stiffmap.paths.gcode_flavors import FLAVOR_RULES, FLAVORS, FlavorRules, flavor_in_header
 from stiffmap.paths.toolpath import (
     DEFAULT_THRESHOLD_DEG,
     DUPLICATE_TOL,
@@ -38,7 +39,7 @@ from stiffmap.paths.toolpath import (
 )
 from stiffmap.validate import display_name
 
-__all__ = ["FEED_MODES", "GcodeTrace", "LineStep", "read_gcode", "trace_gcode"]
+__all__ = ["FEED_MODES", "FLAVORS", "GcodeTrace", "LineStep", "read_gcode", "trace_gcode"]
 
 FEED_MODES = ("auto", "extrusion", "motion")
 """Values of ``read_gcode(feed=...)``."""
@@ -91,6 +92,8 @@ _CHUNK = 1 << 13
 _BOM = b"\xef\xbb\xbf"
 _BLOCK = 1 << 20
 """Bytes read at a time; a line longer than this means the file is not G-code."""
+_CR_PROBE = 1 << 16
+"""Bytes at the start searched for a carriage return that ends a line without a line feed."""
 
 _INCH = 25.4
 _ARC_RADIUS_TOL = 0.01
@@ -125,7 +128,7 @@ _MODAL = frozenset({17.0, 18.0, 19.0, 20.0, 21.0, 90.0, 91.0, 90.1, 91.1, 98.0, 
 _SUPPORTED = " ".join(
     f"G{code:g}"
     for code in sorted(
-        {*_MOTION, *_CANNED, *_PASSIVE, *_MODAL, 10.0, 28.0, 29.0, 92.0, 92.1, 92.2, 92.3}
+        {*_MOTION, *_CANNED, *_PASSIVE, *_MODAL, 10.0, 28.0, 29.0, 29.1, 92.0, 92.1, 92.2, 92.3}
     )
 )
 _REFUSED = {
@@ -157,6 +160,7 @@ def read_gcode(
     threshold_deg: float = DEFAULT_THRESHOLD_DEG,
     feed: Literal["auto", "extrusion", "motion"] = "auto",
     clip: Mapping[str, tuple[float, float]] | None = None,
+    flavor: Literal["auto", "marlin", "klipper", "reprap"] = "auto",
 ) -> Toolpath:
     """Read the feed moves of a G-code file (printer or RS-274 CAM dialect).
 
@@ -169,8 +173,9 @@ def read_gcode(
     tool does not move; G92.1/G92.2/G92.3 cancel, suspend and restore that offset); G28 (a
     rapid to 0 of the axes it names, all if none, in the file's coordinates before any G92);
     canned cycles G73 G74 G81-G86 G89 in G17 (each hole's rapids and feeds, G98/G99 retract,
-    L repeats, R Z Q sticky); modal motion and canned cycles; E words, absolute (M82, G90) or
-    relative (M83, G91), and G92 E; comments ``; ...`` and ``( ... )``; ``%`` lines.
+    L repeats, R Z Q sticky); modal motion and canned cycles; E words, absolute or relative
+    as the firmware ``flavor`` sets them with M82, M83, G90 and G91 (see below), and G92 E;
+    Bambu's G29.1 (a Z offset: no move); comments ``; ...`` and ``( ... )``; ``%`` lines.
 
     Read past: the words of M and T codes (``M205 X5``, ``M201 X500``, ``M84 X Y E``,
     ``M73 P1 R70`` never move the tool) and the text of message codes (M117, M118, M23, ...);
@@ -184,7 +189,19 @@ def read_gcode(
     work offsets G54.1 G55-G59.3 and G10 L (their values are not in the file), G87 G88,
     O-word subroutines and control flow, ``#`` parameters and ``[...]`` or ``{...}``
     expressions, RepRapFirmware meta commands (``if``, ``while``, ``var``, ...), M98
-    subprogram calls, rotary and extra axes A B C U V W on a move, and any other G-code.
+    subprogram calls, rotary and extra axes A B C U V W on a move (elsewhere: ``word C``),
+    RepRapFirmware's special moves ``G0``/``G1`` with ``H1``-``H4`` (until an endstop
+    triggers, or raw motor moves: the end point is not in the file), whatever the flavour,
+    a file with CR-only line ends, and any other G-code.
+
+    ``flavor`` decides how M82/M83/G90/G91 set E's mode (:mod:`stiffmap.paths.gcode_flavors`):
+    ``"marlin"`` (G90/G91 set E too, the last of G90/G91/M82/M83 wins), ``"klipper"`` (E is
+    relative while G91 or M83 is in force), ``"reprap"`` (only M82/M83; a relative E does not
+    move the position absolute E words are measured from); ``"auto"`` (default) takes the
+    flavour the slicer states in the file (``; gcode_flavor = ...``, ``;FLAVOR:...``) and
+    ``"marlin"`` when it states none. In Marlin and Klipper a relative E adds to the
+    extruder's position: after ``M83``, ``G1 X10 E5``, ``M82``, the extruder is at 5 and
+    ``G1 X20 E3`` retracts.
 
     Which moves are feed (``feed``): ``"motion"`` takes every G1/G2/G3 move and the feed moves
     of canned cycles (CAM files); ``"extrusion"`` takes every move along which E grows (it
@@ -213,6 +230,8 @@ def read_gcode(
         Which moves are feed, see above.
     clip : mapping of str to (float, float), optional
         Ranges (mm, file coordinates) of x, y and z that feed moves must lie within.
+    flavor : {"auto", "marlin", "klipper", "reprap"}
+        The firmware whose E-mode rules the file is read by, see above.
 
     Returns
     -------
@@ -226,15 +245,16 @@ def read_gcode(
         The file cannot be opened or is not text; a line cannot be parsed or uses a refused
         feature (the error names the line number, its text and the feature); a coordinate
         beyond ±1e9 mm; an arc that needs more than a million chords at ``chord_tol``; the file
-        has no feed move that moves the tool; a bad ``feed`` or ``clip``.
+        has no feed move that moves the tool; a bad ``feed``, ``clip`` or ``flavor``.
     """
     chord_tol = check_number("chord_tol", chord_tol, "argument")
     threshold = threshold_rad(threshold_deg)
     if feed not in FEED_MODES:
         raise InputError("argument", "feed", f"expected one of {list(FEED_MODES)}, got {feed!r}")
+    _check_flavor(flavor)
     box = _clip_box(clip)
     source = display_name(path)
-    reader = _read(path, source, _Reader(chord_tol))
+    reader = _read(path, source, chord_tol, flavor)
     points, kinds, line_of = reader.moves()
     if feed == "auto":
         feed = "extrusion" if np.any(kinds & _EXTRUDES) else "motion"
@@ -262,8 +282,17 @@ def read_gcode(
     )
 
 
-def _read(path: str | PathLike[str], source: str, reader: _Reader) -> _Reader:
-    """``reader`` after it read the file ``path`` (named ``source`` in errors)."""
+def _check_flavor(flavor: object) -> None:
+    """Refuse a ``flavor`` argument that is not one of :data:`FLAVORS`."""
+    if not isinstance(flavor, str) or flavor not in FLAVORS:
+        raise InputError("argument", "flavor", f"expected one of {list(FLAVORS)}, got {flavor!r}")
+
+
+def _read(
+    path: str | PathLike[str], source: str, chord_tol: float, flavor: str, trace: bool = False
+) -> _Reader:
+    """A reader after it read the file ``path`` (named ``source`` in errors) by the rules of
+    ``flavor`` (``"auto"``: the one the file states)."""
     handle = open_input(path, source, "G-code", MAX_STREAM_BYTES)
     with handle:
         head = handle.read(len(_BOM))
@@ -273,6 +302,20 @@ def _read(path: str | PathLike[str], source: str, reader: _Reader) -> _Reader:
             )
         if head != _BOM:
             handle.seek(0)
+        start = handle.tell()
+        first = handle.read(_CR_PROBE)
+        handle.seek(start)
+        lone = first.find(b"\r")
+        while lone != -1 and first[lone + 1 : lone + 2] == b"\n":
+            lone = first.find(b"\r", lone + 1)
+        if lone != -1 and lone + 1 < len(first) and b"\n" not in first:
+            raise InputError(
+                source, "line 1", "the file uses CR-only line ends (classic Mac OS): expected "
+                "LF or CRLF line ends (convert it, e.g. with tr '\\r' '\\n')"
+            )  # fmt: skip
+        if flavor == "auto":
+            flavor = flavor_in_header(handle)[0]
+        reader = _Reader(chord_tol, FLAVOR_RULES[flavor], trace)
         try:
             reader.read(_blocks(handle))
         except _LineError as exc:
@@ -342,7 +385,12 @@ class GcodeTrace:
     steps: list[LineStep]
 
 
-def trace_gcode(path: str | PathLike[str], *, chord_tol: float = 0.01) -> GcodeTrace:
+def trace_gcode(
+    path: str | PathLike[str],
+    *,
+    chord_tol: float = 0.01,
+    flavor: Literal["auto", "marlin", "klipper", "reprap"] = "auto",
+) -> GcodeTrace:
     """Every move of a G-code file with the line and the modes that made it.
 
     The same interpretation as :func:`read_gcode` (the same moves, the same refusals), every
@@ -355,7 +403,8 @@ def trace_gcode(path: str | PathLike[str], *, chord_tol: float = 0.01) -> GcodeT
         As :func:`read_gcode`.
     """
     chord_tol = check_number("chord_tol", chord_tol, "argument")
-    reader = _read(path, display_name(path), _Reader(chord_tol, trace=True))
+    _check_flavor(flavor)
+    reader = _read(path, display_name(path), chord_tol, flavor, trace=True)
     points, kinds, lines = reader.moves()
     assert reader.trace is not None
     return GcodeTrace(points, kinds, lines, reader.trace)
@@ -467,8 +516,9 @@ def _blocks(handle: BinaryIO) -> Iterator[bytes]:
 class _Reader:
     """The machine's state while a file is read, and the moves so far."""
 
-    def __init__(self, chord_tol: float, trace: bool = False) -> None:
+    def __init__(self, chord_tol: float, rules: FlavorRules, trace: bool = False) -> None:
         self.chord_tol = chord_tol
+        self.rules = rules
         self.points = array("d", (0.0, 0.0, 0.0))
         self.kinds = bytearray(1)
         self.pos = [0.0, 0.0, 0.0]  # mm, in the frame before any G92
@@ -477,8 +527,9 @@ class _Reader:
         self.scale = 1.0
         self.absolute = True
         self.centre_absolute = False
-        self.e = 0.0
-        self.e_relative = False
+        self.e = 0.0  # the extruder position absolute E words are measured from
+        self.e_flag = False  # E set relative (M83; in Marlin also G91)
+        self.e_relative = False  # E words are relative (self.rules decides from the two)
         self.motion: float | None = None
         self.plane = 17.0
         self.retract_to_r = False  # G99 (else G98)
@@ -534,6 +585,7 @@ class _Reader:
         x, y, z = self.pos
         motion, e = self.motion, self.e
         scale, absolute, e_relative = self.scale, self.absolute, self.e_relative
+        accumulate = self.rules.relative_e_accumulates
         dx, dy, dz = self.offset
         slow = lost = False
         for block in blocks:
@@ -557,6 +609,8 @@ class _Reader:
                                 if e_relative:
                                     if ew > 0.0:
                                         kind = kind | 2
+                                    if accumulate:
+                                        e += ew
                                 elif ew > e:
                                     kind = kind | 2
                                     e = ew
@@ -637,6 +691,9 @@ class _Reader:
         """Interpret a line that is not of the common form."""
         if b"\0" in raw:
             raise _LineError(raw, "not a text file: it holds NUL bytes", quote=False)
+        cr = raw.find(b"\r")
+        if cr != -1 and cr < len(raw) - 1:
+            raise _LineError(raw, "a carriage return inside a line: expected LF or CRLF line ends")
         try:
             raw.decode("utf-8")
         except UnicodeDecodeError:
@@ -708,10 +765,9 @@ class _Reader:
         for letter, value, _ in found:
             if letter == b"M" and value:
                 number = float(value)
-                if number == 82.0:
-                    self.e_relative = False
-                elif number == 83.0:
-                    self.e_relative = True
+                if number in (82.0, 83.0):
+                    self.e_flag = number == 83.0
+                    self.e_mode()
                 elif number == 98.0:
                     raise _LineError(raw, "subprogram calls (M98) are not supported")
                 elif number in _HEATERS_M:
@@ -739,7 +795,7 @@ class _Reader:
             elif value in _PASSIVE:
                 if value in (4.0, 11.0):
                     command = value
-            elif value in (10.0, 28.0, 29.0, 92.0, 92.1, 92.2, 92.3):
+            elif value in (10.0, 28.0, 29.0, 29.1, 92.0, 92.1, 92.2, 92.3):
                 if command is not None and command not in (4.0, 11.0):
                     raise _LineError(raw, f"G{command:g} and G{value:g} on one line")
                 command = value
@@ -748,7 +804,7 @@ class _Reader:
             else:
                 raise _LineError(raw, f"unsupported G-code G{value:g} (supported: {_SUPPORTED})")
         self.m_or_t(raw, found)  # after the G-codes: G90 M83 leaves E relative
-        if command in (4.0, 11.0, 29.0):
+        if command in (4.0, 11.0, 29.0, 29.1):  # G29.1 (Bambu): a Z offset, no move
             if command == 29.0:
                 self.lose_position()
             return
@@ -781,18 +837,33 @@ class _Reader:
         if command is not None:
             self.set_position(raw, command, words)
             return
+        on_line = motion
         if motion is not None:
             self.motion = motion
+        xw, yw, zw = words.get(88), words.get(89), words.get(90)
+        has_xyz = xw is not None or yw is not None or zw is not None
         for axis in _ROTARY:
             if axis in words or axis in named:
+                if on_line is None and gs and not has_xyz:
+                    codes = " ".join(f"G{g:g}" for g in gs)
+                    raise _LineError(
+                        raw, f"word {chr(axis)} is not supported here: {codes} takes no "
+                        f"{chr(axis)} word and the line does not move"
+                    )  # fmt: skip
                 raise _LineError(
                     raw,
                     f"rotary or extra axis {chr(axis)} is not supported: it changes the tool's "
                     "pose or adds an axis the path cannot hold",
                 )
-        xw, yw, zw = words.get(88), words.get(89), words.get(90)
-        has_xyz = xw is not None or yw is not None or zw is not None
         motion = self.motion
+        if ord("H") in named and motion in (0.0, 1.0) and 43.0 not in gs and 44.0 not in gs:
+            special = next((float(v) for letter, v, _ in found if letter == b"H" and v), 0.0)
+            if special != 0.0:
+                raise _LineError(
+                    raw, f"G{motion:g} H{special:g} is a RepRapFirmware special move (H1, H3, "
+                    "H4: until an endstop triggers; H2: single motors) and is not supported: "
+                    "where it ends is not in the file (home with G28)"
+                )  # fmt: skip
         if motion is None:
             if has_xyz:
                 raise _LineError(raw, "coordinates before any motion command (G0/G1/G2/G3)")
@@ -847,12 +918,11 @@ class _Reader:
 
     def modal(self, value: float) -> None:
         """A modal G-code that sets a mode."""
-        if value == 90.0:
-            self.absolute = True
-            self.e_relative = False
-        elif value == 91.0:
-            self.absolute = False
-            self.e_relative = True
+        if value in (90.0, 91.0):
+            self.absolute = value == 90.0
+            if self.rules.g90_sets_e:
+                self.e_flag = not self.absolute
+            self.e_mode()
         elif value == 21.0:
             self.scale = 1.0
         elif value == 20.0:
@@ -868,6 +938,10 @@ class _Reader:
         elif value == 80.0:
             self.motion = None
 
+    def e_mode(self) -> None:
+        """Whether E words are relative, from M82/M83 and G90/G91 by the flavour's rules."""
+        self.e_relative = self.e_flag or (self.rules.g91_makes_e_relative and not self.absolute)
+
     def extrude(self, e: float | None, set_only: bool) -> bool:
         """Take an E word: whether E grows (set_only: G92 E, a new value, no growth)."""
         if e is None:
@@ -876,6 +950,8 @@ class _Reader:
             self.e = e
             return False
         if self.e_relative:
+            if self.rules.relative_e_accumulates:
+                self.e += e
             return e > 0.0
         grows = e > self.e
         self.e = e

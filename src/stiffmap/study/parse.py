@@ -21,7 +21,7 @@ from stiffmap.model.robot import Robot
 from stiffmap.model.rotations import matrix_from_zyx
 from stiffmap.model.urdf import robot_from_urdf
 from stiffmap.paths import read_gcode, read_points_csv
-from stiffmap.paths.gcode import FEED_MODES
+from stiffmap.paths.gcode import FEED_MODES, FLAVORS
 from stiffmap.paths.partframe import part_frame
 from stiffmap.paths.placement import workspace_grid
 from stiffmap.paths.processload import PathLoad
@@ -353,12 +353,15 @@ def _parse_case(tbl: Fields, base: Path | None) -> Case:
         params = {k: path_tbl.number(k, required=True) for k in keys}
         path = zigzag(**params, source=f"{tbl.source}: {path_tbl.prefix}")
     elif kind == "gcode":
-        path_tbl.reject_unknown({"kind", "file", "chord_tol", "feed", "clip", *_FRAME_KEYS})
+        path_tbl.reject_unknown(
+            {"kind", "file", "chord_tol", "feed", "clip", "flavor", *_FRAME_KEYS}
+        )
         file = gcode = _resolve(path_tbl.string("file", required=True), base)
         feed = path_tbl.string("feed", "auto", choices=FEED_MODES)
         clip = _parse_clip(path_tbl)
         chord_tol = path_tbl.number("chord_tol", 0.01, positive=True)
-        path = read_gcode(file, chord_tol=chord_tol, feed=feed, clip=clip)  # type: ignore[arg-type]
+        flavor = path_tbl.string("flavor", "auto", choices=FLAVORS)
+        path = read_gcode(file, chord_tol=chord_tol, feed=feed, clip=clip, flavor=flavor)  # type: ignore[arg-type]
     else:
         path_tbl.reject_unknown({"kind", "file", *_FRAME_KEYS})
         path = read_points_csv(_resolve(path_tbl.string("file", required=True), base))
