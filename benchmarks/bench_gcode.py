@@ -2,12 +2,16 @@
 
 Writes two files into a temporary folder — a 125,000-line printer file (G1 X Y E moves with
 travel, retracts, fan and progress M-codes, layer comments) and a 100,000-line file of plain
-feed moves — and prints the median of several reads of each. With ``--baseline REF`` the
-reader of that git revision (``src/stiffmap/paths/gcode.py``, or ``src/stiffmap/readers/gcode.py``
-before the package had layers) is timed on the same files in the same run, alternating with
-the current one, and the ratio is printed.
+feed moves — and prints the median of several reads of each. Then the corpus files of
+``tests/data/gcode`` (each copied end to end to at least 100,000 lines, so that a read takes
+long enough to time; ``laser-engrave.nc`` has 100,000 lines already) with their lines per
+second, and how many of their lines the baseline read the general way (``--corpus`` only
+these). With ``--baseline REF`` the reader of that git revision
+(``src/stiffmap/paths/gcode.py``, or ``src/stiffmap/readers/gcode.py`` before the package had
+layers) is timed on the same files in the same run, alternating with the current one, and
+the ratio is printed.
 
-    .venv/bin/python benchmarks/bench_gcode.py [--repeat 7] [--baseline 8bfc65c]
+    .venv/bin/python benchmarks/bench_gcode.py [--repeat 7] [--baseline 8bfc65c] [--corpus]
 """
 
 from __future__ import annotations
@@ -27,6 +31,9 @@ import numpy as np
 from stiffmap.paths import read_gcode
 
 ROOT = Path(__file__).resolve().parents[1]
+CORPUS = ROOT / "tests" / "data" / "gcode"
+CORPUS_LINES = 100_000
+"""Lines a corpus file is copied to, end to end, before it is timed."""
 
 
 def printer_file(path: Path, n_lines: int) -> None:
@@ -63,8 +70,39 @@ FLAT_IMPORTS = {
 """The flat package's modules the old reader imports, and where they are now."""
 
 
-def baseline_reader(ref: str) -> Callable:
-    """``read_gcode`` of the reader module at git revision ``ref``."""
+def corpus_file(source: Path, path: Path) -> int:
+    """``source`` copied end to end into ``path`` until it has ``CORPUS_LINES`` lines or more;
+    the number of lines."""
+    text = source.read_bytes()
+    if not text.endswith(b"\n"):
+        text += b"\n"
+    copies = -(-CORPUS_LINES // text.count(b"\n"))
+    path.write_bytes(text * copies)
+    return text.count(b"\n") * copies
+
+
+def general_lines(module: object, path: Path) -> int:
+    """Lines of ``path`` that the reader ``module`` reads the general way (not its common-line
+    expression), or -1 if the module has no such expression."""
+    line = getattr(module, "_LINE", None)
+    if line is None:
+        return -1
+    return sum(1 for m in line.finditer(path.read_bytes()) if m.group(6) is not None)
+
+
+def time_reads(readers: dict[str, Callable], path: Path, repeat: int) -> dict[str, float]:
+    """Median seconds of ``repeat`` reads of ``path`` by each reader, alternating."""
+    times: dict[str, list[float]] = {name: [] for name in readers}
+    for _ in range(repeat):
+        for name, read in readers.items():
+            start = time.perf_counter()
+            read(path)
+            times[name].append(time.perf_counter() - start)
+    return {name: statistics.median(t) for name, t in times.items()}
+
+
+def baseline_module(ref: str) -> object:
+    """The reader module at git revision ``ref``."""
     for where in (LAYERED, FLAT):
         shown = subprocess.run(
             ["git", "-C", str(ROOT), "show", f"{ref}:{where}"], capture_output=True, text=True
@@ -81,39 +119,58 @@ def baseline_reader(ref: str) -> Callable:
     (folder / "gcode_baseline.py").write_text(text)
     spec = importlib.util.spec_from_file_location("gcode_baseline", folder / "gcode_baseline.py")
     module = importlib.util.module_from_spec(spec)
+    sys.modules["gcode_baseline"] = module  # dataclasses look their module up there
     spec.loader.exec_module(module)
-    return module.read_gcode
+    return module
 
 
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeat", type=int, default=7)
     parser.add_argument("--baseline", metavar="REF", help="git revision to compare with")
+    parser.add_argument("--corpus", action="store_true", help="the corpus files only")
     args = parser.parse_args()
     readers = {"current": read_gcode}
+    old = None
     if args.baseline:
-        readers[f"baseline {args.baseline}"] = baseline_reader(args.baseline)
+        old = baseline_module(args.baseline)
+        readers[f"baseline {args.baseline}"] = old.read_gcode  # type: ignore[attr-defined]
     with tempfile.TemporaryDirectory() as tmp:
-        files = {
-            "printer, 125,000 lines": Path(tmp) / "printer.gcode",
-            "feed moves, 100,000 lines": Path(tmp) / "feed.gcode",
-        }
-        printer_file(files["printer, 125,000 lines"], 125_000)
-        feed_file(files["feed moves, 100,000 lines"], 100_000)
-        for label, path in files.items():
-            times: dict[str, list[float]] = {name: [] for name in readers}
-            for _ in range(args.repeat):
-                for name, read in readers.items():
-                    start = time.perf_counter()
-                    toolpath = read(path)
-                    times[name].append(time.perf_counter() - start)
-            medians = {name: statistics.median(t) for name, t in times.items()}
-            line = ", ".join(f"{name} {m * 1e3:.0f} ms" for name, m in medians.items())
+        if not args.corpus:
+            generated(readers, Path(tmp), args.repeat)
+        print(f"corpus files of tests/data/gcode, copied to >= {CORPUS_LINES:,} lines:")
+        for source in sorted([*CORPUS.glob("*.gcode"), *CORPUS.glob("*.nc")]):
+            path = Path(tmp) / source.name
+            lines = corpus_file(source, path)
+            general = f", {general_lines(old, path):,} read the general way before" if old else ""
+            medians = time_reads(readers, path, args.repeat)
+            rates = ", ".join(
+                f"{name} {m * 1e3:.0f} ms = {lines / m / 1e3:.0f} k lines/s"
+                for name, m in medians.items()
+            )
             if len(medians) == 2:
                 cur, base = medians.values()
-                line += f" (current / baseline {cur / base:.2f})"
-            print(f"{label} ({len(toolpath.points)} points): median of {args.repeat}: {line}")
+                rates += f" (current / baseline {cur / base:.2f})"
+            print(f"  {source.name} ({lines:,} lines{general}): median of {args.repeat}: {rates}")
     return 0
+
+
+def generated(readers: dict[str, Callable], tmp: Path, repeat: int) -> None:
+    """Time the readers on the two generated files, written into ``tmp``."""
+    files = {
+        "printer, 125,000 lines": tmp / "printer.gcode",
+        "feed moves, 100,000 lines": tmp / "feed.gcode",
+    }
+    printer_file(files["printer, 125,000 lines"], 125_000)
+    feed_file(files["feed moves, 100,000 lines"], 100_000)
+    for label, path in files.items():
+        medians = time_reads(readers, path, repeat)
+        line = ", ".join(f"{name} {m * 1e3:.0f} ms" for name, m in medians.items())
+        if len(medians) == 2:
+            cur, base = medians.values()
+            line += f" (current / baseline {cur / base:.2f})"
+        points = len(read_gcode(path).points)
+        print(f"{label} ({points} points): median of {repeat}: {line}")
 
 
 if __name__ == "__main__":

@@ -66,6 +66,34 @@ _LINE = re.compile(
 ``N.. G0/G1 X.. Y.. Z.. E.. F.. ;...`` (ASCII, upper case, words in this order) gives groups
 1-5: motion digit, X, Y, Z, E; any other line gives group 6, its text. Possessive quantifiers
 spare the regular expression engine from saving backtracking state."""
+
+
+def _once(letter: bytes) -> bytes:
+    """Pattern of a word whose number is captured, with no word of the same letter after it
+    (before the line's ``;`` comment)."""
+    return letter + b"(" + _NUMBER + rb")(?![^;]*" + letter + b")"
+
+
+_PLAIN_END = rb")[ \t]*+)*+(?:;[\x01-\x09\x0b\x0c\x0e-\x7f]*+)?+\r?+"
+_OTHER_ORDER = re.compile(
+    rb"[ \t]*+(?:N[0-9]++[ \t]*+)?+(?:G0?([01])[ \t]*+)?+(?:(?:"
+    + b"|".join(_once(letter) for letter in (b"X", b"Y", b"Z", b"E"))
+    + b"|[FS]"
+    + _NUMBER
+    + _PLAIN_END
+)
+"""(The whole text of) a line that is common but for the order of its words: ``G0``/``G1`` or
+no G word, X Y Z E (each once) F S in any order, spaces optional (Cura's ``G0 F.. X..``, a
+laser's ``G1X..Y..S..``); groups 1-5 as in :data:`_LINE`."""
+_PLAIN_ARC = re.compile(
+    rb"[ \t]*+(?:N[0-9]++[ \t]*+)?+(?:G0?([23])[ \t]*+)?+(?:(?:"
+    + b"|".join(_once(letter) for letter in (b"X", b"Y", b"Z", b"E", b"I", b"J", b"K", b"R"))
+    + b"|[FS]"
+    + _NUMBER
+    + _PLAIN_END
+)
+"""(The whole text of) a plain arc line: ``G2``/``G3`` (or no G word) and X Y Z E I J K R (each
+once) F S in any order; groups: the motion digit, X, Y, Z, E, I, J, K, R."""
 _ANY_LINE = re.compile(rb"(){0}(){0}(){0}(){0}(){0}([^\n]*)\n")
 """Every line and its newline as group 6 (groups 1-5 never match): all go the general way."""
 
@@ -117,6 +145,7 @@ _INNER = 4
 """Kind bit: an arc's chord point other than its end."""
 
 _MOTION = frozenset({0.0, 1.0, 2.0, 3.0})
+_ARCS = (2.0, 3.0)
 _CANNED = frozenset({73.0, 74.0, 81.0, 82.0, 83.0, 84.0, 85.0, 86.0, 89.0})
 _PLANES = {17.0: (0, 1, 2), 18.0: (2, 0, 1), 19.0: (1, 2, 0)}
 """Arc plane: indices (u, v, w) of its first and second axis and its normal, u x v = w."""
@@ -578,6 +607,8 @@ class _Reader:
         """
         lines_before = 0
         scan = (_ANY_LINE if self.trace is not None else _LINE).finditer
+        other_order = None if self.trace is not None else _OTHER_ORDER.fullmatch
+        plain_arc = _PLAIN_ARC.fullmatch
         extend = self.points.extend
         append = self.kinds.append
         append_line = self.line_of.append
@@ -593,6 +624,22 @@ class _Reader:
             try:
                 for number, line in enumerate(scan(block), lines_before + 1):
                     g, xs, ys, zs, es, raw = line.groups()
+                    if raw is not None and other_order is not None:
+                        found = other_order(raw)
+                        if found is not None:  # a common line but for the order of its words
+                            g, xs, ys, zs, es = found.groups()
+                            raw = None
+                        elif not lost:
+                            found = plain_arc(raw)
+                            if found is not None and (found[1] is not None or motion in _ARCS):
+                                self.pos, self.motion, self.e = [x, y, z], motion, e
+                                self.line = number
+                                self.saw_code = True
+                                self.plain_arc(raw, found)
+                                x, y, z = self.pos
+                                motion, e = self.motion, self.e
+                                slow = True
+                                continue
                     if raw is None:
                         if g is None and xs is None and ys is None and zs is None and es is None:
                             if line[0].lstrip()[:1] not in (b"", b";"):
@@ -884,6 +931,32 @@ class _Reader:
             return
         if ord("P") in words and words[ord("P")] != 1.0:
             raise _LineError(raw, "arcs of several turns (P) are not supported")
+        self.arc(raw, motion, end, centre, radius, kind)
+
+    def plain_arc(self, raw: bytes, found: re.Match[bytes]) -> None:
+        """A line that :data:`_PLAIN_ARC` matched, read as :meth:`g_line` reads it."""
+        digit, *numbers = found.groups()
+        xw, yw, zw, ew, iw, jw, kw, rw = (None if n is None else float(n) for n in numbers)
+        if digit is not None:
+            self.motion = 2.0 if digit == b"2" else 3.0
+        extrudes = self.extrude(ew, False)
+        centre = [iw, jw, kw]
+        if xw is None and yw is None and zw is None and rw is None and centre == [None] * 3:
+            return
+        end = self.target(xw, yw, zw, raw)
+        self.arc(raw, self.motion, end, centre, rw, _FEED | (_EXTRUDES if extrudes else 0))
+
+    def arc(
+        self,
+        raw: bytes,
+        motion: float,
+        end: list[float],
+        centre: list[float | None],
+        radius: float | None,
+        kind: int,
+    ) -> None:
+        """Record the chords of an arc (G2 ``motion`` 2.0, G3 3.0) from the position to ``end``
+        (mm), its centre words I J K and radius R (file units, None if not given)."""
         u, v, w = _PLANES[self.plane]
         offsets = (centre[u], centre[v])
         other = centre[w]
