@@ -2,7 +2,7 @@
 
 Writes two files into a temporary folder — a 125,000-line printer file (G1 X Y E moves with
 travel, retracts, fan and progress M-codes, layer comments) and a 100,000-line file of plain
-feed moves — and prints the median of several reads of each. Then the corpus files of
+feed moves — and prints the median CPU time of several reads of each. Then the corpus files of
 ``tests/data/gcode`` (each copied end to end to at least 100,000 lines, so that a read takes
 long enough to time; ``laser-engrave.nc`` has 100,000 lines already) with their lines per
 second, and how many of their lines the baseline read the general way (``--corpus`` only
@@ -91,13 +91,14 @@ def general_lines(module: object, path: Path) -> int:
 
 
 def time_reads(readers: dict[str, Callable], path: Path, repeat: int) -> dict[str, float]:
-    """Median seconds of ``repeat`` reads of ``path`` by each reader, alternating."""
+    """Median CPU seconds of ``repeat`` reads of ``path`` by each reader, alternating (CPU time
+    of this process: the shared machine's other jobs count less than in wall time)."""
     times: dict[str, list[float]] = {name: [] for name in readers}
     for _ in range(repeat):
         for name, read in readers.items():
-            start = time.perf_counter()
+            start = time.process_time()
             read(path)
-            times[name].append(time.perf_counter() - start)
+            times[name].append(time.process_time() - start)
     return {name: statistics.median(t) for name, t in times.items()}
 
 

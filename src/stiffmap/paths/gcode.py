@@ -128,6 +128,8 @@ _ARC_RADIUS_TOL = 0.01
 """Largest difference (mm) between an arc's start and end radius, or 1e-3 of the radius."""
 _MAX_CHORD_ANGLE = math.pi / 2
 """Largest angle (rad) one chord of a linearised arc spans, however loose the tolerance."""
+_FEW_CHORDS = 64
+"""Arcs of at most this many chords are cut without NumPy."""
 _MAX_ARC_CHORDS = 1_000_000
 """Most chords one arc may be cut into (a full circle of 1e9 mm radius at 0.01 mm needs 0.7e6)."""
 _MAX_POINTS = 10_000_000
@@ -970,7 +972,8 @@ class _Reader:
             )  # fmt: skip
         except ValueError as exc:
             raise _LineError(raw, str(exc)) from None
-        if len(self.kinds) + len(chords) > _MAX_POINTS:
+        count = len(chords) // 3
+        if len(self.kinds) + count > _MAX_POINTS:
             raise _LineError(
                 raw,
                 f"the arcs make more than {_MAX_POINTS} points at chord_tol "
@@ -978,10 +981,10 @@ class _Reader:
             )
         if True in self.lost:
             kind = 0
-        self.points.frombytes(chords.tobytes())
-        self.kinds.extend(bytes([kind | _INNER]) * (len(chords) - 1))
+        self.points.extend(chords)
+        self.kinds.extend(bytes([kind | _INNER]) * (count - 1))
         self.kinds.append(kind)
-        self.line_of.extend(array("q", (self.line,)) * len(chords))
+        self.line_of.extend(array("q", (self.line,)) * count)
         self.pos = end
         self.step = ("arc", motion)
 
@@ -1157,8 +1160,9 @@ def _arc_points(
     scale: float,
     clockwise: bool,
     chord_tol: float,
-) -> np.ndarray:
-    """Chord end points (M, 3) of an arc from ``start`` to ``end`` (mm), end included.
+) -> array:
+    """Chord end points of an arc from ``start`` to ``end`` (mm), end included: ``3 M`` values
+    x0 y0 z0 x1 ... (an ``array('d')``, M chords).
 
     ``plane`` gives the indices (u, v, w) of the arc plane's axes and its normal (u x v = w);
     the arc is clockwise or not as seen from +w. ``offsets`` are the centre's (u, v) words and
@@ -1222,6 +1226,18 @@ def _arc_points(
             f"chord_tol {chord_tol:g} mm: expected a larger chord_tol"
         )
     n = max(1, math.ceil(chords))
+    if n <= _FEW_CHORDS:  # NumPy's calls cost more than a loop over a few chords
+        flat = [0.0] * (3 * n)
+        cos, sin = math.cos, math.sin
+        for k in range(n - 1):
+            t = (k + 1) / n
+            angle = a0 + sweep * t
+            rad = r0 + (r1 - r0) * t
+            flat[3 * k + u] = cu + rad * cos(angle)
+            flat[3 * k + v] = cv + rad * sin(angle)
+            flat[3 * k + w] = ws + (we - ws) * t
+        flat[-3:] = end
+        return array("d", flat)
     t = np.arange(1, n + 1) / n
     angle = a0 + sweep * t
     rad = r0 + (r1 - r0) * t
@@ -1230,4 +1246,4 @@ def _arc_points(
     out[:, v] = cv + rad * np.sin(angle)
     out[:, w] = ws + (we - ws) * t
     out[-1] = end
-    return out
+    return array("d", out.tobytes())
