@@ -55,36 +55,31 @@ def _fast_word(letter: bytes, capture: bool) -> bytes:
     return b"(?:" + letter + number + rb"[ \t]*+)?+"
 
 
+def _once(letter: bytes) -> bytes:
+    """Pattern of a word whose number is captured, with no word of the same letter after it
+    (before the line's ``;`` comment)."""
+    return letter + b"(" + _NUMBER + rb")(?![^;\n]*" + letter + b")"
+
+
+_PLAIN_END = rb")[ \t]*+)*+(?:;[\x01-\x09\x0b\x0c\x0e-\x7f]*+)?+\r?+"
 _LINE = re.compile(
     rb"[ \t]*+(?:;[\x01-\x09\x0b-\x7f]*+)?+\r?+\n"
     + rb"|[ \t]*+(?=[NGXYZEF])(?:N[0-9]++[ \t]*+)?+(?:G0?([01])[ \t]*+)?+"
     + b"".join(_fast_word(letter, letter != b"F") for letter in (b"X", b"Y", b"Z", b"E", b"F"))
     + rb"(?:;[\x01-\x09\x0b-\x7f]*+)?+\r?+\n"
-    + rb"|([^\n]*)\n"
-)
-"""One line and its newline. A blank or ``;`` comment line gives no group; a common line
-``N.. G0/G1 X.. Y.. Z.. E.. F.. ;...`` (ASCII, upper case, words in this order) gives groups
-1-5: motion digit, X, Y, Z, E; any other line gives group 6, its text. Possessive quantifiers
-spare the regular expression engine from saving backtracking state."""
-
-
-def _once(letter: bytes) -> bytes:
-    """Pattern of a word whose number is captured, with no word of the same letter after it
-    (before the line's ``;`` comment)."""
-    return letter + b"(" + _NUMBER + rb")(?![^;]*" + letter + b")"
-
-
-_PLAIN_END = rb")[ \t]*+)*+(?:;[\x01-\x09\x0b\x0c\x0e-\x7f]*+)?+\r?+"
-_OTHER_ORDER = re.compile(
-    rb"[ \t]*+(?:N[0-9]++[ \t]*+)?+(?:G0?([01])[ \t]*+)?+(?:(?:"
+    + rb"|[ \t]*+(?:N[0-9]++[ \t]*+)?+(?:G0?([01])[ \t]*+)?+(?:(?:"
     + b"|".join(_once(letter) for letter in (b"X", b"Y", b"Z", b"E"))
     + b"|[FS]"
     + _NUMBER
     + _PLAIN_END
+    + rb"\n|([^\n]*)\n"
 )
-"""(The whole text of) a line that is common but for the order of its words: ``G0``/``G1`` or
-no G word, X Y Z E (each once) F S in any order, spaces optional (Cura's ``G0 F.. X..``, a
-laser's ``G1X..Y..S..``); groups 1-5 as in :data:`_LINE`."""
+"""One line and its newline. A blank or ``;`` comment line gives no group; a common line
+``N.. G0/G1 X.. Y.. Z.. E.. F.. ;...`` (ASCII, upper case, words in this order) gives groups
+1-5: motion digit, X, Y, Z, E; a line that is common but for the order of its words (``G0``,
+``G1`` or no G word, X Y Z E each once, F, S, spaces optional: Cura's ``G0 F.. X..``, a
+laser's ``G1X..Y..S..``) the same in groups 6-10; any other line gives group 11, its text.
+Possessive quantifiers spare the regular expression engine from saving backtracking state."""
 _PLAIN_ARC = re.compile(
     rb"[ \t]*+(?:N[0-9]++[ \t]*+)?+(?:G0?([23])[ \t]*+)?+(?:(?:"
     + b"|".join(_once(letter) for letter in (b"X", b"Y", b"Z", b"E", b"I", b"J", b"K", b"R"))
@@ -94,8 +89,8 @@ _PLAIN_ARC = re.compile(
 )
 """(The whole text of) a plain arc line: ``G2``/``G3`` (or no G word) and X Y Z E I J K R (each
 once) F S in any order; groups: the motion digit, X, Y, Z, E, I, J, K, R."""
-_ANY_LINE = re.compile(rb"(){0}(){0}(){0}(){0}(){0}([^\n]*)\n")
-"""Every line and its newline as group 6 (groups 1-5 never match): all go the general way."""
+_ANY_LINE = re.compile(rb"(){0}" * 10 + rb"([^\n]*)\n")
+"""Every line and its newline as group 11 (groups 1-10 never match): all go the general way."""
 
 _HEAD = re.compile(rb"[ \t]*+(?:N[ \t]*+[0-9]++[ \t]*+)?+([MT])[ \t]*+([0-9]++(?:\.[0-9]*+)?+)?")
 """A line whose command is an M or T code: its letter and number."""
@@ -609,8 +604,7 @@ class _Reader:
         """
         lines_before = 0
         scan = (_ANY_LINE if self.trace is not None else _LINE).finditer
-        other_order = None if self.trace is not None else _OTHER_ORDER.fullmatch
-        plain_arc = _PLAIN_ARC.fullmatch
+        plain_arc = None if self.trace is not None else _PLAIN_ARC.fullmatch
         extend = self.points.extend
         append = self.kinds.append
         append_line = self.line_of.append
@@ -625,13 +619,16 @@ class _Reader:
             line = None
             try:
                 for number, line in enumerate(scan(block), lines_before + 1):
-                    g, xs, ys, zs, es, raw = line.groups()
-                    if raw is not None and other_order is not None:
-                        found = other_order(raw)
-                        if found is not None:  # a common line but for the order of its words
-                            g, xs, ys, zs, es = found.groups()
-                            raw = None
-                        elif not lost:
+                    last = line.lastindex
+                    if last is None or last < 6:
+                        g, xs, ys, zs, es = line.group(1, 2, 3, 4, 5)
+                        raw = None
+                    elif last < 11:
+                        g, xs, ys, zs, es = line.group(6, 7, 8, 9, 10)
+                        raw = None
+                    else:
+                        raw = line[11]
+                        if plain_arc is not None and not lost:
                             found = plain_arc(raw)
                             if found is not None and (found[1] is not None or motion in _ARCS):
                                 self.pos, self.motion, self.e = [x, y, z], motion, e
