@@ -67,6 +67,7 @@ def random_lines(rng: random.Random, n: int) -> list[str]:
         roll = rng.random()
         if roll < 0.06:
             modes = ["M82", "M83", "G90", "G91", "G92 E0", "G20", "G21", "G28", "M5 S0"]
+            modes += ["M104 S200", "M106 S255 ; fan", "N7 M83", "M204 P800 T500", "M83 M82"]
             out.append(rng.choice(modes))
             continue
         if roll < 0.08:

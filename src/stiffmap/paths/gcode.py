@@ -5,12 +5,14 @@ PrusaSlicer, SuperSlicer, OrcaSlicer, Cura, Slic3r, ...) and RS-274 CAM output (
 LinuxCNC, Mach3, GRBL style). What is read, read past and refused is listed in
 :func:`read_gcode` and in ``docs/gcode.md``.
 
-The file is read in blocks of whole lines. A common line (``G0``/``G1`` with X Y Z E F words
-in that order, or a ``;`` comment) costs one step of a precompiled regular expression; other
-lines are split into words. Every move's end point goes to a flat ``array('d')`` buffer, with
-one byte saying what kind of move it was and one integer, its line; which moves are feed
-(``feed``, ``clip``) is decided at the end with NumPy. Memory grows with the number of moves,
-not with the file.
+The file is read in blocks of whole lines. A common line (``G0``/``G1`` with X Y Z E F S
+words in any order, or a ``;`` comment) costs one step of a precompiled regular expression;
+a plain M-code line or G2/G3 arc line one more; other lines are split into words (the
+general way, which :func:`trace_gcode` takes for every line: the tests hold both to the same
+moves). The E-mode rules of the file's firmware come from :mod:`stiffmap.paths.gcode_flavors`.
+Every move's end point goes to a flat ``array('d')`` buffer, with one byte saying what kind
+of move it was and one integer, its line; which moves are feed (``feed``, ``clip``) is
+decided at the end with NumPy. Memory grows with the number of moves, not with the file.
 """
 
 from __future__ import annotations
@@ -80,6 +82,14 @@ _LINE = re.compile(
 ``G1`` or no G word, X Y Z E each once, F, S, spaces optional: Cura's ``G0 F.. X..``, a
 laser's ``G1X..Y..S..``) the same in groups 6-10; any other line gives group 11, its text.
 Possessive quantifiers spare the regular expression engine from saving backtracking state."""
+_PLAIN_M = re.compile(
+    rb"[ \t]*+(?:N[0-9]++[ \t]*+)?+M([0-9]++)(?:[ \t]++[A-FH-LN-Z](?:"
+    + _NUMBER
+    + rb")?+)*+"
+    + rb"[ \t]*+(?:;[\x01-\x09\x0b\x0c\x0e-\x7f]*+)?+\r?+"
+)
+"""(The whole text of) a plain M-code line: one M code and words of other letters but G and M
+(``M104 S215``, ``M106 S255``, ``M204 P800 T500``, ``M73 P1 R70``); group 1 its number."""
 _PLAIN_ARC = re.compile(
     rb"[ \t]*+(?:N[0-9]++[ \t]*+)?+(?:G0?([23])[ \t]*+)?+(?:(?:"
     + b"|".join(_once(letter) for letter in (b"X", b"Y", b"Z", b"E", b"I", b"J", b"K", b"R"))
@@ -604,7 +614,8 @@ class _Reader:
         """
         lines_before = 0
         scan = (_ANY_LINE if self.trace is not None else _LINE).finditer
-        plain_arc = None if self.trace is not None else _PLAIN_ARC.fullmatch
+        quick = self.trace is None  # plain M-code and arc lines without the general way
+        plain_arc, plain_m = _PLAIN_ARC.fullmatch, _PLAIN_M.fullmatch
         extend = self.points.extend
         append = self.kinds.append
         append_line = self.line_of.append
@@ -628,7 +639,13 @@ class _Reader:
                         raw = None
                     else:
                         raw = line[11]
-                        if plain_arc is not None and not lost:
+                        found = plain_m(raw) if quick else None
+                        if found is not None and found[1] != b"98":  # M98: refused below
+                            self.saw_code = True
+                            self.m_code(float(found[1]))
+                            e_relative = self.e_relative
+                            continue
+                        if quick and not lost:
                             found = plain_arc(raw)
                             if found is not None and (found[1] is not None or motion in _ARCS):
                                 self.pos, self.motion, self.e = [x, y, z], motion, e
@@ -810,14 +827,17 @@ class _Reader:
         """A line whose command is an M or T code: its words are its own, read past."""
         for letter, value, _ in found:
             if letter == b"M" and value:
-                number = float(value)
-                if number in (82.0, 83.0):
-                    self.e_flag = number == 83.0
-                    self.e_mode()
-                elif number == 98.0:
+                if float(value) == 98.0:
                     raise _LineError(raw, "subprogram calls (M98) are not supported")
-                elif number in _HEATERS_M:
-                    self.printer = True
+                self.m_code(float(value))
+
+    def m_code(self, number: float) -> None:
+        """An M code other than M98: M82/M83 set E's mode, a heater code marks a printer."""
+        if number in (82.0, 83.0):
+            self.e_flag = number == 83.0
+            self.e_mode()
+        elif number in _HEATERS_M:
+            self.printer = True
 
     def g_line(
         self,
