@@ -41,8 +41,8 @@ def test_corpus_has_lines_of_each_quick_way() -> None:
     laser = (CORPUS / "laser-engrave.nc").read_bytes()
     text = (CORPUS / "plate-20mm-cura.gcode").read_bytes()
     for data in (laser, text):
-        found = [m.lastindex for m in gcode._LINE.finditer(data)]
-        assert sum(last is not None and 6 <= last <= 10 for last in found) > 200
+        other = [m[6] is not None for m in gcode._LINE.finditer(data)]
+        assert sum(other) > 200
     arcs = [raw for raw in laser.splitlines() if gcode._PLAIN_ARC.fullmatch(raw)]
     assert len(arcs) > 4000
 

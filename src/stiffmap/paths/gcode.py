@@ -69,7 +69,7 @@ _LINE = re.compile(
     + rb"|[ \t]*+(?=[NGXYZEF])(?:N[0-9]++[ \t]*+)?+(?:G0?([01])[ \t]*+)?+"
     + b"".join(_fast_word(letter, letter != b"F") for letter in (b"X", b"Y", b"Z", b"E", b"F"))
     + rb"(?:;[\x01-\x09\x0b-\x7f]*+)?+\r?+\n"
-    + rb"|[ \t]*+(?:N[0-9]++[ \t]*+)?+(?:G0?([01])[ \t]*+)?+(?:(?:"
+    + rb"|()[ \t]*+(?:N[0-9]++[ \t]*+)?+(?:G0?([01])[ \t]*+)?+(?:(?:"
     + b"|".join(_once(letter) for letter in (b"X", b"Y", b"Z", b"E"))
     + b"|[FS]"
     + _NUMBER
@@ -80,7 +80,8 @@ _LINE = re.compile(
 ``N.. G0/G1 X.. Y.. Z.. E.. F.. ;...`` (ASCII, upper case, words in this order) gives groups
 1-5: motion digit, X, Y, Z, E; a line that is common but for the order of its words (``G0``,
 ``G1`` or no G word, X Y Z E each once, F, S, spaces optional: Cura's ``G0 F.. X..``, a
-laser's ``G1X..Y..S..``) the same in groups 6-10; any other line gives group 11, its text.
+laser's ``G1X..Y..S..``) gives an empty group 6 and the same in groups 7-11; any other line
+gives group 12, its text.
 Possessive quantifiers spare the regular expression engine from saving backtracking state."""
 _PLAIN_M = re.compile(
     rb"[ \t]*+(?:N[0-9]++[ \t]*+)?+M([0-9]++)(?:[ \t]++[A-FH-LN-Z](?:"
@@ -99,8 +100,8 @@ _PLAIN_ARC = re.compile(
 )
 """(The whole text of) a plain arc line: ``G2``/``G3`` (or no G word) and X Y Z E I J K R (each
 once) F S in any order; groups: the motion digit, X, Y, Z, E, I, J, K, R."""
-_ANY_LINE = re.compile(rb"(){0}" * 10 + rb"([^\n]*)\n")
-"""Every line and its newline as group 11 (groups 1-10 never match): all go the general way."""
+_ANY_LINE = re.compile(rb"(){0}" * 11 + rb"([^\n]*)\n")
+"""Every line and its newline as group 12 (groups 1-11 never match): all go the general way."""
 
 _HEAD = re.compile(rb"[ \t]*+(?:N[ \t]*+[0-9]++[ \t]*+)?+([MT])[ \t]*+([0-9]++(?:\.[0-9]*+)?+)?")
 """A line whose command is an M or T code: its letter and number."""
@@ -630,15 +631,10 @@ class _Reader:
             line = None
             try:
                 for number, line in enumerate(scan(block), lines_before + 1):
-                    last = line.lastindex
-                    if last is None or last < 6:
-                        g, xs, ys, zs, es = line.group(1, 2, 3, 4, 5)
-                        raw = None
-                    elif last < 11:
-                        g, xs, ys, zs, es = line.group(6, 7, 8, 9, 10)
-                        raw = None
-                    else:
-                        raw = line[11]
+                    g, xs, ys, zs, es, other, g2, x2, y2, z2, e2, raw = line.groups()
+                    if other is not None:  # a common line but for the order of its words
+                        g, xs, ys, zs, es = g2, x2, y2, z2, e2
+                    elif raw is not None:
                         found = plain_m(raw) if quick else None
                         if found is not None and found[1] != b"98":  # M98: refused below
                             self.saw_code = True
