@@ -556,6 +556,7 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
         study.robot, case.path.turning_points, position[None], np.array([angle]),
         index=study.index, branch=study.branch, load=study.load, rotation=rotation,
         aggregate=study.aggregate, per_point=True, geometric=study.geometric,
+        near_singular_cond=study.near_singular_cond,
     )  # fmt: skip
     base = place_points(case.path.turning_points, position, angle)
     q = ik_path(study.robot, tcp_poses(base, rotation), branch=study.branch).q

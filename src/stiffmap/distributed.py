@@ -51,6 +51,7 @@ import numpy as np
 from stiffmap.engine.evaluate import FIELDS, evaluate_placements
 from stiffmap.errors import InputError, StiffmapError
 from stiffmap.paths.placement import TOOL_DOWN
+from stiffmap.reference.stiffness import NEAR_SINGULAR_COND
 from stiffmap.version import __version__
 
 if TYPE_CHECKING:
@@ -274,6 +275,7 @@ def evaluate_placements_distributed(
     rotation: ArrayLike = TOOL_DOWN,
     aggregate: str = "sum",
     geometric: bool = False,
+    near_singular_cond: float = NEAR_SINGULAR_COND,
     chunk: int | None = None,
     progress: Callable[[int], None] | None = None,
     retries: int = 2,
@@ -288,6 +290,8 @@ def evaluate_placements_distributed(
     robot, points, positions, angles, index, branch, load, rotation, aggregate, geometric
         As :func:`stiffmap.engine.evaluate.evaluate_placements`: ``points`` ``(N, 3)``,
         ``positions`` ``(P, 3)``, ``angles`` ``(A,)`` radians.
+    near_singular_cond
+        As :func:`stiffmap.engine.evaluate.evaluate_placements`.
     chunk
         Positions per task; default :func:`chunk_size` for the client's worker threads.
     progress
@@ -320,6 +324,7 @@ def evaluate_placements_distributed(
         rotation=np.asarray(rotation, dtype=float),
         aggregate=aggregate,
         geometric=geometric,
+        near_singular_cond=near_singular_cond,
     )
     # Validate here, with the local engine's checks and errors, on no positions at all (bad
     # positions are passed whole, so that the engine rejects them before evaluating anything);

@@ -12,21 +12,27 @@ __all__ = ["Status", "flag_overflow", "status_labels"]
 class Status(IntEnum):
     """Why a pose is or is not usable; larger values are more severe.
 
-    ``OK`` solved within limits; ``SINGULAR`` solved but at (or within the documented
-    tolerance of) a singularity, where ``K`` is unbounded; ``JOINT_LIMIT`` reachable only
-    outside the joint limits; ``UNREACHABLE`` out of the arm's reach; ``NOT_CONVERGED`` the
-    numeric solver did not meet its tolerance; ``INVALID`` the pose itself is not a finite
-    rigid transform; ``OVERFLOW`` the pose solved but its index (or the path's aggregate of
-    finite values) is not a finite number: the model's scale overflows float64.
+    ``OK`` solved within limits; ``NEAR_SINGULAR`` solved, but the scaled Jacobian's condition
+    number exceeds the near-singular threshold (``[evaluation] near_singular_cond``, default
+    :data:`stiffmap.reference.stiffness.NEAR_SINGULAR_COND`): ``K`` and every index are
+    computed and stand at the pose, but ``K`` grows with the square of the condition number
+    there, so a path with such a point gets no value and no rank; ``SINGULAR`` solved but at
+    (or within the documented tolerance of) a singularity, where ``K`` is unbounded;
+    ``JOINT_LIMIT`` reachable only outside the joint limits; ``UNREACHABLE`` out of the arm's
+    reach; ``NOT_CONVERGED`` the numeric solver did not meet its tolerance; ``INVALID`` the
+    pose itself is not a finite rigid transform; ``OVERFLOW`` the pose solved but its index
+    (or the path's aggregate of finite values) is not a finite number: the model's scale
+    overflows float64.
     """
 
     OK = 0
-    SINGULAR = 1
-    JOINT_LIMIT = 2
-    UNREACHABLE = 3
-    NOT_CONVERGED = 4
-    INVALID = 5
-    OVERFLOW = 6
+    NEAR_SINGULAR = 1
+    SINGULAR = 2
+    JOINT_LIMIT = 3
+    UNREACHABLE = 4
+    NOT_CONVERGED = 5
+    INVALID = 6
+    OVERFLOW = 7
 
     @property
     def label(self) -> str:

@@ -84,7 +84,7 @@ MESSAGES = {
     "study-missing-study.toml": (None, "study: missing (required)"),
     "study-missing-path.toml": (None, "study[0].path: missing (required)"),
     "study-duplicate-key.toml": (None, "not valid TOML: Cannot overwrite a value (at line 8, column 12)"),
-    "study-unknown-key.toml": (None, "evaluation.idx: unknown key; expected one of aggregate, index, max_evaluations, scheduler, secondary_index"),
+    "study-unknown-key.toml": (None, "evaluation.idx: unknown key; expected one of aggregate, index, max_evaluations, near_singular_cond, scheduler, secondary_index"),
     "study-bad-gcode.toml": ("path-nan.gcode", "line 8: cannot parse 'G1 Xnan Y5 E2': 'X' is not followed by a number"),
     "study-no-robot-file.toml": ("nobot.toml", "no such robot file"),
     "study-duplicate-angles.toml": (None, "study[0].angles: expected distinct angles, got 0 more than once"),

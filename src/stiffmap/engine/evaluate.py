@@ -18,9 +18,13 @@ With ``geometric=True`` (needs a load) the load's geometric stiffness ``K_g``
 Status of a pose: the IK status, raised to SINGULAR where the scaled Jacobian's condition
 number exceeds :data:`stiffmap.reference.stiffness.SINGULAR_COND` (the rule of
 :func:`stiffmap.reference.stiffness.cartesian_stiffness`, with its default length
-:data:`~stiffmap.reference.stiffness.DEFAULT_LENGTH_MM`).
+:data:`~stiffmap.reference.stiffness.DEFAULT_LENGTH_MM`), and an OK one to NEAR_SINGULAR where
+it exceeds ``near_singular_cond`` (default
+:data:`~stiffmap.reference.stiffness.NEAR_SINGULAR_COND`).
 Values are NaN where the status is worse than SINGULAR; at SINGULAR the paper index is NaN
-(``K`` is unbounded) while the compliance-based indices are finite.
+(``K`` is unbounded) while the compliance-based indices are finite; a NEAR_SINGULAR pose keeps
+every value (it is a solved pose), but a path with such a point gets no aggregate, as with any
+point that is not OK.
 
 When the branch allows one shoulder and one elbow (``"front-up"``, the study's default) the
 compiled pipeline skips what cannot change a result: the choice between the two wrists (same
@@ -64,6 +68,7 @@ from stiffmap.reference.pipeline import (
     AGGREGATES,
     PlacementResult,
     check_index,
+    check_near_singular_cond,
     check_placement_inputs,
     fold_along_path,
 )
@@ -116,15 +121,18 @@ def kernel_options(
     *,
     aggregate: str = "sum",
     rotation: NDArray[np.float64] | None = None,
+    near_singular_cond: float = stiffness.NEAR_SINGULAR_COND,
 ) -> NDArray[np.float64]:
     """The packed options of a kernel call: the index's code and direction, the load, the
-    condition-number rule of :func:`stiffmap.reference.stiffness.cartesian_stiffness`."""
+    condition-number rule of :func:`stiffmap.reference.stiffness.cartesian_stiffness` with the
+    near-singular threshold ``near_singular_cond``."""
     spec = INDICES[index]
     return pack_options(
         spec.code,
         load=load,
         inv_length=1.0 / stiffness.DEFAULT_LENGTH_MM,
         max_cond=float(stiffness.SINGULAR_COND),
+        near_cond=check_near_singular_cond(near_singular_cond),
         aggregate=_AGGREGATE_CODES[aggregate],
         larger_is_better=spec.larger_is_better,
         rotation=rotation,
@@ -160,6 +168,7 @@ def evaluate_poses(
     branch: str | None = None,
     load: ToolLoad | None = None,
     geometric: bool = False,
+    near_singular_cond: float = stiffness.NEAR_SINGULAR_COND,
 ) -> tuple[NDArray[np.float64], NDArray[np.int8]]:
     """A stiffness index at TCP poses: IK, Jacobian, stiffness and index in one compiled pass.
 
@@ -179,6 +188,9 @@ def evaluate_poses(
         The tool load; needed by ``"deflection"`` and by ``geometric=True``, ignored otherwise.
     geometric
         Include the load's geometric stiffness ``K_g``.
+    near_singular_cond
+        Condition number of the scaled Jacobian above which an OK pose is NEAR_SINGULAR
+        (default :data:`~stiffmap.reference.stiffness.NEAR_SINGULAR_COND`; ``inf``: never).
 
     Returns
     -------
@@ -186,8 +198,9 @@ def evaluate_poses(
         ``(...)`` the index (unit of the index); NaN where ``status`` is worse than SINGULAR,
         and for ``"paper"`` also at SINGULAR.
     status
-        ``(...)`` int8 :class:`~stiffmap.status.Status`: the IK status, raised to SINGULAR by
-        the condition-number rule of :func:`stiffmap.reference.stiffness.cartesian_stiffness`.
+        ``(...)`` int8 :class:`~stiffmap.status.Status`: the IK status, raised to NEAR_SINGULAR
+        or SINGULAR by the condition-number rule of
+        :func:`stiffmap.reference.stiffness.cartesian_stiffness`.
     """
     check_index(index, load, geometric)
     T = as_poses(T)
@@ -196,11 +209,11 @@ def evaluate_poses(
     n = flat.shape[0]
     if not robot.closed_form:
         res = ik(robot, flat, branch=branch)
-        opts = kernel_options(index, load)
+        opts = kernel_options(index, load, near_singular_cond=near_singular_cond)
         values, status = _values_at_joints(robot, opts, geometric, res.q, res.status)
         return values.reshape(batch), status.reshape(batch)
     mask, need, fast = branch_selection(robot, branch)
-    opts = kernel_options(index, load)
+    opts = kernel_options(index, load, near_singular_cond=near_singular_cond)
     sw = switches(robot, geometric=geometric, fast=fast)
     P = packed(robot)
     values = np.empty(n)
@@ -262,6 +275,7 @@ def evaluate_placements(
     aggregate: str = "sum",
     per_point: bool = False,
     geometric: bool = False,
+    near_singular_cond: float = stiffness.NEAR_SINGULAR_COND,
 ) -> PlacementResult:
     """The index of a path at every placement, compiled: the study's core.
 
@@ -301,6 +315,9 @@ def evaluate_placements(
         Also return every point's value and status.
     geometric
         Include the load's geometric stiffness ``K_g``.
+    near_singular_cond
+        As :func:`evaluate_poses`: a NEAR_SINGULAR point keeps its value, its placement gets
+        that status (or a worse one), no aggregate, and counts it in ``n_failed``.
 
     Returns
     -------
@@ -309,8 +326,9 @@ def evaluate_placements(
     """
     check_index(index, load, geometric)
     pts, pos, ang, rot = check_placement_inputs(points, positions, angles, rotation, aggregate)
+    near = near_singular_cond
     if not robot.closed_form:
-        opts = kernel_options(index, load, aggregate=aggregate)
+        opts = kernel_options(index, load, aggregate=aggregate, near_singular_cond=near)
         return _placements_general(
             robot, pts, pos, ang, rot, opts, geometric, branch, aggregate, per_point
         )
@@ -327,7 +345,7 @@ def evaluate_placements(
         np.empty((pairs if per_point else 1, cols), dtype=np.int8),  # point_status
     )
     mask, need, fast = branch_selection(robot, branch)
-    opts = kernel_options(index, load, aggregate=aggregate, rotation=rot)
+    opts = kernel_options(index, load, aggregate=aggregate, rotation=rot, near_singular_cond=near)
     sw = switches(robot, geometric=geometric, fast=fast)
     angles_cs = np.ascontiguousarray(np.stack([np.cos(ang), np.sin(ang)], axis=-1))
     path = (kernel_array(pts), kernel_array(pos), angles_cs, mask, need)
@@ -361,6 +379,7 @@ def evaluate_pairs(
     aggregate: str = "sum",
     per_point: bool = False,
     geometric: bool = False,
+    near_singular_cond: float = stiffness.NEAR_SINGULAR_COND,
 ) -> PlacementResult:
     """The index of a path at a list of placements, each with its own position, angle and tool
     orientation, in one compiled call (an optimiser's whole generation).
@@ -378,7 +397,7 @@ def evaluate_pairs(
         ``(S,)`` turns about the vertical, radians.
     rotations
         ``(S, 3, 3)`` the tool orientation of each placement in the base frame.
-    index, branch, load, aggregate, per_point, geometric
+    index, branch, load, aggregate, per_point, geometric, near_singular_cond
         As :func:`evaluate_placements`.
 
     Returns
@@ -405,7 +424,8 @@ def evaluate_pairs(
             "argument", "rotations", "expected rotation matrices (orthonormal, det +1)"
         )
     if not robot.closed_form:
-        kw = dict(index=index, branch=branch, load=load, aggregate=aggregate, geometric=geometric)
+        kw = dict(index=index, branch=branch, load=load, aggregate=aggregate, geometric=geometric,
+                  near_singular_cond=near_singular_cond)  # fmt: skip
         parts = [
             evaluate_placements(
                 robot,
@@ -431,7 +451,7 @@ def evaluate_pairs(
         np.empty((n_pairs, cols), dtype=np.int8),
     )
     mask, need, fast = branch_selection(robot, branch)
-    opts = kernel_options(index, load, aggregate=aggregate)
+    opts = kernel_options(index, load, aggregate=aggregate, near_singular_cond=near_singular_cond)
     sw = switches(robot, geometric=geometric, fast=fast)
     angles_cs = np.ascontiguousarray(np.stack([np.cos(ang), np.sin(ang)], axis=-1))
     flat = kernel_array(np.ascontiguousarray(rots.reshape(n_pairs, 9)))

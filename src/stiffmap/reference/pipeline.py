@@ -10,6 +10,7 @@ with the engine, so that both accept and return the same things.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
@@ -33,6 +34,7 @@ __all__ = [
     "AGGREGATES",
     "PlacementResult",
     "check_index",
+    "check_near_singular_cond",
     "check_placement_inputs",
     "evaluate_placements_reference",
     "evaluate_poses_reference",
@@ -60,6 +62,23 @@ def check_index(index: str, load: ToolLoad | None, geometric: bool) -> None:
         raise InputError("argument", "load", "geometric=True needs a load (ToolLoad)")
 
 
+def check_near_singular_cond(value: float) -> float:
+    """The near-singular threshold (a condition number of the scaled Jacobian) as a float:
+    at least 1 (every condition number is) and at most
+    :data:`~stiffmap.reference.stiffness.SINGULAR_COND`, or ``inf`` for none; else a one-line
+    :class:`~stiffmap.errors.InputError`."""
+    try:
+        near = float(value)
+    except (TypeError, ValueError):
+        near = math.nan
+    if not (near == math.inf or 1.0 <= near <= stiffness.SINGULAR_COND):
+        raise InputError(
+            "argument", "near_singular_cond", f"expected a condition number from 1 to "
+            f"{stiffness.SINGULAR_COND:g} (or inf for none), got {value!r}"
+        )  # fmt: skip
+    return near
+
+
 def _as_poses(T: ArrayLike) -> NDArray[np.float64]:
     T = np.asarray(T, dtype=float)
     if T.shape[-2:] != (4, 4):
@@ -74,17 +93,20 @@ def values_at_joints(
     index: str,
     load: ToolLoad | None,
     geometric: bool,
+    near_singular_cond: float = stiffness.NEAR_SINGULAR_COND,
 ) -> tuple[NDArray[np.float64], NDArray[np.int8]]:
     """Index and status at solved joints ``q (..., 6)`` (rad) with their IK status
     ``ik_status (...)``: values ``(...)`` in the index's unit, NaN where the status is worse
-    than SINGULAR (and for ``"paper"`` at SINGULAR); statuses raised to SINGULAR by the
-    condition-number rule of :func:`~stiffmap.reference.stiffness.cartesian_stiffness`."""
+    than SINGULAR (and for ``"paper"`` at SINGULAR); statuses raised to NEAR_SINGULAR or
+    SINGULAR by the condition-number rule of
+    :func:`~stiffmap.reference.stiffness.cartesian_stiffness` (``near_cond`` =
+    ``near_singular_cond``). A near-singular pose keeps its value: it is a solved pose."""
     usable = ik_status <= Status.SINGULAR
     qu = q[usable]
     kq = robot.joint_stiffness
     J = jacobian(robot, qu, frame="base")
     Kg = stiffness.geometric_stiffness(robot, qu, load) if geometric else None
-    stiff = stiffness.cartesian_stiffness(J, kq, Kg)
+    stiff = stiffness.cartesian_stiffness(J, kq, Kg, near_cond=near_singular_cond)
     wrench = load.wrench(fk(robot, qu)) if load is not None else None
     v = stiffness.index_values(index, stiff, stiffness.compliance(J, kq, Kg), wrench)
     status = ik_status.astype(np.int8)
@@ -104,14 +126,16 @@ def evaluate_poses_reference(
     branch: str | None = None,
     load: ToolLoad | None = None,
     geometric: bool = False,
+    near_singular_cond: float = stiffness.NEAR_SINGULAR_COND,
 ) -> tuple[NDArray[np.float64], NDArray[np.int8]]:
     """:func:`stiffmap.engine.evaluate.evaluate_poses` built from the NumPy modules
     (``ik.ik``, ``kinematics.jacobian``, ``stiffness.*``); same parameters and results: values
     and statuses ``(...)`` of poses ``T (..., 4, 4)``. For tests and benchmarks."""
     check_index(index, load, geometric)
+    near = check_near_singular_cond(near_singular_cond)
     T = _as_poses(T)
     res = ik(robot, T, branch=branch)
-    return values_at_joints(robot, res.q, res.status, index, load, geometric)
+    return values_at_joints(robot, res.q, res.status, index, load, geometric, near)
 
 
 @dataclass(frozen=True, eq=False)
@@ -199,17 +223,19 @@ def evaluate_placements_reference(
     aggregate: str = "sum",
     per_point: bool = False,
     geometric: bool = False,
+    near_singular_cond: float = stiffness.NEAR_SINGULAR_COND,
 ) -> PlacementResult:
     """:func:`stiffmap.engine.evaluate.evaluate_placements` from the NumPy modules
     (``placement.place_points``, ``placement.tcp_poses``, ``ik.ik_path``, ``stiffness.*``); it
     materialises the
     ``(P, A, N, 4, 4)`` poses, so keep inputs small. Same parameters and results."""
     check_index(index, load, geometric)
+    near = check_near_singular_cond(near_singular_cond)
     larger = INDICES[index].larger_is_better
     pts, pos, ang, rot = check_placement_inputs(points, positions, angles, rotation, aggregate)
     base = place_points(pts, pos[:, None, :], ang[None, :])  # (P, A, N, 3)
     res = ik_path(robot, tcp_poses(base, rot), branch=branch)
-    values, status = values_at_joints(robot, res.q, res.status, index, load, geometric)
+    values, status = values_at_joints(robot, res.q, res.status, index, load, geometric, near)
     return fold_along_path(values, status, aggregate, larger, per_point)
 
 

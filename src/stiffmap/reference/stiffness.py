@@ -25,7 +25,8 @@ Singularities
 returns it with the condition number of the *scaled* Jacobian (translational rows divided by a
 characteristic length, so the number is dimensionless) and a status; where the condition number
 exceeds :data:`SINGULAR_COND`, or ``J`` is not finite, ``K`` is NaN and the status
-``Status.SINGULAR``.
+``Status.SINGULAR``. Above ``near_cond`` (the study's :data:`NEAR_SINGULAR_COND`) and up to
+:data:`SINGULAR_COND` the status is ``Status.NEAR_SINGULAR`` and ``K`` is returned.
 
 Loads
 -----
@@ -54,6 +55,7 @@ if TYPE_CHECKING:
 
 __all__ = [
     "DEFAULT_LENGTH_MM",
+    "NEAR_SINGULAR_COND",
     "SINGULAR_COND",
     "CartesianStiffness",
     "Deflection",
@@ -81,6 +83,15 @@ __all__ = [
 #: returns ``K``. Above it the pose counts as singular: ``K`` would be dominated by one direction
 #: of near-infinite stiffness, and the solves lose about ``log10(cond)`` of 16 digits.
 SINGULAR_COND = 1e6
+
+#: Default condition number of the scaled Jacobian above which a solved pose is *near singular*
+#: (``Status.NEAR_SINGULAR``; a study's ``[evaluation] near_singular_cond``). Near a singularity
+#: ``K`` grows with the square of the condition number (the paper index E as ``1/θ5²`` at the
+#: wrist singularity): on the Nachi SC300F-02 at ``θ5 ≈ 2°`` the condition number is 100 and E
+#: is 225 times that of a typical pose (condition number 4-6), more than the 100-fold at
+#: which one point outweighs a path's median by the summary's rule, so beyond it one point
+#: decides the path's sum. The built-in study's points stay below 6.1.
+NEAR_SINGULAR_COND = 100.0
 
 #: Default characteristic length, mm, dividing the translational rows of ``J`` before its
 #: condition number is taken. Pass the robot's reach (``robot.reach``) for a robot-specific scale.
@@ -246,7 +257,7 @@ class CartesianStiffness(NamedTuple):
     cond
         ``(...)`` condition number of the scaled Jacobian (:func:`condition_number`).
     status
-        ``(...)`` :class:`~stiffmap.status.Status` codes (int8): OK or SINGULAR.
+        ``(...)`` :class:`~stiffmap.status.Status` codes (int8): OK, NEAR_SINGULAR or SINGULAR.
     """
 
     K: NDArray[np.float64]
@@ -261,6 +272,7 @@ def cartesian_stiffness(
     *,
     length: float = DEFAULT_LENGTH_MM,
     max_cond: float = SINGULAR_COND,
+    near_cond: float = np.inf,
 ) -> CartesianStiffness:
     """Cartesian stiffness ``K = J⁻ᵀ Kq J⁻¹`` (Wang et al., eq. 3.17), ``F = K dX``.
 
@@ -285,12 +297,16 @@ def cartesian_stiffness(
         ``robot.reach`` is the robot's own scale.
     max_cond
         Singularity threshold, default :data:`SINGULAR_COND` = 1e6.
+    near_cond
+        Near-singularity threshold (a study passes :data:`NEAR_SINGULAR_COND` unless its file
+        says otherwise); default ``inf``, none.
 
     Returns
     -------
     CartesianStiffness
         ``(K, cond, status)``: ``status`` is ``Status.SINGULAR`` where ``cond > max_cond`` or
-        ``J`` (or ``Kg``) is not finite, and there ``K`` is NaN; ``Status.OK`` elsewhere. A
+        ``J`` (or ``Kg``) is not finite, and there ``K`` is NaN; ``Status.NEAR_SINGULAR`` where
+        ``near_cond < cond <= max_cond``, with ``K``; ``Status.OK`` elsewhere. A
         non-finite ``J`` usually comes from an unsolved pose, whose own, more severe status wins
         under :func:`stiffmap.status.worst`.
     """
@@ -309,7 +325,9 @@ def cartesian_stiffness(
     if Kg is not None:
         Kg = np.broadcast_to(Kg, (*batch, 6, 6))
         ok &= _finite_mats(Kg)
-    status = np.where(ok, Status.OK, Status.SINGULAR).astype(np.int8)
+    near = cond > near_cond
+    status = np.where(ok, np.where(near, Status.NEAR_SINGULAR, Status.OK), Status.SINGULAR)
+    status = status.astype(np.int8)
 
     K = np.full((*batch, 6, 6), np.nan)
     JT = _swap(J[ok])

@@ -28,6 +28,7 @@ from stiffmap.paths.processload import PathLoad
 from stiffmap.paths.toolpath import zigzag
 from stiffmap.reference.ik import branch_mask
 from stiffmap.reference.loads import ToolLoad
+from stiffmap.reference.stiffness import NEAR_SINGULAR_COND, SINGULAR_COND
 from stiffmap.study.spec import Bounds, Case, OptimiserSettings, RobotChoice, Study
 from stiffmap.study.toolaxis import MODES as TOOL_AXIS_MODES
 from stiffmap.study.toolaxis import ToolAxis
@@ -70,12 +71,22 @@ def parse_study(text: str, *, source: str, base: Path | None) -> Study:
     robot, branch = choices[0].robot, choices[0].branch
 
     ev = top.subtable("evaluation") or Fields({}, source, "evaluation")
-    ev.reject_unknown({"index", "aggregate", "secondary_index", "scheduler", "max_evaluations"})
+    ev.reject_unknown(
+        {"index", "aggregate", "secondary_index", "scheduler", "max_evaluations",
+         "near_singular_cond"}
+    )  # fmt: skip
     index = ev.string("index", "paper", choices=STUDY_INDICES)
     aggregate = ev.string("aggregate", "sum", choices=AGGREGATES)
     secondary = ev.string("secondary_index", "displacement", choices=[*STUDY_INDICES, "none"])
     scheduler = ev.string("scheduler") if ev.has("scheduler") else None
     max_evaluations = ev.integer("max_evaluations", MAX_EVALUATIONS, minimum=1)
+    near_singular_cond = ev.number("near_singular_cond", NEAR_SINGULAR_COND)
+    if not 1.0 <= near_singular_cond <= SINGULAR_COND:
+        raise ev.error(
+            "near_singular_cond", f"expected a condition number from 1 to {SINGULAR_COND:g} "
+            f"(the singular threshold; {SINGULAR_COND:g} turns the status off), got "
+            f"{near_singular_cond:g}"
+        )  # fmt: skip
 
     load = None
     geometric = False
@@ -122,6 +133,7 @@ def parse_study(text: str, *, source: str, base: Path | None) -> Study:
         tool_axis=tool_axis,
         others=choices[1:],
         optimiser=optimiser,
+        near_singular_cond=near_singular_cond,
     )
 
 

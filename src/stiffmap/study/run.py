@@ -178,6 +178,7 @@ def engine_options(
         rotation=tool_rotation(tool_angle),
         aggregate=aggregate,
         geometric=study.geometric,
+        near_singular_cond=study.near_singular_cond,
     )
 
 

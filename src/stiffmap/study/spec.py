@@ -20,6 +20,7 @@ from stiffmap.paths.partframe import PartExtent
 from stiffmap.paths.processload import PathLoad
 from stiffmap.paths.toolpath import Toolpath
 from stiffmap.reference.loads import ToolLoad
+from stiffmap.reference.stiffness import NEAR_SINGULAR_COND
 from stiffmap.study.toolaxis import ToolAxis
 
 __all__ = ["Bounds", "Case", "OptimiserSettings", "RobotChoice", "Study"]
@@ -128,6 +129,9 @@ class Study:
     tool_axis: ToolAxis = field(default_factory=ToolAxis)
     others: tuple[RobotChoice, ...] = ()
     optimiser: OptimiserSettings = field(default_factory=OptimiserSettings)
+    #: Condition number of the scaled Jacobian above which a point is ``near singular``
+    #: (``[evaluation] near_singular_cond``; ``inf`` for none).
+    near_singular_cond: float = NEAR_SINGULAR_COND
 
     @property
     def info(self) -> IndexSpec:

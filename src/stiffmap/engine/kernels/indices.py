@@ -14,9 +14,12 @@ from stiffmap.engine.kernels.layout import (
     DISPLACEMENT,
     HELPER,
     MIN_STIFFNESS,
+    NEAR_SINGULAR,
     O_INV_LENGTH,
     O_LOAD,
     O_MAX_COND,
+    O_NEAR_COND,
+    OK,
     OVERFLOW,
     P_ISQKQ,
     P_KQ,
@@ -197,9 +200,10 @@ def value_at(P, opts, F, W, status, kind, lu, geometric):
     frames ``F (8, 4, 4)``, with the options ``opts`` (:func:`~.layout.pack_options`: load,
     condition rule), and the pose's final status: returns ``(status, value)``.
 
-    The status is raised to SINGULAR by the condition-number rule of
-    ``stiffness.cartesian_stiffness``. The value is NaN for the paper index at SINGULAR (``K``
-    unbounded); the compliance-based indices are computed from ``C`` either way. A value that
+    The status is raised to NEAR_SINGULAR or SINGULAR by the condition-number rule of
+    ``stiffness.cartesian_stiffness`` (thresholds ``opts[O_NEAR_COND]``, ``opts[O_MAX_COND]``).
+    The value is NaN for the paper index at SINGULAR (``K`` unbounded); the compliance-based
+    indices are computed from ``C`` either way, and every index at NEAR_SINGULAR. A value that
     is not finite gives OVERFLOW and NaN.
 
     ``lu`` and ``geometric`` are compile-time switches (:data:`~.layout.ON` or
@@ -222,6 +226,8 @@ def value_at(P, opts, F, W, status, kind, lu, geometric):
         inverted = inverse6(J, A, piv, b, Jinv)
     if is_singular(J, Jinv, inverted, opts[O_INV_LENGTH], opts[O_MAX_COND], A):
         status = SINGULAR
+    elif status == OK and is_singular(J, Jinv, inverted, opts[O_INV_LENGTH], opts[O_NEAR_COND], A):
+        status = NEAR_SINGULAR
     if kind == PAPER and status == SINGULAR:
         return status, np.nan
     if geometric is not None:

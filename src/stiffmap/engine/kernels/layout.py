@@ -60,6 +60,7 @@ OW_SIZE = 23
 P_SIZE = P_OW + OW_SIZE
 
 OK = int(Status.OK)
+NEAR_SINGULAR = int(Status.NEAR_SINGULAR)
 SINGULAR = int(Status.SINGULAR)
 JOINT_LIMIT = int(Status.JOINT_LIMIT)
 UNREACHABLE = int(Status.UNREACHABLE)
@@ -78,7 +79,8 @@ O_AGGREGATE = 3  # aggregate code along a path (AGG_SUM …)
 O_LARGER = 4  # 1.0: a larger value is stiffer (the worst point is the minimum)
 O_LOAD = 5  # (10,) the load: w_z (N), cog in the TCP frame (mm), force (N), moment (N·mm)
 O_ROT = 15  # (9,) the tool rotation in the base frame, row-major (placements)
-O_SIZE = 24
+O_NEAR_COND = 24  # condition-number threshold of the near-singular status (inf: none)
+O_SIZE = 25
 
 # ---------------------------------------------------------------------- compile-time switches
 #: A switch is a kernel argument that is ``OFF`` (``None``) or ``ON`` (``True``). Numba compiles
@@ -164,6 +166,7 @@ def pack_options(
     load: ToolLoad | None = None,
     inv_length: float = 1.0,
     max_cond: float = np.inf,
+    near_cond: float = np.inf,
     aggregate: int = AGG_SUM,
     larger_is_better: bool = True,
     rotation: NDArray[np.float64] | None = None,
@@ -173,6 +176,7 @@ def pack_options(
     o[O_KIND] = kind
     o[O_INV_LENGTH] = inv_length
     o[O_MAX_COND] = max_cond
+    o[O_NEAR_COND] = near_cond
     o[O_AGGREGATE] = aggregate
     o[O_LARGER] = float(larger_is_better)
     o[O_LOAD : O_LOAD + 10] = pack_load(load)
