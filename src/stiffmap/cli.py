@@ -491,6 +491,14 @@ def _optimise(study, result, names: list[str]):
             bar.close()
 
 
+def _percent(value: float, decimals: int) -> str:
+    """A spread in percent, ``"12.34%"``; over 1,000 % as the ratio of the largest value to the
+    smallest, ``"×61,629"``."""
+    if value > 1000.0:
+        return f"×{1.0 + value / 100.0:,.0f}"
+    return f"{value:.{decimals}f}%"
+
+
 def _print_summary(result) -> None:
     info = result.study.info
     table = result.table
@@ -515,11 +523,13 @@ def _print_summary(result) -> None:
         )
         wide = rows.pivot(index="position", columns="angle_deg", values="value")
         across_angles = ((wide.max(axis=1) - wide.min(axis=1)) / wide.min(axis=1) * 100).max()
-        msg = f"    spread across angles: up to {across_angles:.2f}%"
+        msg = f"    spread across angles: up to {_percent(across_angles, 2)}"
         if len(wide) > 1:
             across_pos = ((wide.max(axis=0) - wide.min(axis=0)) / wide.min(axis=0) * 100).mean()
-            msg += f"; across positions: {across_pos:.1f}%"
+            msg += f"; across positions: {_percent(across_pos, 1)}"
         print(msg)
+        for line in result.warnings(case):
+            print(f"    warning: {line}")
     if result.others:
         for _, r in result.comparison().iterrows():
             print(f"  {r['robot']}, {r['study']}: best value {r['value']:.6g} "

@@ -197,6 +197,8 @@ def report_html(result: StudyResult, extra: Sequence[str] = ()) -> str:
             f"<p>{case.path.n_turning} turning points, {len(case.positions)} positions × "
             f"{len(case.angles_deg)} angles; path from {html.escape(case.path.source)}.</p>"
         )
+        for line in result.warnings(case):
+            parts.append(f"<p class='warn'><b>Warning:</b> {html.escape(line)}.</p>")
         if len(case.positions) > 1:
             parts.append(_div(cube_map_figure(result, case, rows)))
         parts.append(_div(orientation_figure(result, case, rows)))

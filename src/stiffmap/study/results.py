@@ -12,10 +12,30 @@ import numpy as np
 import pandas as pd
 
 from stiffmap.indices import INDICES
+from stiffmap.paths.placement import place_points
 from stiffmap.status import Status, status_labels
 from stiffmap.study.spec import Case, Study
 
-__all__ = ["CaseDetail", "StudyResult", "case_table"]
+__all__ = ["DOMINANT_FACTOR", "CaseDetail", "DominantPoint", "StudyResult", "case_table"]
+
+#: A point whose value exceeds this many times the median of its path's values dominates the
+#: path: a sum (or mean) over the path is then that point's value, whatever the others are.
+DOMINANT_FACTOR = 100.0
+
+
+@dataclass(frozen=True, eq=False)
+class DominantPoint:
+    """The point that dominates a placement's value (:meth:`StudyResult.dominant_point`).
+
+    ``point`` is 1-based (as ``first_failed`` and ``points-STUDY.csv``), ``xyz`` ``(3,)`` its
+    base-frame position, mm; ``value`` its value (unit of the index) and ``ratio`` that value
+    over the median of the path's values.
+    """
+
+    point: int
+    xyz: np.ndarray
+    value: float
+    ratio: float
 
 
 @dataclass(frozen=True, eq=False)
@@ -93,6 +113,53 @@ class StudyResult:
         ratio = table["value"] / top if self.study.info.larger_is_better else top / table["value"]
         table["relative"] = ratio
         return table
+
+    def dominant_point(self, case: Case) -> DominantPoint | None:
+        """The point of ``case``'s best placement whose value is more than
+        :data:`DOMINANT_FACTOR` times the median of the path's values (the largest such),
+        ``None`` when no point is (or the case has no reachable placement)."""
+        detail = self.details.get(case.name)
+        if detail is None:
+            return None
+        values = np.abs(np.asarray(detail.best_values, dtype=float))
+        finite = np.isfinite(values)
+        if not finite.any():
+            return None
+        median = float(np.median(values[finite]))
+        k = int(np.argmax(np.where(finite, values, -np.inf)))
+        if not values[k] > DOMINANT_FACTOR * median:
+            return None
+        row = self.table.loc[detail.best_row]
+        xyz = place_points(
+            case.path.turning_points[k : k + 1],
+            np.array([row["x"], row["y"], row["z"]]),
+            np.radians(row["angle_deg"]),
+        )[0]
+        ratio = values[k] / median if median > 0.0 else np.inf
+        return DominantPoint(k + 1, xyz, float(detail.best_values[k]), float(ratio))
+
+    def warnings(self, case: Case) -> list[str]:
+        """What the summary and the report warn of in ``case``, one sentence each: placements
+        left without a value by a near-singular point, and a best placement whose value one
+        point dominates (:meth:`dominant_point`)."""
+        rows = self.table[self.table["study"] == case.name]
+        lines = []
+        n_near = int((rows["status"] == Status.NEAR_SINGULAR.label).sum())
+        if n_near:
+            lines.append(
+                f"{n_near} of {len(rows)} placements have a near-singular point (scaled "
+                f"condition number above {self.study.near_singular_cond:g}): no value, no rank "
+                "([evaluation] near_singular_cond)"
+            )
+        dom = self.dominant_point(case)
+        if dom is not None:
+            x, y, z = dom.xyz
+            lines.append(
+                f"the best placement's value is dominated by point {dom.point} at ({x:.1f}, "
+                f"{y:.1f}, {z:.1f}) mm (base frame): {dom.value:.6g}, ×{dom.ratio:,.0f} the "
+                "path's median; a singularity near it may decide the ranking"
+            )
+        return lines
 
     def best(self) -> pd.DataFrame:
         """The best reachable placement of each study (largest value when larger is stiffer)."""
