@@ -785,6 +785,10 @@ def _cmd_robot_show(args: argparse.Namespace) -> int:
     lo, hi = np.sort(
         np.degrees(robot.controller_sign[:, None] * robot.joint_limits
                    + robot.controller_offset[:, None]), axis=1).T  # fmt: skip
+    span = [
+        "continuous" if c else f"{a:8.1f} … {b:7.1f}"
+        for c, a, b in zip(robot.continuous, lo, hi, strict=True)
+    ]
     for i in range(6):
         k = (
             f"{robot.joint_stiffness[i] / STIFFNESS_UNITS['N*m/rad']:14.4g}"
@@ -794,7 +798,7 @@ def _cmd_robot_show(args: argparse.Namespace) -> int:
         print(
             f"{i + 1:6d} {robot.d[i]:11.1f} {robot.a[i]:11.1f} {np.degrees(robot.alpha[i]):12.1f}"
             f" {np.degrees(robot.theta_offset[i]):13.1f} {robot.controller_sign[i]:+5.0f}"
-            f"   {lo[i]:8.1f} … {hi[i]:7.1f}   {k}"
+            f"   {span[i]:>18}   {k}"
         )
     if stiffness_given:
         print(f"joint stiffness source: {robot.stiffness_source or 'not stated'}")

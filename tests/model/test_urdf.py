@@ -186,8 +186,8 @@ def test_bad_urdfs_have_exact_one_line_messages(nachi_file: Path, tmp_path: Path
     )
     prismatic = write_urdf(tmp_path / "p.urdf", _six_revolute(kinds={2: "prismatic"}))
     assert _message(prismatic) == (
-        f"{prismatic}: joint 'j3': type 'prismatic', expected revolute or fixed (a 6R arm; a "
-        "continuous joint needs a <limit> and type revolute)"
+        f"{prismatic}: joint 'j3': type 'prismatic', expected revolute, continuous or fixed "
+        "(a 6R arm)"
     )
     five = write_urdf(tmp_path / "five.urdf", _six_revolute(n=5))
     assert _message(five) == (

@@ -85,8 +85,9 @@ def _candidate_poses(
 ) -> NDArray:
     """``(≤ count, 6)`` random joint vectors (rad) within the limits less ``margin_deg`` (at
     most a tenth of the range), with the TCP in ``region`` (x0, x1, y0, y1, z0, z1 mm; default
-    ``z ≥ 0``) and the scaled Jacobian's condition number below ``max_condition``."""
-    lo, hi = robot.joint_limits.T
+    ``z ≥ 0``) and the scaled Jacobian's condition number below ``max_condition``. A
+    continuous joint is sampled over one turn, ``[−π, π]``."""
+    lo, hi = np.where(robot.continuous[:, None], [-np.pi, np.pi], robot.joint_limits).T
     margin = np.minimum(np.radians(margin_deg), 0.1 * (hi - lo))
     box = (
         np.array([-np.inf, np.inf, -np.inf, np.inf, 0.0, np.inf])

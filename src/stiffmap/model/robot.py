@@ -15,7 +15,10 @@ Conventions
   ``T_flange_tcp``. "Base frame" everywhere means the world frame the base maps from.
 * The robot controller shows joint ``i`` as ``controller_i = sign_i · q_i + offset_i``
   (degrees in files). Joint limits and the home configuration are given in controller degrees
-  in robot files, as datasheets give them.
+  in robot files, as datasheets give them. A *continuous* joint (``continuous = true`` in a
+  robot file, a URDF ``continuous`` joint) has no limits: its ``joint_limits`` row is
+  ``(−inf, inf)``, and the IK takes its angle modulo 2π nearest the previous point of a path
+  (or home).
 * Lengths in mm; joint stiffness in N·mm/rad (files may give N·m/rad, the literature's unit).
 """
 
@@ -68,6 +71,7 @@ _JOINT_KEYS = {
     "theta_offset",
     "lower",
     "upper",
+    "continuous",
     "stiffness",
     "sign",
     "offset",
@@ -94,7 +98,8 @@ class Robot:
     tool
         ``(4, 4)`` transform flange → TCP (``T_flange_tcp``), translation in mm.
     joint_limits
-        ``(6, 2)`` lower and upper bound of ``q`` in radians (DH joint variables).
+        ``(6, 2)`` lower and upper bound of ``q`` in radians (DH joint variables);
+        ``(−inf, inf)`` for a continuous joint (:attr:`continuous`).
     joint_stiffness
         ``(6,)`` joint stiffness in N·mm/rad.
     controller_sign, controller_offset
@@ -151,6 +156,9 @@ class Robot:
         set_(self, "controller_offset", _frozen(self.controller_offset, (N_JOINTS,)))
         if np.any(self.joint_limits[:, 0] >= self.joint_limits[:, 1]):
             raise ValueError("every joint's lower limit must be below its upper limit")
+        finite = np.isfinite(self.joint_limits)
+        if np.any(finite[:, 0] != finite[:, 1]):
+            raise ValueError("a joint's limits must be both finite or (-inf, inf) (continuous)")
         if np.any(self.joint_stiffness <= 0):
             raise ValueError("joint stiffness must be positive")
         set_(self, "opw", opw_geometry(self.d, self.a, self.alpha))
@@ -228,14 +236,20 @@ class Robot:
         ctrl_home = deg(self.controller_from_joints_rad(self.home))
         joints = []
         for i in range(N_JOINTS):
+            joint: dict[str, Any] = {
+                "d": float(self.d[i]),
+                "a": float(self.a[i]),
+                "alpha": float(deg(self.alpha[i])),
+                "theta_offset": float(deg(self.theta_offset[i])),
+            }
+            if self.continuous[i]:
+                joint["continuous"] = True
+            else:
+                joint["lower"] = float(min(ctrl_lo[i], ctrl_hi[i]))
+                joint["upper"] = float(max(ctrl_lo[i], ctrl_hi[i]))
             joints.append(
-                {
-                    "d": float(self.d[i]),
-                    "a": float(self.a[i]),
-                    "alpha": float(deg(self.alpha[i])),
-                    "theta_offset": float(deg(self.theta_offset[i])),
-                    "lower": float(min(ctrl_lo[i], ctrl_hi[i])),
-                    "upper": float(max(ctrl_lo[i], ctrl_hi[i])),
+                joint
+                | {
                     "stiffness": float(self.joint_stiffness[i] / STIFFNESS_UNITS["N*m/rad"]),
                     "sign": int(self.controller_sign[i]),
                     "offset": float(deg(self.controller_offset[i])),
@@ -282,6 +296,11 @@ class Robot:
         """``(...)`` True where every joint of ``q`` ``(..., 6)`` is within its limits."""
         q = np.asarray(q, dtype=float)
         return np.all((q >= self.joint_limits[:, 0]) & (q <= self.joint_limits[:, 1]), axis=-1)
+
+    @property
+    def continuous(self) -> NDArray[np.bool_]:
+        """``(6,)`` True for each continuous joint (no limits; angle taken modulo 2π)."""
+        return np.isinf(self.joint_limits[:, 0])
 
     @property
     def reach(self) -> float:
@@ -368,6 +387,16 @@ def _joint_columns(
         cols["sign"].append(sign)
         offset = j.number("offset", 0.0) * angle
         cols["offset"].append(offset)
+        if j.boolean("continuous", False):
+            for name in ("lower", "upper"):
+                if j.has(name):
+                    raise j.error(name, "a continuous joint has no limits: expected no "
+                                  "'lower' or 'upper' with continuous = true")  # fmt: skip
+            _ranged(j, "offset", "limit", offset)
+            cols["lower"].append(-math.inf)
+            cols["upper"].append(math.inf)
+            cols["home"].append(_ranged(j, "home", "limit", j.number("home", 0.0) * angle))
+            continue
         lower, upper = j.number("lower", required=True), j.number("upper", required=True)
         if lower >= upper:
             raise j.error("upper", f"expected a value above lower ({lower:g}), got {upper:g}")

@@ -57,7 +57,8 @@ class UrdfChain:
     chain
         The kinematics; joint values are the URDF's (radians).
     limits
-        ``(6, 2)`` lower and upper limit of each joint value, radians.
+        ``(6, 2)`` lower and upper limit of each joint value, radians; ``(−inf, inf)`` for a
+        continuous joint.
     robot_name, base_link, tip_link
         The URDF robot's name and the chain's end links.
     """
@@ -151,6 +152,23 @@ def _only(candidates: set[str], source: str, key: str, kind: str, which: str) ->
     return next(iter(candidates))
 
 
+def _revolute_limits(lim: Any, source: str, where: str) -> tuple[float, float]:
+    """``(lower, upper)`` of a revolute joint's ``<limit>``, radians, checked."""
+    if lim is None or lim.lower is None or lim.upper is None:
+        raise InputError(source, where, "missing <limit lower upper> (radians)")
+    lo, hi = float(lim.lower), float(lim.upper)
+    if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
+        raise InputError(
+            source, where, f"expected finite limits with lower < upper, got {lo:g}, {hi:g}"
+        )
+    if max(abs(lo), abs(hi)) > MAX_LIMIT_RAD:
+        raise InputError(
+            source, where, f"limits {lo:g}, {hi:g} are more than two turns: URDF limits are "
+            "radians (degrees written by mistake?)"
+        )  # fmt: skip
+    return lo, hi
+
+
 def read_urdf_chain(
     path: str | Path,
     base_link: str | None = None,
@@ -168,9 +186,10 @@ def read_urdf_chain(
     from it up to that path. A xacro file
     (by content, whatever its name) is expanded first with ``xacro_args`` and the ROS
     packages found below ``packages`` (see :func:`stiffmap.model.ros.expand_xacro`). Fixed
-    joints fold into the neighbouring transforms; a prismatic, continuous, floating or planar
-    joint, a revolute joint without limits, or a number of revolute joints other than six is
-    an InputError naming the file and the joint."""
+    joints fold into the neighbouring transforms; a continuous joint is a revolute joint
+    without limits (``(−inf, inf)``; the IK takes its angle modulo 2π); a prismatic, floating
+    or planar joint, a revolute joint without limits, or a number of revolute and continuous
+    joints other than six is an InputError naming the file and the joint."""
     path = Path(path)
     source = display_name(path)
     model = _load(path, source, xacro_args, packages).robot
@@ -229,29 +248,20 @@ def read_urdf_chain(
         if joint.type == "fixed":
             pending = pending @ origin
             continue
-        if joint.type != "revolute":
+        if joint.type not in ("revolute", "continuous"):
             raise InputError(
-                source, where, f"type {joint.type!r}, expected revolute or fixed "
-                "(a 6R arm; a continuous joint needs a <limit> and type revolute)"
+                source, where, f"type {joint.type!r}, expected revolute, continuous or fixed "
+                "(a 6R arm)"
             )  # fmt: skip
         if joint.mimic is not None:
             raise InputError(source, where, "a mimic joint, expected an independent joint")
         axis = np.array(joint.axis, dtype=float).ravel()
         if not (axis.shape == (3,) and np.all(np.isfinite(axis)) and np.linalg.norm(axis) > 0):
             raise InputError(source, where, "expected a non-zero, finite <axis xyz> of 3 numbers")
-        lim = joint.limit
-        if lim is None or lim.lower is None or lim.upper is None:
-            raise InputError(source, where, "missing <limit lower upper> (radians)")
-        lo, hi = float(lim.lower), float(lim.upper)
-        if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
-            raise InputError(
-                source, where, f"expected finite limits with lower < upper, got {lo:g}, {hi:g}"
-            )
-        if max(abs(lo), abs(hi)) > MAX_LIMIT_RAD:
-            raise InputError(
-                source, where, f"limits {lo:g}, {hi:g} are more than two turns: URDF limits are "
-                "radians (degrees written by mistake?)"
-            )  # fmt: skip
+        if joint.type == "continuous":  # no limits: its <limit> gives effort and velocity only
+            lo, hi = -math.inf, math.inf
+        else:
+            lo, hi = _revolute_limits(joint.limit, source, where)
         origins.append(pending @ origin)
         pending = np.eye(4)
         axes.append(axis)
@@ -453,7 +463,8 @@ def robot_from_urdf(
     moved: list[str] = []
     if home is None:  # 0, or the middle of the range of a joint whose limits exclude 0
         inside = (loaded.limits[:, 0] <= 0.0) & (loaded.limits[:, 1] >= 0.0)
-        u_home = np.where(inside, 0.0, loaded.limits.mean(axis=1))
+        middle = np.where(np.isinf(loaded.limits), 0.0, loaded.limits).mean(axis=1)
+        u_home = np.where(inside, 0.0, middle)  # a continuous joint is inside: 0
         moved = [f"{names[i]} {np.degrees(u_home[i]):g}°" for i in np.flatnonzero(~inside)]
     else:
         u_home = np.asarray(home, dtype=float).ravel()
