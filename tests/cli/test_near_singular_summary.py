@@ -25,7 +25,7 @@ POSITIONS = SINGULAR_TCP + np.array([[0.0, -149.0, 0.0], [0.0, 400.0, 0.0]])
 
 def write_study(folder: Path, evaluation: str = "") -> Path:
     (folder / "path.csv").write_text(PATH)
-    positions = ", ".join(f"[{x!r}, {y!r}, {z!r}]" for x, y, z in POSITIONS)
+    positions = ", ".join(f"[{x!r}, {y!r}, {z!r}]" for x, y, z in POSITIONS.tolist())
     study = folder / "near.toml"
     study.write_text(
         '[robot]\npreset = "nachi-sc300f-02"\nbranch = "front-up"\n'

@@ -87,12 +87,17 @@ def compiled_route(T: np.ndarray, index: str) -> tuple[float, int]:
     return float(value), int(status)
 
 
-def placement_through(point: np.ndarray, before: list[float], after: list[float], index: str):
-    """A three-point path placed so that its middle point (index 1) is at ``point``."""
+def placement_through(
+    point: np.ndarray, before: list[float], after: list[float], index: str, near: float = np.inf
+):
+    """A three-point path placed so that its middle point (index 1) is at ``point``; ``near``
+    the near-singular threshold (none by default: the neighbours of a singular point 20 mm
+    away are near singular, ``tests/engine/test_near_singular.py``)."""
     local = np.array([before, [0.0, 0.0, 0.0], after])
     return evaluate_placements(
-        ROBOT, local, point[None, :], np.array([0.0]), index=index, branch=BRANCH, per_point=True
-    )
+        ROBOT, local, point[None, :], np.array([0.0]), index=index, branch=BRANCH,
+        per_point=True, near_singular_cond=near,
+    )  # fmt: skip
 
 
 @pytest.mark.parametrize("case", SINGULAR_CASES)
@@ -133,6 +138,11 @@ def test_a_placement_through_a_singular_point_is_not_reachable(case: str, index:
     singular_value = res.point_value[0, 0, 1]
     assert np.isnan(singular_value) if index == "paper" else np.isfinite(singular_value)
     assert np.all(np.isfinite(res.point_value[0, 0, [0, 2]]))
+    # With the default threshold the neighbours may be near singular too; singular still wins.
+    res = placement_through(T[:3, 3], before, after, index, near=100.0)
+    assert res.status[0, 0] == Status.SINGULAR and res.point_status[0, 0, 1] == Status.SINGULAR
+    assert set(res.point_status[0, 0, [0, 2]]) <= {Status.OK, Status.NEAR_SINGULAR}
+    assert np.all(np.isfinite(res.point_value[0, 0, [0, 2]]))
 
 
 def test_the_singular_placement_status_reaches_a_study_table() -> None:
@@ -157,6 +167,7 @@ def test_the_singular_placement_status_reaches_a_study_table() -> None:
         load=None,
         geometric=False,
         cases=(case,),
+        near_singular_cond=stiffmap.reference.stiffness.SINGULAR_COND,  # neighbours count as ok
     )
     table = stiffmap.run_study(study).table
     assert table["reachable"].tolist() == [False, True]
@@ -188,7 +199,7 @@ def test_1um_inside_reach_solves_and_e_is_large_but_finite() -> None:
     ik_status, stiff_status, E, disp, _ = numpy_route(T)
     assert ik_status == Status.OK and stiff_status == Status.OK
     E_c, status = compiled_route(T, "paper")
-    assert status == Status.OK
+    assert status == Status.NEAR_SINGULAR  # scaled condition number 3.7e3: a value, not ok
     assert E_c == pytest.approx(E, rel=1e-6)
     typical = compiled_route(pose(at_angle(np.pi / 2)), "paper")[0]
     assert E > 1000.0 * typical  # near the stretched elbow E is huge ...
@@ -247,7 +258,9 @@ def test_e_grows_without_bound_near_the_wrist_singularity_while_displacement_sta
     T = np.stack([wrist_pose(t) for t in theta5])
     E, status = evaluate_poses(ROBOT, T, index="paper", branch=BRANCH)
     disp, status_d = evaluate_poses(ROBOT, T, index="displacement", branch=BRANCH)
-    assert np.all(status == Status.OK) and np.all(status_d == Status.OK)
+    # From θ5 = 1e-2 (scaled condition number 352) on, near singular: values kept.
+    assert status.tolist() == [Status.OK] + [Status.NEAR_SINGULAR] * 4
+    assert status_d.tolist() == status.tolist()
     # E ~ 1/θ5²: a hundredfold per decade (the smallest singular value of J is ~θ5).
     assert np.all(E[1:] / E[:-1] > 80.0)
     np.testing.assert_allclose(E[2:] / E[1:-1], 100.0, rtol=0.02)

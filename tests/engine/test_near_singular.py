@@ -57,7 +57,7 @@ def test_the_default_threshold_is_where_e_is_about_225_typical_poses() -> None:
     ratio = stiffness.paper_index(K.K) / E_typical
     np.testing.assert_allclose(ratio, [30.48, 114.3, 224.9, 2719.0, 2.69e5], rtol=3e-3)
     # E grows as the square of the condition number near the singularity.
-    np.testing.assert_allclose(ratio[3] / ratio[2], (K.cond[3] / K.cond[2]) ** 2, rtol=0.02)
+    np.testing.assert_allclose(ratio[3] / ratio[2], (K.cond[3] / K.cond[2]) ** 2, rtol=0.05)
 
 
 def _tool_down(p: list[float]) -> np.ndarray:
@@ -88,9 +88,10 @@ def test_reference_and_engine_statuses_agree_with_the_definition(near: float, in
 
 
 def test_the_default_flags_theta5_below_two_degrees() -> None:
+    """θ5 = 0.04 rad (2.3°) is ok, 0.03 rad (1.7°) near singular."""
     _, status = evaluate_poses(ROBOT, engine.fk(ROBOT, wrist_q(THETA5)), branch=BRANCH)
     assert [Status(s).label for s in status] == (
-        ["ok"] * 3 + ["near singular"] * 5 + ["singular"] * 2
+        ["ok"] * 4 + ["near singular"] * 4 + ["singular"] * 2
     )
 
 

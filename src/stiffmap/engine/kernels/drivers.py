@@ -138,8 +138,9 @@ def placements_stripe(
     rotation ``opts[O_ROT:]``; IK runs along the path as ``ik.ik_path`` (first point nearest home,
     then nearest the previous usable solution). ``out`` is the tuple ``(value, worst, status,
     n_failed, first_failed, point_value, point_status)``; at ``g`` it gets the aggregate and the
-    worst point (NaN unless every point is OK), the worst status, the number of failed points,
-    the first failed one, and, when ``point_value`` has ``N`` columns, the per-point values and
+    worst point (NaN unless every point is OK), the worst status, the number of failed points
+    (every one not OK, NEAR_SINGULAR included, though its value stands), the first failed one,
+    and, when ``point_value`` has ``N`` columns, the per-point values and
     statuses. The switches and ``need`` as in :func:`evaluate_stripe`; with ``nearest`` OFF no
     point depends on the previous one (statuses do not depend on the reference, values not on
     the wrist), so the path is not followed.
