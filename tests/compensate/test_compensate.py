@@ -23,6 +23,7 @@ from stiffmap.reference.ik import ik
 from stiffmap.reference.kinematics import fk, jacobian
 from stiffmap.reference.loads import ToolLoad
 from stiffmap.report.compensation import joints_csv
+from stiffmap.status import Status
 
 DATA = Path(__file__).parents[1] / "data" / "paths"
 CORPUS = Path(__file__).parents[1] / "data" / "gcode"
@@ -97,8 +98,8 @@ def test_unreachable_points_keep_their_rows(robot, path) -> None:
     far = Placement(np.array([0.0, 2600.0, 1000.0]), 0.0)
     comp = compensate(robot, path, far, LOAD, branch="front-up")
     assert len(comp.status) == len(path.points)
-    assert np.any(comp.status == 3)  # unreachable
-    assert np.all(np.isnan(comp.commanded[comp.status == 3]))
+    assert np.any(comp.status == Status.UNREACHABLE)
+    assert np.all(np.isnan(comp.commanded[comp.status == Status.UNREACHABLE]))
 
 
 def test_point_loads_file(tmp_path, path) -> None:

@@ -170,7 +170,9 @@ def test_flag_overflow_marks_values_that_stand_but_are_not_finite() -> None:
     value = np.array([1.0, np.inf, np.nan, np.inf, -np.inf])
     status = np.array([Status.OK, Status.OK, Status.UNREACHABLE, Status.SINGULAR, Status.OK])
     v, s = flag_overflow(value, status)
-    np.testing.assert_array_equal(s, [0, 6, 3, 1, 6])
+    np.testing.assert_array_equal(
+        s, [Status.OK, Status.OVERFLOW, Status.UNREACHABLE, Status.SINGULAR, Status.OVERFLOW]
+    )
     np.testing.assert_array_equal(np.isnan(v), [False, True, True, False, True])
     assert list(status_labels(s)) == ["ok", "overflow", "unreachable", "singular", "overflow"]
 
