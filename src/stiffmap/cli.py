@@ -499,6 +499,14 @@ def _optimise(study, result, names: list[str]):
             bar.close()
 
 
+def _percent(value: float, decimals: int) -> str:
+    """A spread in percent, ``"12.34%"``; over 1,000 % as the ratio of the largest value to the
+    smallest, ``"×61,629"``."""
+    if value > 1000.0:
+        return f"×{1.0 + value / 100.0:,.0f}"
+    return f"{value:.{decimals}f}%"
+
+
 def _print_summary(result) -> None:
     info = result.study.info
     table = result.table
@@ -523,11 +531,13 @@ def _print_summary(result) -> None:
         )
         wide = rows.pivot(index="position", columns="angle_deg", values="value")
         across_angles = ((wide.max(axis=1) - wide.min(axis=1)) / wide.min(axis=1) * 100).max()
-        msg = f"    spread across angles: up to {across_angles:.2f}%"
+        msg = f"    spread across angles: up to {_percent(across_angles, 2)}"
         if len(wide) > 1:
             across_pos = ((wide.max(axis=0) - wide.min(axis=0)) / wide.min(axis=0) * 100).mean()
-            msg += f"; across positions: {across_pos:.1f}%"
+            msg += f"; across positions: {_percent(across_pos, 1)}"
         print(msg)
+        for line in result.warnings(case):
+            print(f"    warning: {line}")
     if result.others:
         for _, r in result.comparison().iterrows():
             print(f"  {r['robot']}, {r['study']}: best value {r['value']:.6g} "
@@ -566,6 +576,7 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
         study.robot, case.path.turning_points, position[None], np.array([angle]),
         index=study.index, branch=study.branch, load=study.load, rotation=rotation,
         aggregate=study.aggregate, per_point=True, geometric=study.geometric,
+        near_singular_cond=study.near_singular_cond,
     )  # fmt: skip
     base = place_points(case.path.turning_points, position, angle)
     q = ik_path(study.robot, tcp_poses(base, rotation), branch=study.branch).q
@@ -789,6 +800,10 @@ def _cmd_robot_show(args: argparse.Namespace) -> int:
     lo, hi = np.sort(
         np.degrees(robot.controller_sign[:, None] * robot.joint_limits
                    + robot.controller_offset[:, None]), axis=1).T  # fmt: skip
+    span = [
+        "continuous" if c else f"{a:8.1f} … {b:7.1f}"
+        for c, a, b in zip(robot.continuous, lo, hi, strict=True)
+    ]
     for i in range(6):
         k = (
             f"{robot.joint_stiffness[i] / STIFFNESS_UNITS['N*m/rad']:14.4g}"
@@ -798,7 +813,7 @@ def _cmd_robot_show(args: argparse.Namespace) -> int:
         print(
             f"{i + 1:6d} {robot.d[i]:11.1f} {robot.a[i]:11.1f} {np.degrees(robot.alpha[i]):12.1f}"
             f" {np.degrees(robot.theta_offset[i]):13.1f} {robot.controller_sign[i]:+5.0f}"
-            f"   {lo[i]:8.1f} … {hi[i]:7.1f}   {k}"
+            f"   {span[i]:>18}   {k}"
         )
     if stiffness_given:
         print(f"joint stiffness source: {robot.stiffness_source or 'not stated'}")

@@ -33,7 +33,7 @@ READERS: dict[str, Callable[[Path], Any]] = {
     "points": stiffmap.read_points_csv,
 }
 HEADER = "expected a header naming the columns x,y,z (and optionally i,j,k)"
-ROBOT_KEYS = "a, alpha, d, home, lower, offset, sign, stiffness, theta_offset, upper"
+ROBOT_KEYS = "a, alpha, continuous, d, home, lower, offset, sign, stiffness, theta_offset, upper"
 GCODES = (
     "G0 G1 G2 G3 G4 G10 G11 G17 G18 G19 G20 G21 G28 G29 G29.1 G40 G43 G44 G49 G54 G61 G61.1 G64 G73 "
     "G74 G80 G81 G82 G83 G84 G85 G86 G89 G90 G90.1 G91 G91.1 G92 G92.1 G92.2 G92.3 G93 G94 G95 G96 G97 G98 G99"
@@ -87,7 +87,7 @@ MESSAGES = {
     "study-missing-study.toml": (None, "study: missing (required)"),
     "study-missing-path.toml": (None, "study[0].path: missing (required)"),
     "study-duplicate-key.toml": (None, "not valid TOML: Cannot overwrite a value (at line 8, column 12)"),
-    "study-unknown-key.toml": (None, "evaluation.idx: unknown key; expected one of aggregate, index, max_evaluations, scheduler, secondary_index"),
+    "study-unknown-key.toml": (None, "evaluation.idx: unknown key; expected one of aggregate, index, max_evaluations, near_singular_cond, scheduler, secondary_index"),
     "study-bad-gcode.toml": ("path-nan.gcode", "line 8: cannot parse 'G1 Xnan Y5 E2': 'X' is not followed by a number"),
     "study-no-robot-file.toml": ("nobot.toml", "no such robot file"),
     "study-duplicate-angles.toml": (None, "study[0].angles: expected distinct angles, got 0 more than once"),
