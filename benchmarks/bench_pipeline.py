@@ -357,7 +357,7 @@ def profile(robot: Robot, T: np.ndarray) -> None:
     all8 = branch_mask(None)
 
     def ik8() -> None:
-        kernel_ik.ik_stripe(P, layout.OFF, Ts, all8, home, q_out, st_out, br_out, 0, 1)
+        kernel_ik.ik_stripe(P, layout.OFF, layout.OFF, Ts, all8, home, q_out, st_out, br_out, 0, 1)
 
     ik8()
     ns = min(cpu_seconds(ik8) for _ in range(7)) / n * 1e9

@@ -766,6 +766,8 @@ def _cmd_robot_show(args: argparse.Namespace) -> int:
     problem = robot.closed_form_problem
     print("closed-form IK: " + (f"yes ({robot.closed_form_family})" if problem is None
           else f"no, numeric IK ({problem})"))  # fmt: skip
+    if robot.ideal_note is not None:
+        print(f"  {robot.ideal_note}")
     xyz = np.round(robot.base[:3, 3], 6) + 0.0
     rpy = np.round(np.degrees(rpy_from_matrix(robot.base[:3, :3])), 6) + 0.0
     print(f"base (world -> DH frame 0): xyz {xyz.tolist()} mm, rpy {rpy.tolist()} deg")

@@ -191,8 +191,10 @@ def test_one_core_compiles_in_this_process_alone(tmp_path: Path) -> None:
 
 
 def test_the_child_refuses_bad_switches(capsys: pytest.CaptureFixture[str]) -> None:
-    assert split_compile.main(["on", "maybe", "off"]) == 2
-    assert "expected three words on|off, got ['on', 'maybe', 'off']" in capsys.readouterr().err
+    assert split_compile.main(["on", "maybe", "off", "off"]) == 2
+    assert "expected four words on|off, got ['on', 'maybe', 'off', 'off']" in (
+        capsys.readouterr().err
+    )
     assert split_compile.main(["on"]) == 2
 
 

@@ -80,7 +80,13 @@ def test_switches_follow_the_robot_and_the_call() -> None:
         layout.OFF,
         layout.OFF,
         layout.OFF,
+        layout.OFF,
     )
-    assert layout.switches(nachi, geometric=True, fast=False) == (layout.OFF, layout.ON, layout.ON)
+    assert layout.switches(nachi, geometric=True, fast=False) == (
+        layout.OFF,
+        layout.ON,
+        layout.ON,
+        layout.OFF,
+    )
     assert layout.OFF is None and layout.ON is not None
     assert np.isfinite(layout.pack_robot(nachi)).all()

@@ -101,8 +101,9 @@ def branch_selection(
     joints whose range is under a full turn need their angle; see ``kernels.ik.choose_any``)."""
     mask = branch_mask(branch)
     one_config = int(mask.reshape(4, 2).any(axis=1).sum()) == 1
-    # An offset-wrist arm's two wrists differ in joints 2-4 too (another K): no shortcut.
-    spherical = robot.offset_wrist is None
+    # An offset-wrist arm's two wrists differ in joints 2-4 too (another K), a near-ideal
+    # arm's polished wrists in every joint: no shortcut.
+    spherical = robot.offset_wrist is None and robot.ideal is None
     fast = one_config and spherical and bool(robot.within_limits(robot.home))
     if not fast:
         return mask, np.ones(6, dtype=bool), False
@@ -143,7 +144,7 @@ def _values_at_joints(
     values = np.empty(n)
     status = np.empty(n, dtype=np.int8)
     P = packed(robot)
-    _, loaded, _ = switches(robot, geometric=geometric, fast=False)
+    _, loaded, _, _ = switches(robot, geometric=geometric, fast=False)
     for lo in chunks(n, CHUNK_POSES):
         hi = min(n, lo + CHUNK_POSES)
         q_c = kernel_array(np.ascontiguousarray(q[lo:hi]))

@@ -144,11 +144,11 @@ def ik(
     status = np.empty(n, dtype=np.int8)
     br = np.empty(n, dtype=np.int8)
     P = packed(robot)
-    family, _, _ = switches(robot, geometric=False, fast=False)
+    family, _, _, polish = switches(robot, geometric=False, fast=False)
     for lo in chunks(n, CHUNK_POSES):
         hi = min(n, lo + CHUNK_POSES)
         ref_c = ref if shared else kernel_array(ref[lo:hi])
         T_c = kernel_array(flat[lo:hi])
         out = (q[lo:hi], status[lo:hi], br[lo:hi])
-        launch(ik_stripe, hi - lo, P, family, T_c, mask, ref_c, *out)
+        launch(ik_stripe, hi - lo, P, family, polish, T_c, mask, ref_c, *out)
     return IKResult(q=q.reshape(*batch, 6), status=status.reshape(batch), branch=br.reshape(batch))

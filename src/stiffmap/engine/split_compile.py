@@ -40,7 +40,7 @@ __all__ = ["CHILD", "CHILD_TIMEOUT", "compile_stripe", "main"]
 CHILD_TIMEOUT = 120.0
 """Seconds this process waits for the child before going on without it (and stopping it)."""
 
-#: The child's program: ``python -P -c CHILD <stiffmap package folder> <three switches>``. It
+#: The child's program: ``python -P -c CHILD <stiffmap package folder> <four switches>``. It
 #: imports this process's stiffmap source without the package's top level (which loads the
 #: public API, pandas and matplotlib among it: 0.6 s), and runs with the cyclic collector off.
 CHILD = """
@@ -76,7 +76,7 @@ def _split(stripe: Dispatcher, signature: tuple[nt.Type, ...]) -> None:
     the cache (it is loaded then) or one half has nothing left to compile."""
     if _load(stripe, signature):
         return
-    switches = tuple(None if t == nt.none else True for t in signature[2:5])
+    switches = tuple(None if t == nt.none else True for t in signature[2:6])
     here, there = (
         [(d, types) for d, types in half if not _load(d, types)]
         for half in helper_signatures(*switches)
@@ -162,12 +162,13 @@ def _stop(child: subprocess.Popen[bytes]) -> None:
 
 
 def main(argv: Sequence[str]) -> int:
-    """The child: compile the second half of the helpers for the switches ``argv`` (three
-    words, ``on`` or ``off``: ``offset_wrist``, ``geometric``, ``nearest``) into the cache."""
+    """The child: compile the second half of the helpers for the switches ``argv`` (four
+    words, ``on`` or ``off``: ``offset_wrist``, ``geometric``, ``nearest``, ``polish``) into
+    the cache."""
     words = list(argv)
     by_word = {w: s for s, w in _SWITCH_WORDS.items()}
-    if len(words) != 3 or any(w not in by_word for w in words):
-        print(f"split_compile: expected three words on|off, got {words}", file=sys.stderr)
+    if len(words) != 4 or any(w not in by_word for w in words):
+        print(f"split_compile: expected four words on|off, got {words}", file=sys.stderr)
         return 2
     _, there = helper_signatures(*(by_word[w] for w in words))
     for dispatcher, types in there:

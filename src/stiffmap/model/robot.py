@@ -33,6 +33,7 @@ import tomli_w
 from stiffmap.errors import InputError
 from stiffmap.limits import range_problem
 from stiffmap.model.chain import KinematicChain
+from stiffmap.model.near_ideal import IdealArm, near_ideal
 from stiffmap.model.offset_wrist import OffsetWristGeometry, offset_wrist_geometry
 from stiffmap.model.opw import OPWGeometry, opw_geometry
 from stiffmap.model.rotations import is_rigid, matrix_from_zyx, zyx_from_matrix
@@ -110,6 +111,10 @@ class Robot:
         when the values are not identified (see :attr:`stiffness_is_placeholder`).
     chain
         The general chain the DH rows were converted from (a URDF robot), else ``None``.
+    ideal
+        The ideal arm (:class:`stiffmap.model.near_ideal.IdealArm`) when the rows are near, but
+        not exactly, of a closed-form family: :attr:`opw` or :attr:`offset_wrist` are then the
+        ideal arm's, and the IK polishes its solutions on the true rows. ``None`` otherwise.
     """
 
     name: str
@@ -131,6 +136,7 @@ class Robot:
     chain: KinematicChain | None = None
     opw: OPWGeometry | None = field(init=False, repr=False)
     offset_wrist: OffsetWristGeometry | None = field(init=False, repr=False)
+    ideal: IdealArm | None = field(init=False, repr=False)
     _base_inv: NDArray[np.float64] = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
@@ -156,6 +162,14 @@ class Robot:
         set_(self, "opw", opw_geometry(self.d, self.a, self.alpha))
         ow = None if self.opw is not None else offset_wrist_geometry(self.d, self.a, self.alpha)
         set_(self, "offset_wrist", ow)
+        ideal = None
+        if self.opw is None and ow is None:
+            ideal = near_ideal(self.d, self.a, self.alpha)
+            if ideal is not None and ideal.family == "opw":
+                set_(self, "opw", opw_geometry(ideal.d, ideal.a, ideal.alpha))
+            elif ideal is not None:
+                set_(self, "offset_wrist", offset_wrist_geometry(ideal.d, ideal.a, ideal.alpha))
+        set_(self, "ideal", ideal)
 
     # ------------------------------------------------------------------ construction
     @classmethod
@@ -307,6 +321,20 @@ class Robot:
         if self.offset_wrist is not None:
             return "offset wrist, axes 2-4 parallel"
         return None
+
+    @property
+    def ideal_note(self) -> str | None:
+        """How far the rows are from their ideal arm (``None`` for an exact arm or one with no
+        closed form), as a phrase."""
+        g = self.ideal
+        if g is None:
+            return None
+        return (
+            f"near-ideal: twists up to {g.twist_rad:.3g} rad and offsets up to "
+            f"{g.offset_mm:.3g} mm from the ideal arm, whose frames are within "
+            f"{g.deviation_mm:.3g} mm, {g.deviation_rad:.3g} rad; solutions polished by Newton's "
+            "method on the true rows"
+        )
 
     @property
     def closed_form_problem(self) -> str | None:

@@ -41,6 +41,7 @@ from stiffmap.reference.ik_common import (
 )
 from stiffmap.reference.ik_numeric import solve
 from stiffmap.reference.ik_offset_wrist import offset_wrist_angles
+from stiffmap.reference.ik_polish import polish
 from stiffmap.status import Status
 
 if TYPE_CHECKING:
@@ -100,11 +101,21 @@ def branch_mask(branch: str | None) -> NDArray[np.bool_]:
 
 def _principal_solutions(robot: Robot, T: NDArray) -> tuple[NDArray, NDArray]:
     """All eight closed-form solutions (ortho-parallel or offset-wrist family), wrapped to
-    (−π, π], without joint limits.
+    (−π, π], without joint limits; a near-ideal arm's polished on its true rows
+    (:func:`stiffmap.reference.ik_polish.polish`).
 
     Returns ``q (..., 8, 6)`` and a geometric status ``(..., 8)`` (OK, SINGULAR,
-    UNREACHABLE or INVALID).
+    UNREACHABLE or INVALID; NOT_CONVERGED where a polish failed).
     """
+    q, status, T06 = _ideal_solutions(robot, T)
+    if robot.ideal is None:
+        return q, status
+    return polish(robot, T06, q, status)
+
+
+def _ideal_solutions(robot: Robot, T: NDArray) -> tuple[NDArray, NDArray, NDArray]:
+    """:func:`_principal_solutions` of the ideal arm (the robot's own rows when exact), and
+    the flange poses ``T06 (..., 4, 4)`` in DH frame 0 they solve."""
     g: OPWGeometry = robot.opw
     valid = valid_poses(T)
     T = np.where(valid[..., None, None], T, np.eye(4))
@@ -116,7 +127,7 @@ def _principal_solutions(robot: Robot, T: NDArray) -> tuple[NDArray, NDArray]:
         tols = dict(shoulder_tol=SHOULDER_TOL_MM, elbow_tol=ELBOW_TOL, wrist_tol=WRIST_TOL)
         theta, status = offset_wrist_angles(robot.offset_wrist, T06, **tols)
         status[~valid] = Status.INVALID
-        return wrap_angle(theta - robot.theta_offset), status
+        return wrap_angle(theta - robot.theta_offset), status, T06
     R = T06[..., :3, :3]
     p = T06[..., :3, 3]
     pw = p - g.d6 * (R @ np.asarray(g.w))
@@ -151,10 +162,11 @@ def _principal_solutions(robot: Robot, T: NDArray) -> tuple[NDArray, NDArray]:
     th1 = np.broadcast_to(th1[..., None], th2.shape)
 
     # Joints 4-6: ZYZ decomposition of R03ᵀ R06 Rx(−α6) = Rz(θ4) Ry(σ5 θ5) Rz(θ6).
+    alpha = robot.alpha if robot.ideal is None else robot.ideal.alpha
     R03 = (
-        transform_from_dh(th1, robot.d[0], robot.a[0], robot.alpha[0])
-        @ transform_from_dh(th2, robot.d[1], robot.a[1], robot.alpha[1])
-        @ transform_from_dh(th3, robot.d[2], robot.a[2], robot.alpha[2])
+        transform_from_dh(th1, 0.0, 0.0, alpha[0])
+        @ transform_from_dh(th2, 0.0, 0.0, alpha[1])
+        @ transform_from_dh(th3, 0.0, 0.0, alpha[2])
     )[..., :3, :3]
     M = np.swapaxes(R03, -1, -2) @ (R @ np.asarray(g.rx_alpha6_t))[..., None, None, :, :]
     sb = np.hypot(M[..., 0, 2], M[..., 1, 2])
@@ -187,7 +199,7 @@ def _principal_solutions(robot: Robot, T: NDArray) -> tuple[NDArray, NDArray]:
     bad = unreach[..., None] | unreach_el
     status[np.broadcast_to(bad[..., None, None], shape).reshape(status.shape)] = Status.UNREACHABLE
     status[~valid] = Status.INVALID
-    return q, status
+    return q, status, T06
 
 
 def ik_all(

@@ -32,18 +32,20 @@ from stiffmap.engine.kernels.layout import (
     SINGULAR,
     STRIPE,
 )
+from stiffmap.engine.kernels.polish import polish_solutions, polish_work
 
 
 @njit(**STRIPE)
 def evaluate_stripe(
-    P, opts, offset_wrist, geometric, nearest, T, mask, need, values, status, first, step
+    P, opts, offset_wrist, geometric, nearest, polish, T, mask, need, values, status, first, step
 ):
     """The fused pipeline on ``T (n, 4, 4)``: IK nearest home on ``mask``'s branches, frames,
     Jacobian, stiffness, the index of the options ``opts`` (:func:`~.layout.pack_options`).
     Writes ``values (n,)`` and ``status (n,)``.
 
-    ``offset_wrist``, ``geometric`` and ``nearest`` are the compile-time switches of
-    :func:`~.layout.switches`. With ``nearest`` OFF (a mask of one shoulder and one elbow, home
+    ``offset_wrist``, ``geometric``, ``nearest`` and ``polish`` are the compile-time switches of
+    :func:`~.layout.switches` (``polish`` ON: each solution polished on the true rows, ``J⁻¹``
+    by LU). With ``nearest`` OFF (a mask of one shoulder and one elbow, home
     within the limits) ``ik.choose_any`` replaces the selection: same status and value, and
     only the angles of joints with ``need (6,)`` (those whose range is under a full turn) are
     computed.
@@ -64,6 +66,7 @@ def evaluate_stripe(
     home = np.empty((1, 6))
     F = np.empty((8, 4, 4))
     W = work_arrays()
+    PW = polish_work()
     for j in range(6):
         home[0, j] = P[P_HOME + j]
     for blk in range(first, nblocks, step):
@@ -73,6 +76,8 @@ def evaluate_stripe(
                     Tl[0, j, k] = T[i, j, k]
             flange_pose(P, Tl, 0, F06)
             ik_solutions(P, F06, valid_pose(Tl, 0), mask, need, qs, st, trig, offset_wrist)
+            if polish is not None:
+                polish_solutions(P, F06, mask, qs, st, trig, PW)
             if nearest is None:
                 code, branch = choose_any(P, qs, st, mask, need)
             else:
@@ -80,7 +85,10 @@ def evaluate_stripe(
             value = np.nan
             if code <= SINGULAR:
                 chain_frames(P, trig, branch, F)
-                code, value = value_at(P, opts, F, W, code, kind, offset_wrist, geometric)
+                if polish is None:
+                    code, value = value_at(P, opts, F, W, code, kind, offset_wrist, geometric)
+                else:
+                    code, value = value_at(P, opts, F, W, code, kind, ON, geometric)
             values[i] = value
             status[i] = code
 
@@ -120,6 +128,7 @@ def placements_stripe(
     offset_wrist,
     geometric,
     nearest,
+    polish,
     points,
     positions,
     angles_cs,
@@ -170,6 +179,7 @@ def placements_stripe(
     F06 = np.empty((3, 4))
     F = np.empty((8, 4, 4))
     W = work_arrays()
+    PW = polish_work()
     for r in range(3):
         for c in range(3):
             T[0, r, c] = opts[O_ROT + 3 * r + c]
@@ -203,6 +213,8 @@ def placements_stripe(
                 )
                 flange_pose(P, T, 0, F06)
                 ik_solutions(P, F06, valid, mask, need, qs, st, trig, offset_wrist)
+                if polish is not None:
+                    polish_solutions(P, F06, mask, qs, st, trig, PW)
                 if nearest is None:  # statuses do not depend on the reference: no continuity
                     code, branch = choose_any(P, qs, st, mask, need)
                 else:
@@ -213,7 +225,10 @@ def placements_stripe(
                 v = np.nan
                 if code <= SINGULAR:
                     chain_frames(P, trig, branch, F)
-                    code, v = value_at(P, opts, F, W, code, kind, offset_wrist, geometric)
+                    if polish is None:
+                        code, v = value_at(P, opts, F, W, code, kind, offset_wrist, geometric)
+                    else:
+                        code, v = value_at(P, opts, F, W, code, kind, ON, geometric)
                 if per_point:
                     point_value[g, n] = v
                     point_status[g, n] = code
@@ -258,6 +273,7 @@ def pairs_stripe(
     offset_wrist,
     geometric,
     nearest,
+    polish,
     points,
     positions,
     angles_cs,
@@ -294,8 +310,9 @@ def pairs_stripe(
         cs[0, 0] = angles_cs[g, 0]
         cs[0, 1] = angles_cs[g, 1]
         placements_stripe(
-            P, o, offset_wrist, geometric, nearest, points, pos, cs, mask, need, 0, 1, row, 0, 1
-        )
+            P, o, offset_wrist, geometric, nearest, polish, points, pos, cs, mask, need, 0, 1,
+            row, 0, 1,
+        )  # fmt: skip
         out[0][g] = row[0][0]
         out[1][g] = row[1][0]
         out[2][g] = row[2][0]
@@ -306,32 +323,35 @@ def pairs_stripe(
             out[6][g, :] = row[6][0, :]
 
 
-#: The pose pipeline's stripes, whose arguments ``[2:5]`` are the switches ``(offset_wrist,
-#: geometric, nearest)``; ``engine.split_compile`` compiles their helpers on two processes.
+#: The pose pipeline's stripes, whose arguments ``[2:6]`` are the switches ``(offset_wrist,
+#: geometric, nearest, polish)``; ``engine.split_compile`` compiles their helpers on two processes.
 PIPELINE_STRIPES = (evaluate_stripe, placements_stripe, pairs_stripe)
 
 # Numba types of the stripes' own work arrays, as they pass them to the per-pose helpers.
 _F1, _F2, _F3 = nt.float64[::1], nt.float64[:, ::1], nt.float64[:, :, ::1]
 _B1, _I1 = nt.boolean[::1], nt.int64[::1]
 _WORK = nt.Tuple((_F2, _F2, _F2, _F2, _F2, _I1, _F1))  # indices.work_arrays
+_PWORK = nt.Tuple((_F3, _F2, _I1, _F1))  # polish.polish_work
 
 
 def _switch(value: object) -> nt.Type:
     return nt.none if value is None else nt.boolean
 
 
-def helper_signatures(offset_wrist, geometric, nearest):
+def helper_signatures(offset_wrist, geometric, nearest, polish):
     """The per-pose helpers all the pipeline's stripes call, with the Numba types they pass, for
     one setting of the switches: two lists of ``(dispatcher, argument types)`` of about equal
     compile time, the index (its value and condition rule), then the IK, the selection and the
     frames (``evaluate_stripe``'s small ``valid_pose`` compiles with the stripe). A constant
     ``0`` argument is typed ``Literal[int](0)``, so that specialisation is the one to compile.
-    ``nearest`` ON compiles both selections (an ON switch prunes nothing)."""
+    ``nearest`` ON compiles both selections, ``polish`` ON both inverses of ``J`` (an ON switch
+    prunes nothing)."""
     zero = nt.literal(0)
+    lu = [_switch(offset_wrist)] + ([] if polish is None else [nt.boolean])
     index = [
-        (value_at, (_F1, _F1, _F3, _WORK, nt.int64, nt.int64, _switch(offset_wrist),
-                    _switch(geometric))),
-    ]  # fmt: skip
+        (value_at, (_F1, _F1, _F3, _WORK, nt.int64, nt.int64, inverse, _switch(geometric)))
+        for inverse in dict.fromkeys(lu)
+    ]
     choose_types = (_F1, _F2, _I1, _B1, _F2, zero, _F2, zero)
     select = [(choose_any, (_F1, _F2, _I1, _B1, _B1))]
     select += [] if nearest is None else [(choose, choose_types)]
@@ -341,4 +361,6 @@ def helper_signatures(offset_wrist, geometric, nearest):
         *select,
         (chain_frames, (_F1, _F2, nt.int64, _F3)),
     ]
+    if polish is not None:
+        solve.append((polish_solutions, (_F1, _F2, _B1, _F2, _I1, _F2, _PWORK)))
     return index, solve

@@ -18,7 +18,7 @@ from stiffmap.engine.kernels.layout import (
     JOINT_LIMIT,
     OK,
     P_BINV,
-    P_CA,
+    P_CAI,
     P_HAS_BASE,
     P_HI,
     P_HIS,
@@ -29,7 +29,7 @@ from stiffmap.engine.kernels.layout import (
     P_OPW,
     P_PSI,
     P_RX,
-    P_SA,
+    P_SAI,
     P_TINV,
     SINGULAR,
     STRIPE,
@@ -37,6 +37,7 @@ from stiffmap.engine.kernels.layout import (
 )
 from stiffmap.engine.kernels.linalg import cos_sin, dh_rotation, mark, mat3, mul3, wrap_angle
 from stiffmap.engine.kernels.offset_wrist import offset_wrist_solutions
+from stiffmap.engine.kernels.polish import polish_solutions, polish_work
 from stiffmap.reference.ik import ELBOW_TOL, SHOULDER_TOL_MM, TWO_PI, WRIST_TOL
 
 #: Below this distance from the reference a joint candidate is nearer than both neighbours.
@@ -102,7 +103,9 @@ def ik_solutions(P, F06, valid, mask, need, qs, st, trig, offset_wrist):
 
     ``valid`` is :func:`valid_pose` of the pose (its caller's job). ``offset_wrist`` is the
     family's switch (``layout.ON``: the offset-wrist closed form; ``layout.OFF``: the
-    ortho-parallel one); only that family is compiled.
+    ortho-parallel one); only that family is compiled. The twists are the ideal arm's
+    (``layout.P_CAI``: the robot's own unless it is near-ideal; its caller then polishes the
+    solutions, ``polish.polish_solutions``).
 
     Writes joint vectors (radians, wrapped to (−π, π], before joint limits) into ``qs (8, 6)``,
     the cosines and sines of their DH angles into ``trig (8, 12)`` and their geometric status
@@ -240,7 +243,7 @@ def ik_solutions(P, F06, valid, mask, need, qs, st, trig, offset_wrist):
         up_plus = side * (-Y * c2p + X * s2p) * a2 >= 0
         gam_up = gam if up_plus else -gam
         sg_up = sg if up_plus else -sg
-        R1 = dh_rotation(c1, s1, P[P_CA], P[P_SA])
+        R1 = dh_rotation(c1, s1, P[P_CAI], P[P_SAI])
         q1 = wrap_angle(th1 - P[P_OFF]) if need[0] else 0.0
         for e in range(2):
             k0 = 4 * s + 2 * e
@@ -262,8 +265,8 @@ def ik_solutions(P, F06, valid, mask, need, qs, st, trig, offset_wrist):
                 s3 = -sg_up * cpsi - cg * spsi
             # Joints 4-6: ZYZ angles of M = R03ᵀ · R06 · Rx(−α6).
             R03 = mul3(
-                mul3(R1, dh_rotation(c2, s2, P[P_CA + 1], P[P_SA + 1])),
-                dh_rotation(c3, s3, P[P_CA + 2], P[P_SA + 2]),
+                mul3(R1, dh_rotation(c2, s2, P[P_CAI + 1], P[P_SAI + 1])),
+                dh_rotation(c3, s3, P[P_CAI + 2], P[P_SAI + 2]),
             )
             m00 = R03[0] * RR[0] + R03[3] * RR[3] + R03[6] * RR[6]
             m02 = R03[0] * RR[2] + R03[3] * RR[5] + R03[6] * RR[8]
@@ -433,10 +436,10 @@ def choose_any(P, qs, st, mask, need):
 
 
 @njit(**STRIPE)
-def ik_stripe(P, offset_wrist, T, mask, ref, q_out, st_out, br_out, first, step):
-    """IK of ``T (n, 4, 4)`` (``offset_wrist`` as :func:`ik_solutions`); ``ref`` is ``(n, 6)``
-    or ``(1, 6)`` (shared). Outputs ``q_out (n, 6)`` rad, ``st_out (n,)`` status, ``br_out
-    (n,)`` branch index.
+def ik_stripe(P, offset_wrist, polish, T, mask, ref, q_out, st_out, br_out, first, step):
+    """IK of ``T (n, 4, 4)`` (``offset_wrist`` as :func:`ik_solutions`; ``polish`` ON: the
+    solutions polished on the true rows); ``ref`` is ``(n, 6)`` or ``(1, 6)`` (shared).
+    Outputs ``q_out (n, 6)`` rad, ``st_out (n,)`` status, ``br_out (n,)`` branch index.
 
     Only blocks ``first, first + step, …`` of :data:`BLOCK` poses (one stripe); ``(0, 1)``
     runs the whole batch serially; ``engine.launch`` runs stripes on threads.
@@ -454,6 +457,7 @@ def ik_stripe(P, offset_wrist, T, mask, ref, q_out, st_out, br_out, first, step)
     st = np.empty(8, dtype=np.int64)
     trig = np.empty((8, 12))
     need = np.ones(6, dtype=np.bool_)
+    PW = polish_work()
     for blk in range(first, nblocks, step):
         for i in range(blk * BLOCK, min(n, (blk + 1) * BLOCK)):
             r = 0 if shared else i
@@ -464,6 +468,8 @@ def ik_stripe(P, offset_wrist, T, mask, ref, q_out, st_out, br_out, first, step)
                     Tl[0, j, k] = T[i, j, k]
             flange_pose(P, Tl, 0, F06)
             ik_solutions(P, F06, valid_pose(Tl, 0), mask, need, qs, st, trig, offset_wrist)
+            if polish is not None:
+                polish_solutions(P, F06, mask, qs, st, trig, PW)
             status, branch = choose(P, qs, st, mask, refl, 0, ql, 0)
             for j in range(6):
                 q_out[i, j] = ql[0, j]

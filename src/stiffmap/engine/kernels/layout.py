@@ -57,12 +57,15 @@ P_HAS_BASE = 160  # 1.0 when the base is not the identity (the IK then applies i
 P_OW = 161  # (OW_SIZE,) the offset-wrist block: s1, d1, a1, a2, a3, a4, b, d5, d6, s4, s5,
 # then (Tx(a6) Rx(α6))⁻¹ as its rotation (9, row-major) and translation (3)
 OW_SIZE = 23
-P_SIZE = P_OW + OW_SIZE
+P_CAI = P_OW + OW_SIZE  # (6,) cos α of the ideal arm (the closed form's; = P_CA when exact)
+P_SAI = P_CAI + 6  # (6,) sin α of the ideal arm
+P_SIZE = P_SAI + 6
 
 OK = int(Status.OK)
 SINGULAR = int(Status.SINGULAR)
 JOINT_LIMIT = int(Status.JOINT_LIMIT)
 UNREACHABLE = int(Status.UNREACHABLE)
+NOT_CONVERGED = int(Status.NOT_CONVERGED)
 INVALID = int(Status.INVALID)
 OVERFLOW = int(Status.OVERFLOW)
 #: A joint whose limits (widened by LIMIT_SLACK) span more than this always fits.
@@ -93,7 +96,9 @@ O_SIZE = 24
 #:   by LU), OFF for the ortho-parallel one with a spherical wrist (``J⁻¹`` from 3×3 blocks);
 #: * ``geometric``: ON when the load's geometric stiffness enters ``K`` and ``C``;
 #: * ``nearest``: ON to select the solution nearest a reference (``ik.choose``), OFF where the
-#:   shortcut of ``ik.choose_any`` applies.
+#:   shortcut of ``ik.choose_any`` applies;
+#: * ``polish``: ON for a near-ideal arm (``Robot.ideal``): the closed form of the ideal arm, each
+#:   solution polished on the true rows (``polish.polish_solutions``) and ``J⁻¹`` by LU.
 OFF = None
 ON = True
 
@@ -144,6 +149,9 @@ def pack_robot(robot: Robot) -> NDArray[np.float64]:
     p[P_BASE : P_BASE + 16] = robot.base.ravel()
     p[P_BINV : P_BINV + 16] = robot.base_inv.ravel()
     p[P_HAS_BASE] = 0.0 if robot.base_is_identity else 1.0
+    alpha = robot.alpha if robot.ideal is None else robot.ideal.alpha
+    p[P_CAI : P_CAI + 6] = np.cos(alpha)
+    p[P_SAI : P_SAI + 6] = np.sin(alpha)
     g = robot.opw
     if g is not None:
         opw = (g.s1, g.s3, g.sigma5, g.b, g.d1, g.a1, g.a2, g.l3, g.psi, g.d6, *g.w)
@@ -190,12 +198,13 @@ def pack_load(load: ToolLoad | None) -> NDArray[np.float64]:
 
 def switches(
     robot: Robot, *, geometric: bool, fast: bool
-) -> tuple[bool | None, bool | None, bool | None]:
-    """The drivers' compile-time switches ``(offset_wrist, geometric, nearest)``, each
+) -> tuple[bool | None, bool | None, bool | None, bool | None]:
+    """The drivers' compile-time switches ``(offset_wrist, geometric, nearest, polish)``, each
     :data:`ON` or :data:`OFF`, for a closed-form ``robot``; ``fast``: the shortcut of
     ``ik.choose_any`` applies (``engine.evaluate.branch_selection``)."""
     return (
         ON if robot.offset_wrist is not None else OFF,
         ON if geometric else OFF,
         OFF if fast else ON,
+        ON if robot.ideal is not None else OFF,
     )
