@@ -76,3 +76,21 @@ def test_robot_show_of_a_robot_file_with_a_base(
     out = capsys.readouterr().out
     assert "base (world -> DH frame 0): xyz [0.0, 0.0, 500.0] mm, rpy [180.0, 0.0, 0.0] deg" in out
     assert "chain: DH rows" in out
+
+
+def test_robot_show_reports_a_near_ideal_arm(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    nachi = Robot.preset("nachi-sc300f-02")
+    path = tmp_path / "doosan-style.toml"
+    nachi.to_file(path)
+    # Every ±90° twist written as ±1.571 rad (89.9883°), as Doosan writes it.
+    path.write_text(path.read_text().replace("alpha = 90.0", "alpha = 90.01166961").replace(
+        "alpha = -90.0", "alpha = -90.01166961"))  # fmt: skip
+    assert main(["robot", "show", str(path), "--png", str(tmp_path / "a.png")]) == 0
+    out = capsys.readouterr().out
+    assert "closed-form IK: yes (ortho-parallel with a spherical wrist)" in out
+    assert "  near-ideal: twists up to 0.000204 rad and offsets up to 0 mm" in out
+    assert "solutions polished by Newton's method on the true rows" in out
+    assert main(["robot", "show", "nachi-sc300f-02", "--png", str(tmp_path / "b.png")]) == 0
+    assert "near-ideal" not in capsys.readouterr().out

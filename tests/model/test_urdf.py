@@ -320,17 +320,23 @@ def test_more_bad_urdfs(nachi_file: Path, tmp_path: Path) -> None:
     )
 
 
-def test_nearly_parallel_axes_of_a_general_arm_are_refused(tmp_path: Path) -> None:
+def test_nearly_parallel_axes_of_a_general_arm_fall_back_with_a_note(tmp_path: Path) -> None:
     """Axes parallel but for rounding (90° written as 1.5708 rad) put the exact common normal
-    far away; the conversion is measured and refused rather than mis-modelled."""
+    far away, so no exact DH model holds; the arm still loads, those axes taken as parallel,
+    with a note naming them and what it costs."""
     joints = _six_revolute()
     tilt = np.eye(4)
     tilt[:3, :3] = stiffmap.model.chain.matrix_from_axis_angle([1.0, 0.0, 0.0], 2e-6)
     joints[2]["origin"] = joints[2]["origin"] @ tilt  # axis 3 off axis 2 by 2 µrad
     joints[3]["axis"] = [0.0, 0.0, 1.0]  # not ortho-parallel
     path = write_urdf(tmp_path / "near.urdf", joints)
-    message = _message(path)
-    assert message.startswith(f"{path}: chain 'link_0' -> 'link_6': no DH model within 0.001 mm")
+    robot = robot_from_urdf(path, stiffness=K_NM)
+    assert "No exact DH model" in robot.notes
+    assert "axes 2 and 3 (2e-06 rad from parallel) put their common normal far away" in robot.notes
+    urdf_q = np.random.default_rng(3).uniform(-1.0, 1.0, (20, 6))
+    dh = engine.fk(robot, robot.controller_sign * urdf_q)
+    moved = np.abs(dh[:, :3, 3] - robot.chain.fk(urdf_q)[:, :3, 3])
+    assert 1e-6 < moved.max() < 0.1
     exact = _six_revolute()
     exact[3]["axis"] = [0.0, 0.0, 1.0]
     robot = robot_from_urdf(write_urdf(tmp_path / "exact.urdf", exact), stiffness=K_NM)

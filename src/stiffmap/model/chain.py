@@ -52,6 +52,7 @@ if TYPE_CHECKING:
 __all__ = [
     "ANGLE_TOL",
     "LENGTH_TOL_MM",
+    "NEAR_PARALLEL",
     "DHForm",
     "KinematicChain",
 ]
@@ -67,6 +68,9 @@ LENGTH_TOL_MM = 1e-3
 #: kilometres away; the conversion's deviation from the chain is measured either way.
 _EXACT_PARALLEL = 1e-7
 _EXACT_MEET_MM = 1e-9
+#: Consecutive axes closer than this to parallel (|sin|) but not parallel are reported by
+#: :meth:`KinematicChain.to_dh` (and taken as parallel on request).
+NEAR_PARALLEL = 1e-3
 #: Configurations (fixed, seeded) at which a conversion is checked against the chain.
 _CHECK_Q = np.vstack([np.zeros(6), np.random.default_rng(20160).uniform(-np.pi, np.pi, (7, 6))])
 
@@ -104,6 +108,11 @@ class DHForm:
     deviation_mm, deviation_rad
         Largest difference between the frames of the DH model and of the chain, position (mm)
         and orientation (rad), at q = 0 and seven fixed random configurations.
+    near_parallel
+        Pairs of consecutive axes (1-based) that are within :data:`NEAR_PARALLEL` of parallel
+        but not parallel: ``(i, i + 1, angle in rad)``. Their exact common normal lies far away
+        (axis distance / angle), which can make an exact DH model lose every digit; with
+        ``to_dh(snap_near_parallel=True)`` they were taken as parallel.
     """
 
     d: NDArray[np.float64]
@@ -117,6 +126,7 @@ class DHForm:
     problem: str | None
     deviation_mm: float
     deviation_rad: float
+    near_parallel: tuple[tuple[int, int, float], ...] = ()
 
     def fk(self, q: ArrayLike, *, frames: bool = False) -> NDArray[np.float64]:
         """Poses of the DH model at the chain's joint values ``q (..., 6)``: the TCP
@@ -274,10 +284,13 @@ class KinematicChain:
             return "the wrist centre lies on axis 3"
         return None
 
-    def to_dh(self) -> DHForm:
+    def to_dh(self, *, snap_near_parallel: bool = False) -> DHForm:
         """The chain as DH rows, base and tool (see the module docstring); exact, or snapped
         to the closed form's ideal geometry when the chain is ortho-parallel with a spherical
-        wrist within :data:`ANGLE_TOL` and :data:`LENGTH_TOL_MM`."""
+        wrist within :data:`ANGLE_TOL` and :data:`LENGTH_TOL_MM`. With
+        ``snap_near_parallel``, consecutive axes within :data:`NEAR_PARALLEL` of parallel are
+        taken as parallel (the deviation says what that costs); either way they are listed in
+        :attr:`DHForm.near_parallel`."""
         problem = self.ortho_parallel_problem()
         opw = problem is None
         par_tol, meet_tol = (ANGLE_TOL, LENGTH_TOL_MM) if opw else (_EXACT_PARALLEL, _EXACT_MEET_MM)
@@ -299,11 +312,16 @@ class KinematicChain:
             x0 = np.array([0.0, 1.0, 0.0]) - z[0][1] * z[0]
         x = [_unit(x0)]
         rows = np.zeros((4, 6))  # d, a, alpha, theta_offset
+        near: list[tuple[int, int, float]] = []
         for r in range(5):  # row r + 1 (1-based): frame r -> frame r + 1 on axis r + 2
             zp, op, xp, zn = z[r], o[r], x[r], z[r + 1]
             c = np.cross(zp, zn)
             sn = np.linalg.norm(c)
-            if sn <= par_tol:  # parallel: the common normal through the previous origin
+            if par_tol < sn <= NEAR_PARALLEL:
+                near.append((r + 1, r + 2, float(np.arcsin(min(sn, 1.0)))))
+            if sn <= par_tol or (
+                snap_near_parallel and sn <= NEAR_PARALLEL
+            ):  # parallel: the common normal through the previous origin
                 foot = points[r + 1] + ((op - points[r + 1]) @ zn) * zn
                 w = foot - op
                 w = w - (w @ zp) * zp
@@ -352,6 +370,7 @@ class KinematicChain:
             problem=problem,
             deviation_mm=0.0,
             deviation_rad=0.0,
+            near_parallel=tuple(near),
         )
         # The tool: from the DH model's frame 6 to the chain's TCP, both at q = 0.
         tool = np.linalg.inv(form.fk(np.zeros(6), frames=True)[6]) @ self.fk(np.zeros(6))

@@ -136,6 +136,10 @@ MAX_DEVIATION_MM = 1e-3
 MAX_DEVIATION_RAD = 1e-6
 """Largest difference between a converted DH model and its URDF chain that is taken (frames
 and TCP at eight configurations); more, and the file is refused rather than mis-modelled."""
+#: How far a DH model may move the frames when it takes nearly parallel axes (within
+#: ``chain.NEAR_PARALLEL``) as parallel, the chain's exact model failing: mm and rad.
+SNAPPED_DEVIATION_MM = 0.1
+SNAPPED_DEVIATION_RAD = 1e-3
 MAX_LIMIT_RAD = 4.0 * math.pi
 """Largest joint limit taken, radians (two turns): beyond it the file most likely gives
 degrees."""
@@ -477,13 +481,25 @@ def robot_from_urdf(
             f"of their range ({', '.join(moved)}, URDF values)."
         )
     if not (form.deviation_mm <= MAX_DEVIATION_MM and form.deviation_rad <= MAX_DEVIATION_RAD):
-        raise InputError(
-            source, f"chain {loaded.base_link!r} -> {loaded.tip_link!r}",
-            f"no DH model within {MAX_DEVIATION_MM:g} mm of the chain (off by "
-            f"{form.deviation_mm:.3g} mm, {form.deviation_rad:.3g} rad): axes nearly but not "
-            "quite parallel? write them exactly parallel",
-        )  # fmt: skip
-    if form.deviation_mm > 1e-9 or form.deviation_rad > 1e-9:
+        exact = form
+        pairs = ", ".join(f"axes {i} and {j} ({rad:.2g} rad from parallel)"
+                          for i, j, rad in exact.near_parallel)  # fmt: skip
+        form = chain.to_dh(snap_near_parallel=True)
+        if not (exact.near_parallel and form.deviation_mm <= SNAPPED_DEVIATION_MM
+                and form.deviation_rad <= SNAPPED_DEVIATION_RAD):  # fmt: skip
+            raise InputError(
+                source, f"chain {loaded.base_link!r} -> {loaded.tip_link!r}",
+                f"no DH model within {MAX_DEVIATION_MM:g} mm of the chain (off by "
+                f"{exact.deviation_mm:.3g} mm, {exact.deviation_rad:.3g} rad)"
+                + (f": {pairs} put the common normal far away" if pairs else "")
+                + "; write such axes exactly parallel",
+            )  # fmt: skip
+        notes += (
+            f" No exact DH model ({exact.deviation_mm:.3g} mm off): {pairs} put their common "
+            f"normal far away, so those axes are taken as parallel; frames move by up to "
+            f"{form.deviation_mm:.3g} mm, {form.deviation_rad:.3g} rad."
+        )
+    elif form.deviation_mm > 1e-9 or form.deviation_rad > 1e-9:
         what = "Idealised to exact ortho-parallel geometry" if form.closed_form else "Converted"
         notes += (
             f" {what}: frames move by up to {form.deviation_mm:.3g} mm, "
