@@ -319,9 +319,8 @@ class KinematicChain:
             sn = np.linalg.norm(c)
             if par_tol < sn <= NEAR_PARALLEL:
                 near.append((r + 1, r + 2, float(np.arcsin(min(sn, 1.0)))))
-            if sn <= par_tol or (
-                snap_near_parallel and sn <= NEAR_PARALLEL
-            ):  # parallel: the common normal through the previous origin
+            # Parallel: the common normal through the previous origin.
+            if sn <= par_tol or (snap_near_parallel and sn <= NEAR_PARALLEL):
                 foot = points[r + 1] + ((op - points[r + 1]) @ zn) * zn
                 w = foot - op
                 w = w - (w @ zp) * zp
