@@ -50,6 +50,15 @@ def start(switches):
 split_compile._start_child = start
 if cfg["robot"] == "ur5":
     robot, positions = ur("ur5"), np.array([[350.0, 250.0, 100.0], [300.0, 250.0, 120.0]])
+elif cfg["robot"] == "nachi-1571":  # near-ideal: every 90° twist written 1.571 rad (polish ON)
+    nachi = Robot.preset("nachi-sc300f-02")
+    keys = ("name", "d", "a", "theta_offset", "tool", "joint_limits", "joint_stiffness",
+            "controller_sign", "controller_offset", "home")
+    alpha = np.where(np.isclose(abs(nachi.alpha), np.pi / 2), np.sign(nachi.alpha) * 1.571,
+                     nachi.alpha)
+    robot = Robot(alpha=alpha, **{k: getattr(nachi, k) for k in keys})
+    assert robot.ideal is not None
+    positions = np.array([[0.0, 1500.0, 1000.0], [100.0, 1400.0, 900.0]])
 else:
     robot = Robot.preset(cfg["robot"])
     positions = np.array([[0.0, 1500.0, 1000.0], [100.0, 1400.0, 900.0]])
@@ -97,11 +106,13 @@ for fn, kw in cfg["calls"]:
     if len(started) > before:
         index, solve = drivers.helper_signatures(*started[-1])
         for half, helpers in (("here", index), ("child", solve)):
-            for dispatcher, types in helpers:
-                call[f"{half} {dispatcher.__name__}"] = [
+            for n, (dispatcher, types) in enumerate(helpers):
+                # One entry per signature; the overloads are those of every listed signature.
+                listed = sum(d is dispatcher for d, _ in helpers)
+                call[f"{half} {dispatcher.__name__} {n}"] = [
                     dispatcher.stats.cache_hits.get(types, 0),
                     dispatcher.stats.cache_misses.get(types, 0),
-                    len(dispatcher.overloads),
+                    len(dispatcher.overloads) - listed + 1,
                 ]
     report.append(call)
 print(json.dumps(report))
@@ -119,6 +130,11 @@ def probe(cache: Path, robot: str, calls: list[tuple[str, dict]], **cfg: object)
     )
     assert run.returncode == 0, run.stderr[-3000:]
     return json.loads(run.stdout.splitlines()[-1])
+
+
+def _names(call: dict) -> set[str]:
+    """The probe's helpers as ``"here NAME"`` / ``"child NAME"``."""
+    return {" ".join(k.split()[:2]) for k in call if k.startswith(("here ", "child "))}
 
 
 def assert_split(call: dict) -> None:
@@ -147,7 +163,7 @@ def test_a_first_compile_splits_and_a_warm_cache_does_not(tmp_path: Path) -> Non
         cache, "nachi-sc300f-02", [("placements", {}), ("placements", {"branch": None})]
     )
     assert_split(first)
-    assert "child choose_any" in first and "child choose" not in first
+    assert "child choose_any" in _names(first) and "child choose" not in _names(first)
     assert anybranch["started"] == 0 and anybranch["value_at overloads"] == 1
     assert anybranch["same_status"] and anybranch["close"]
     (warm,) = probe(cache, "nachi-sc300f-02", [("placements", {})])
@@ -164,6 +180,7 @@ def test_a_first_compile_splits_and_a_warm_cache_does_not(tmp_path: Path) -> Non
         ("nachi-sc300f-02", "poses", {"index": "deflection", "load": True, "geometric": True},
          {"choose", "choose_any"}),
         ("nachi-sc300f-02", "pairs", {}, set()),  # the optimiser's stripe
+        ("nachi-1571", "placements", {}, {"polish_solutions", "choose"}),  # near-ideal: polish
     ],
 )  # fmt: skip
 def test_each_pipeline_stripe_splits(
@@ -171,7 +188,7 @@ def test_each_pipeline_stripe_splits(
 ) -> None:
     (call,) = probe(tmp_path / "numba", robot, [(entry, kw)])
     assert_split(call)
-    assert all(f"child {name}" in call for name in selections)
+    assert all(f"child {name}" in _names(call) for name in selections)
 
 
 @needs_two_cores

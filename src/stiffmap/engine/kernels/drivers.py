@@ -45,10 +45,10 @@ def evaluate_stripe(
 
     ``offset_wrist``, ``geometric``, ``nearest`` and ``polish`` are the compile-time switches of
     :func:`~.layout.switches` (``polish`` ON: each solution polished on the true rows, ``J⁻¹``
-    by LU). With ``nearest`` OFF (a mask of one shoulder and one elbow, home
-    within the limits) ``ik.choose_any`` replaces the selection: same status and value, and
-    only the angles of joints with ``need (6,)`` (those whose range is under a full turn) are
-    computed.
+    by LU: ``value_at`` gets ``polish`` as its ``lu`` switch). With ``nearest`` OFF (a mask of
+    one shoulder and one elbow, home within the limits) ``ik.choose_any`` replaces the
+    selection: same status and value, and only the angles of joints with ``need (6,)`` (those
+    whose range is under a full turn) are computed.
     """
     n = T.shape[0]
     nblocks = (n + BLOCK - 1) // BLOCK
@@ -88,7 +88,7 @@ def evaluate_stripe(
                 if polish is None:
                     code, value = value_at(P, opts, F, W, code, kind, offset_wrist, geometric)
                 else:
-                    code, value = value_at(P, opts, F, W, code, kind, ON, geometric)
+                    code, value = value_at(P, opts, F, W, code, kind, polish, geometric)
             values[i] = value
             status[i] = code
 
@@ -228,7 +228,7 @@ def placements_stripe(
                     if polish is None:
                         code, v = value_at(P, opts, F, W, code, kind, offset_wrist, geometric)
                     else:
-                        code, v = value_at(P, opts, F, W, code, kind, ON, geometric)
+                        code, v = value_at(P, opts, F, W, code, kind, polish, geometric)
                 if per_point:
                     point_value[g, n] = v
                     point_status[g, n] = code
