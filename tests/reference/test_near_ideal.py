@@ -3,6 +3,8 @@ method on the true rows, against an independent numeric solve on the true chain.
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -12,6 +14,7 @@ from stiffmap.engine.kernels import layout
 from stiffmap.model.chain import KinematicChain
 from stiffmap.model.near_ideal import NEAR_ANGLE_TOL, near_ideal
 from stiffmap.model.robot import Robot, presets
+from stiffmap.model.urdf import robot_from_urdf
 from stiffmap.reference.ik import BRANCHES, ik, ik_all, ik_path
 from stiffmap.reference.ik_common import wrap_angle
 from stiffmap.reference.ik_numeric import levenberg_marquardt
@@ -152,3 +155,26 @@ def test_a_path_keeps_its_branch_on_the_polished_arm() -> None:
     assert np.all(res.status == Status.OK)
     assert np.max(np.abs(res.q - q)) < 1e-9
     assert len(set(res.branch.tolist())) == 1
+
+
+M1013 = Path(__file__).parents[1] / "data/vendor/dsr_description2/urdf/m1013.white.urdf"
+
+
+def test_the_doosan_m1013_as_shipped_is_exact_against_its_urdf_chain() -> None:
+    robot = robot_from_urdf(M1013, stiffness=[1e3] * 6)
+    assert robot.ideal is not None and robot.ideal.family == "opw"
+    assert robot.ideal.twist_rad == pytest.approx(1.571 - np.pi / 2, rel=1e-6)
+    assert 0.02 < robot.ideal.offset_mm < 0.03  # axes 5 and 6 meet 0.025 mm off the centre
+    assert "near-ideal" in robot.notes
+    urdf_q = np.random.default_rng(1013).uniform(-2.5, 2.5, (300, 6))
+    T = robot.chain.fk(urdf_q)  # the URDF chain itself: axis-angle products of its joints
+    q_all, status = ik_all(robot, T)
+    usable = status <= Status.SINGULAR
+    assert np.mean(status == Status.NOT_CONVERGED) < 0.01  # close to singularities only
+    got = robot.chain.fk(robot.controller_sign * np.where(usable[..., None], q_all, 0.0))
+    assert np.max(np.abs(got[..., :3, 3] - T[:, None, :3, 3])[usable]) < 1e-9
+    assert np.max(np.abs(got[..., :3, :3] - T[:, None, :3, :3])[usable]) < 1e-11
+    back = np.abs(wrap_angle(robot.controller_sign * q_all - urdf_q[:, None, :])).max(axis=-1)
+    assert np.all(np.nanmin(back, axis=1) < 1e-9)  # every configuration found again
+    compiled = engine.ik(robot, T, branch="front-up")
+    assert np.array_equal(compiled.status, ik(robot, T, branch="front-up").status)

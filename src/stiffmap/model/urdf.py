@@ -24,6 +24,7 @@ import numpy as np
 from stiffmap.errors import InputError
 from stiffmap.limits import MAX_TEXT_BYTES, read_regular
 from stiffmap.model.chain import KinematicChain
+from stiffmap.model.near_ideal import near_ideal
 from stiffmap.model.offset_wrist import offset_wrist_geometry
 from stiffmap.model.robot import STIFFNESS_UNITS, Robot
 from stiffmap.model.ros import expand_xacro, xml_kind
@@ -469,6 +470,10 @@ def robot_from_urdf(
         model = "ortho-parallel with a spherical wrist"
     elif offset_wrist_geometry(form.d, form.a, form.alpha) is not None:
         model = "offset wrist, axes 2-4 parallel"
+    elif (ideal := near_ideal(form.d, form.a, form.alpha)) is not None:
+        family = "ortho-parallel with a spherical wrist" if ideal.family == "opw" else (
+            "offset wrist, axes 2-4 parallel")  # fmt: skip
+        model = f"near-ideal {family}: its closed form polished on the true rows"
     else:
         model = "general 6R"
     notes = (
