@@ -8,6 +8,12 @@ solved by the ideal arm's closed form, polished by Newton's method on its true r
 runs ``--repeats`` times as a console-script process after one warm-up run of each (Numba's
 cache filled); the script prints the median wall times, their ratio, and how the rankings of
 ``results.csv`` compare (the top ten placements' values, relative difference).
+
+Then the Doosan M1013 as its vendor ships it (``tests/data/vendor/dsr_description2``, twists
+1.571 rad, axes 5 and 6 meeting 0.025 mm off the wrist centre) against its exact-angle copy (the
+ideal arm's rows): the paper-small study (48-point zigzag, 45 positions × 6 angles) with the
+positions scaled by the arm's reach over the Nachi's, :func:`evaluate_placements` timed in this
+process (median of ``--repeats`` after a compile), and the two rankings compared.
 """
 
 from __future__ import annotations
@@ -25,7 +31,12 @@ from pathlib import Path
 import numpy as np
 
 from stiffmap.cli import main as cli_main
+from stiffmap.engine.evaluate import evaluate_placements
 from stiffmap.model.robot import Robot
+from stiffmap.model.urdf import robot_from_urdf
+from stiffmap.paths.toolpath import zigzag
+
+M1013 = Path(__file__).parents[1] / "tests/data/vendor/dsr_description2/urdf/m1013.white.urdf"
 
 
 def rounded(robot: Robot, quarter: float = 1.571) -> Robot:
@@ -79,10 +90,54 @@ def ranking(path: Path) -> dict[str, list[tuple[str, float]]]:
     return {s: [(k, v) for _, k, v in sorted(x)] for s, x in by.items()}
 
 
+def small_study(scale: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The paper-small study's path, positions (scaled) and angles."""
+    path = zigzag(length=100.0, width=100.0, height=30.0, layer=10.0, track_width=20.0, overlap=0.3)
+    x, y, z = np.arange(-400.0, 401.0, 200.0), [1300.0, 1500.0, 1700.0], [900.0, 1100.0, 1300.0]
+    zz, yy, xx = np.meshgrid(z, y, x, indexing="ij")
+    pos = np.stack([xx.ravel(), yy.ravel(), zz.ravel()], axis=1) * scale
+    return np.array(path.turning_points), pos, np.radians(np.arange(0.0, 360.0, 60.0))
+
+
+def m1013(repeats: int) -> None:
+    """The M1013 as shipped against its exact-angle copy (see the module docstring)."""
+    shipped = robot_from_urdf(M1013, stiffness=[1e3] * 6)
+    assert shipped.ideal is not None
+    keys = ("name", "theta_offset", "tool", "joint_limits", "joint_stiffness", "controller_sign",
+            "controller_offset", "home", "base")  # fmt: skip
+    g = shipped.ideal
+    exact = Robot(d=g.d, a=g.a, alpha=g.alpha, **{k: getattr(shipped, k) for k in keys})
+    assert exact.ideal is None and exact.opw is not None
+    pts, pos, ang = small_study(shipped.reach / Robot.preset("nachi-sc300f-02").reach)
+    med, res = {}, {}
+    for label, robot in (("exact", exact), ("shipped", shipped)):
+        evaluate_placements(robot, pts, pos[:1], ang[:1])  # compile
+        times = []
+        for _ in range(repeats):
+            start = time.perf_counter()
+            res[label] = evaluate_placements(robot, pts, pos, ang)
+            times.append(time.perf_counter() - start)
+        med[label] = statistics.median(times)
+    ratio = med["shipped"] / med["exact"]
+    print(f"M1013 paper-small, median of {repeats} (s): exact angles {med['exact']:.4f}, "
+          f"as shipped {med['shipped']:.4f}, ratio {ratio:.2f}")  # fmt: skip
+    a, b = res["exact"].value.ravel(), res["shipped"].value.ravel()
+    solved = np.isfinite(a) & np.isfinite(b)
+    print(f"  placements with every point OK: exact {np.isfinite(a).sum()}, "
+          f"shipped {np.isfinite(b).sum()} of {a.size}")  # fmt: skip
+    order_a = np.argsort(-np.where(np.isfinite(a), a, -np.inf), kind="stable")
+    order_b = np.argsort(-np.where(np.isfinite(b), b, -np.inf), kind="stable")
+    top = order_a[:10]
+    print(f"  top-10 values within {np.max(np.abs(b[top] / a[top] - 1.0)):.2e} relative, "
+          f"same top-10 order: {bool(np.array_equal(top, order_b[:10]))}, ranks agreeing: "
+          f"{100 * np.mean((order_a == order_b)[: solved.sum()]):.1f} %")  # fmt: skip
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=3)
     args = parser.parse_args()
+    m1013(max(args.repeats, 5))
     folder = Path(tempfile.mkdtemp(prefix="bench-near-ideal-"))
     exact = Robot.preset("nachi-sc300f-02")
     exact.to_file(folder / "exact.toml")
