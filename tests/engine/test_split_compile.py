@@ -180,7 +180,7 @@ def test_a_first_compile_splits_and_a_warm_cache_does_not(tmp_path: Path) -> Non
         ("nachi-sc300f-02", "poses", {"index": "deflection", "load": True, "geometric": True},
          {"choose", "choose_any"}),
         ("nachi-sc300f-02", "pairs", {}, set()),  # the optimiser's stripe
-        ("nachi-1571", "placements", {}, {"polish_solutions", "choose"}),  # near-ideal: polish
+        ("nachi-1571", "placements", {}, {"polish_selected", "choose"}),  # near-ideal: polish
     ],
 )  # fmt: skip
 def test_each_pipeline_stripe_splits(

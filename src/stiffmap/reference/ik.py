@@ -102,7 +102,8 @@ def branch_mask(branch: str | None) -> NDArray[np.bool_]:
 def _principal_solutions(robot: Robot, T: NDArray) -> tuple[NDArray, NDArray]:
     """All eight closed-form solutions (ortho-parallel or offset-wrist family), wrapped to
     (−π, π], without joint limits; a near-ideal arm's polished on its true rows
-    (:func:`stiffmap.reference.ik_polish.polish`).
+    (:func:`stiffmap.reference.ik_polish.polish`). :func:`ik` and :func:`ik_path` polish only
+    the solution they select (among the ideal arm's, by the same rule).
 
     Returns ``q (..., 8, 6)`` and a geometric status ``(..., 8)`` (OK, SINGULAR,
     UNREACHABLE or INVALID; NOT_CONVERGED where a polish failed).
@@ -283,9 +284,30 @@ def ik(
     T = np.asarray(T, dtype=float)
     ref = robot.home if q_prev is None else np.asarray(q_prev, dtype=float)
     ref = np.broadcast_to(np.where(np.isfinite(ref), ref, robot.home), (*T.shape[:-2], 6))
-    q, status = ik_all(robot, T, reference=ref)
+    if robot.ideal is None:
+        q, status = ik_all(robot, T, reference=ref)
+        q_sel, st_sel, idx = _select(q, status, branch_mask(branch), ref)
+        return IKResult(q=q_sel, status=st_sel, branch=idx)
+    if T.shape[-2:] != (4, 4):
+        raise ValueError(f"T must have shape (..., 4, 4), got {T.shape}")
+    q_raw, st_raw, T06 = _ideal_solutions(robot, T)
+    q, status = apply_limits(robot, q_raw, st_raw, ref)
     q_sel, st_sel, idx = _select(q, status, branch_mask(branch), ref)
-    return IKResult(q=q_sel, status=st_sel, branch=idx)
+    return _polish_selected(robot, T06, q_sel, st_sel, idx, ref)
+
+
+def _polish_selected(
+    robot: Robot, T06: NDArray, q: NDArray, status: NDArray, branch: NDArray, ref: NDArray
+) -> IKResult:
+    """A near-ideal arm's selected solutions ``q (..., 6)`` (of its ideal arm, chosen by the
+    usual rule) polished on the true rows towards ``T06 (..., 4, 4)``, each joint then taken
+    modulo 2π within the limits nearest ``ref (..., 6)``; NOT_CONVERGED or JOINT_LIMIT (branch
+    −1) where that fails."""
+    q_p, st_p = polish(robot, T06, q[..., None, :], status[..., None])
+    q_l, st_l = apply_limits(robot, q_p, st_p, ref)
+    q_l, st_l = q_l[..., 0, :], st_l[..., 0]
+    lost = (status <= Status.SINGULAR) & (st_l > Status.SINGULAR)
+    return IKResult(q=q_l, status=st_l, branch=np.where(lost, -1, branch).astype(np.int8))
 
 
 def ik_path(
@@ -314,11 +336,14 @@ def ik_path(
             q_out[..., i, :], st_out[..., i], br_out[..., i] = res.q, res.status, res.branch
             prev = np.where((res.status <= Status.SINGULAR)[..., None], res.q, prev)
         return IKResult(q=q_out, status=st_out, branch=br_out)
-    q_raw, st_raw = _principal_solutions(robot, T)
+    q_raw, st_raw, T06 = _ideal_solutions(robot, T)
     mask = branch_mask(branch)
     for i in range(n):
         q_i, st_i = apply_limits(robot, q_raw[..., i, :, :], st_raw[..., i, :], prev)
         q_sel, st_sel, idx = _select(q_i, st_i, mask, prev)
+        if robot.ideal is not None:
+            res = _polish_selected(robot, T06[..., i, :, :], q_sel, st_sel, idx, prev)
+            q_sel, st_sel, idx = res.q, res.status, res.branch
         q_out[..., i, :], st_out[..., i], br_out[..., i] = q_sel, st_sel, idx
         prev = np.where((st_sel <= Status.SINGULAR)[..., None], q_sel, prev)
     return IKResult(q=q_out, status=st_out, branch=br_out)

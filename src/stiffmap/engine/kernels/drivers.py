@@ -13,7 +13,14 @@ import numpy as np
 from numba import njit
 from numba import types as nt
 
-from stiffmap.engine.kernels.ik import choose, choose_any, flange_pose, ik_solutions, valid_pose
+from stiffmap.engine.kernels.ik import (
+    choose,
+    choose_any,
+    flange_pose,
+    ik_solutions,
+    polish_selected,
+    valid_pose,
+)
 from stiffmap.engine.kernels.indices import value_at, work_arrays
 from stiffmap.engine.kernels.kinematics import chain_frames, joint_trig
 from stiffmap.engine.kernels.layout import (
@@ -32,7 +39,7 @@ from stiffmap.engine.kernels.layout import (
     SINGULAR,
     STRIPE,
 )
-from stiffmap.engine.kernels.polish import polish_solutions, polish_work
+from stiffmap.engine.kernels.polish import polish_work
 
 
 @njit(**STRIPE)
@@ -76,12 +83,13 @@ def evaluate_stripe(
                     Tl[0, j, k] = T[i, j, k]
             flange_pose(P, Tl, 0, F06)
             ik_solutions(P, F06, valid_pose(Tl, 0), mask, need, qs, st, trig, offset_wrist)
-            if polish is not None:
-                polish_solutions(P, F06, mask, qs, st, trig, PW)
             if nearest is None:
                 code, branch = choose_any(P, qs, st, mask, need)
             else:
                 code, branch = choose(P, qs, st, mask, home, 0, q, 0)
+                if polish is not None and code <= SINGULAR:
+                    lost = polish_selected(P, F06, q, home, 0, trig, branch, PW)
+                    code = code if lost == OK else lost
             value = np.nan
             if code <= SINGULAR:
                 chain_frames(P, trig, branch, F)
@@ -213,12 +221,13 @@ def placements_stripe(
                 )
                 flange_pose(P, T, 0, F06)
                 ik_solutions(P, F06, valid, mask, need, qs, st, trig, offset_wrist)
-                if polish is not None:
-                    polish_solutions(P, F06, mask, qs, st, trig, PW)
                 if nearest is None:  # statuses do not depend on the reference: no continuity
                     code, branch = choose_any(P, qs, st, mask, need)
                 else:
                     code, branch = choose(P, qs, st, mask, prev, 0, q, 0)
+                    if polish is not None and code <= SINGULAR:
+                        lost = polish_selected(P, F06, q, prev, 0, trig, branch, PW)
+                        code = code if lost == OK else lost
                     if code <= SINGULAR:
                         for j in range(6):
                             prev[0, j] = q[0, j]
@@ -331,7 +340,7 @@ PIPELINE_STRIPES = (evaluate_stripe, placements_stripe, pairs_stripe)
 _F1, _F2, _F3 = nt.float64[::1], nt.float64[:, ::1], nt.float64[:, :, ::1]
 _B1, _I1 = nt.boolean[::1], nt.int64[::1]
 _WORK = nt.Tuple((_F2, _F2, _F2, _F2, _F2, _I1, _F1))  # indices.work_arrays
-_PWORK = nt.Tuple((_F3, _F2, _I1, _F1))  # polish.polish_work
+_PWORK = nt.Tuple((_F3, _F2, _I1, _F1, _F1))  # polish.polish_work
 
 
 def _switch(value: object) -> nt.Type:
@@ -362,5 +371,5 @@ def helper_signatures(offset_wrist, geometric, nearest, polish):
         (chain_frames, (_F1, _F2, nt.int64, _F3)),
     ]
     if polish is not None:
-        solve.append((polish_solutions, (_F1, _F2, _B1, _F2, _I1, _F2, _PWORK)))
+        solve.append((polish_selected, (_F1, _F2, _F2, _F2, zero, _F2, nt.int64, _PWORK)))
     return index, solve

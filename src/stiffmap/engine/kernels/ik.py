@@ -16,6 +16,7 @@ from stiffmap.engine.kernels.layout import (
     HELPER,
     INVALID,
     JOINT_LIMIT,
+    NOT_CONVERGED,
     OK,
     P_BINV,
     P_CAI,
@@ -37,7 +38,7 @@ from stiffmap.engine.kernels.layout import (
 )
 from stiffmap.engine.kernels.linalg import cos_sin, dh_rotation, mark, mat3, mul3, wrap_angle
 from stiffmap.engine.kernels.offset_wrist import offset_wrist_solutions
-from stiffmap.engine.kernels.polish import polish_solutions, polish_work
+from stiffmap.engine.kernels.polish import newton, polish_work
 from stiffmap.reference.ik import ELBOW_TOL, SHOULDER_TOL_MM, TWO_PI, WRIST_TOL
 
 #: Below this distance from the reference a joint candidate is nearer than both neighbours.
@@ -105,7 +106,7 @@ def ik_solutions(P, F06, valid, mask, need, qs, st, trig, offset_wrist):
     family's switch (``layout.ON``: the offset-wrist closed form; ``layout.OFF``: the
     ortho-parallel one); only that family is compiled. The twists are the ideal arm's
     (``layout.P_CAI``: the robot's own unless it is near-ideal; its caller then polishes the
-    solutions, ``polish.polish_solutions``).
+    solution it selects, :func:`polish_selected`).
 
     Writes joint vectors (radians, wrapped to (−π, π], before joint limits) into ``qs (8, 6)``,
     the cosines and sines of their DH angles into ``trig (8, 12)`` and their geometric status
@@ -406,6 +407,42 @@ def choose(P, qs, st, mask, ref, r, q_out, o):
 
 
 @njit(**HELPER)
+def polish_selected(P, F06, q, ref, r, trig, branch, PW):
+    """Polish the selected solution ``q[0] (6,)`` (of the ideal arm, by :func:`choose`) of a
+    near-ideal arm on its true rows towards the flange pose ``F06 (3, 4)`` (``polish.newton``),
+    then take each joint modulo 2π within the limits nearest ``ref[r] (6,)`` (clipped) and
+    write the cosines and sines of its DH angles into ``trig[branch] (12,)``. Returns OK, or
+    NOT_CONVERGED / JOINT_LIMIT (``q[0]`` then NaN), as ``reference.ik._polish_selected``."""
+    code = OK
+    if not newton(P, F06, q, 0, PW):
+        code = NOT_CONVERGED
+    else:
+        cs = PW[4]  # the converged angles' cosines and sines: equal modulo 2π
+        for j in range(6):
+            chosen = nearest_inside(q[0, j], ref[r, j], P[P_LOS + j], P[P_HIS + j])
+            if math.isnan(chosen):
+                code = JOINT_LIMIT
+                break
+            clipped = chosen < P[P_LO + j] or chosen > P[P_HI + j]
+            if chosen < P[P_LO + j]:
+                chosen = P[P_LO + j]
+            elif chosen > P[P_HI + j]:
+                chosen = P[P_HI + j]
+            q[0, j] = chosen
+            if clipped:
+                th = chosen + P[P_OFF + j]
+                trig[branch, j] = math.cos(th)
+                trig[branch, 6 + j] = math.sin(th)
+            else:
+                trig[branch, j] = cs[j]
+                trig[branch, 6 + j] = cs[6 + j]
+    if code != OK:
+        for j in range(6):
+            q[0, j] = np.nan
+    return code
+
+
+@njit(**HELPER)
 def choose_any(P, qs, st, mask, need):
     """Status of a pose whose allowed solutions differ only in the wrist (one shoulder, one
     elbow), and one usable solution, for the stiffness alone.
@@ -468,9 +505,12 @@ def ik_stripe(P, offset_wrist, polish, T, mask, ref, q_out, st_out, br_out, firs
                     Tl[0, j, k] = T[i, j, k]
             flange_pose(P, Tl, 0, F06)
             ik_solutions(P, F06, valid_pose(Tl, 0), mask, need, qs, st, trig, offset_wrist)
-            if polish is not None:
-                polish_solutions(P, F06, mask, qs, st, trig, PW)
             status, branch = choose(P, qs, st, mask, refl, 0, ql, 0)
+            if polish is not None and status <= SINGULAR:
+                lost = polish_selected(P, F06, ql, refl, 0, trig, branch, PW)
+                if lost != OK:
+                    status = lost
+                    branch = -1
             for j in range(6):
                 q_out[i, j] = ql[0, j]
             st_out[i] = status

@@ -3,8 +3,9 @@
 number of steps).
 
 The closed form (``ik.ik_solutions``) solves the ideal arm from the packed robot's ideal block
-(``layout.P_CAI``, ``P_SAI`` and the family's parameters); :func:`polish_solutions` then moves
-each usable solution to the true rows (``P_D``, ``P_A``, ``P_CA``, ``P_SA``), keeping its branch.
+(``layout.P_CAI``, ``P_SAI`` and the family's parameters) and the selection (``ik.choose``)
+picks one of its solutions; ``ik.polish_selected`` then moves it to the true rows (``P_D``,
+``P_A``, ``P_CA``, ``P_SA``) by :func:`newton`, keeping its branch.
 """
 
 from __future__ import annotations
@@ -14,24 +15,15 @@ import math
 import numpy as np
 from numba import njit
 
-from stiffmap.engine.kernels.layout import (
-    HELPER,
-    NOT_CONVERGED,
-    P_A,
-    P_CA,
-    P_D,
-    P_OFF,
-    P_SA,
-    SINGULAR,
-    STRIPE,
-)
-from stiffmap.engine.kernels.linalg import lu6, lu6_solve, wrap_angle
+from stiffmap.engine.kernels.layout import HELPER, P_A, P_CA, P_D, P_OFF, P_SA, STRIPE
+from stiffmap.engine.kernels.linalg import lu6, lu6_solve
 from stiffmap.reference.ik_polish import POLISH_MAX_ITER, POLISH_TOL_MM, POLISH_TOL_RAD
 
 
 @njit(**HELPER)
-def flange_frames(P, qs, k, F):
-    """DH frames 0–6 of the true rows at ``qs[k] (6,)`` into ``F (7, 4, 4)`` (DH frame 0)."""
+def flange_frames(P, qs, k, F, cs):
+    """DH frames 0–6 of the true rows at ``qs[k] (6,)`` into ``F (7, 4, 4)`` (DH frame 0), and
+    the cosines then sines of its DH angles into ``cs (12,)``."""
     for r in range(4):
         for c in range(4):
             F[0, r, c] = 1.0 if r == c else 0.0
@@ -39,6 +31,8 @@ def flange_frames(P, qs, k, F):
         th = qs[k, i] + P[P_OFF + i]
         ct = math.cos(th)
         st = math.sin(th)
+        cs[i] = ct
+        cs[6 + i] = st
         ca = P[P_CA + i]
         sa = P[P_SA + i]
         a = P[P_A + i]
@@ -101,49 +95,38 @@ def flange_jacobian(F, J):
 
 
 @njit(**HELPER)
-def polish_solutions(P, F06, mask, qs, st, trig, PW):
-    """Polish the usable solutions (status at most SINGULAR) that ``mask (8,)`` allows in
-    ``qs (8, 6)`` towards the flange pose ``F06 (3, 4)`` (``ik.flange_pose``) by Newton's
-    method on the true rows; wrap them to (−π, π] and refresh their ``trig (8, 12)`` (cosines,
-    sines of the DH angles). A solution that does not converge gets NOT_CONVERGED in
-    ``st (8,)``. ``PW`` is :func:`polish_work`."""
-    F, J, piv, e = PW
-    for k in range(8):
-        if not mask[k] or st[k] > SINGULAR:
-            continue
-        converged = False
-        for step in range(POLISH_MAX_ITER + 1):
-            flange_frames(P, qs, k, F)
-            if flange_error(F06, F, e):
-                converged = True
-                break
-            if step == POLISH_MAX_ITER:
-                break
-            flange_jacobian(F, J)
-            if not lu6(J, piv):
-                break
-            lu6_solve(J, piv, e)
-            finite = True
-            for j in range(6):
-                if not math.isfinite(e[j]):
-                    finite = False
-            if not finite:
-                break
-            for j in range(6):
-                qs[k, j] += e[j]
-        if not converged:
-            st[k] = NOT_CONVERGED
-            continue
+def newton(P, F06, q, k, PW):
+    """Newton's method from ``q[k] (6,)`` (radians, updated in place) towards the flange pose
+    ``F06 (3, 4)`` (``ik.flange_pose``) on the true rows: returns whether it converged within the
+    polish tolerances in at most ``POLISH_MAX_ITER`` steps, the cosines and sines of the final
+    DH angles left in ``PW[4]``. ``PW`` is :func:`polish_work`."""
+    F, J, piv, e, cs = PW
+    for step in range(POLISH_MAX_ITER + 1):
+        flange_frames(P, q, k, F, cs)
+        if flange_error(F06, F, e):
+            return True
+        if step == POLISH_MAX_ITER:
+            return False
+        flange_jacobian(F, J)
+        if not lu6(J, piv):
+            return False
+        lu6_solve(J, piv, e)
         for j in range(6):
-            q = wrap_angle(qs[k, j])
-            qs[k, j] = q
-            th = q + P[P_OFF + j]
-            trig[k, j] = math.cos(th)
-            trig[k, 6 + j] = math.sin(th)
+            if not math.isfinite(e[j]):
+                return False
+        for j in range(6):
+            q[k, j] += e[j]
+    return False
 
 
 @njit(**dict(STRIPE, inline="always"))  # once per stripe: inlined, not compiled on its own
 def polish_work():
-    """The work tuple ``(F, J, piv, e)`` of :func:`polish_solutions`: ``(7, 4, 4)``,
-    ``(6, 6)``, ``(6,)`` int and ``(6,)``, allocated once per stripe."""
-    return (np.empty((7, 4, 4)), np.empty((6, 6)), np.empty(6, dtype=np.int64), np.empty(6))
+    """The work tuple ``(F, J, piv, e, cs)`` of :func:`newton`: ``(7, 4, 4)``, ``(6, 6)``,
+    ``(6,)`` int, ``(6,)`` and ``(12,)``, allocated once per stripe."""
+    return (
+        np.empty((7, 4, 4)),
+        np.empty((6, 6)),
+        np.empty(6, dtype=np.int64),
+        np.empty(6),
+        np.empty(12),
+    )
