@@ -6,7 +6,8 @@ run, medians of the repeats:
 * poses per second of :func:`stiffmap.engine.kinematics.ik` on 10⁵ random reachable poses
   (q uniform in the limits → FK) of an OPW arm (KUKA KR 6 R700 sixx preset) and of a UR5
   (offset wrist), and of :func:`stiffmap.reference.ik.ik_numeric` on 10⁴ poses of a UR5
-  whose twist α3 is 10⁻⁹ rad off (so that it takes the numeric route) and of the conftest's
+  whose twist α3 is 2·10⁻³ rad off (beyond the near-ideal tolerance of 10⁻³ rad, so that it
+  takes the numeric route) and of the conftest's
   bent arm;
 * the paper's small study (48-point zigzag, 45 grid positions × 6 angles = 270 placements,
   index ``"paper"``, branch ``"front-up"``) with the positions scaled by the robot's reach
@@ -101,7 +102,7 @@ def main() -> None:
     parser.add_argument("--repeats", type=int, default=5)
     args = parser.parse_args()
     kr6, irb = Robot.preset("kuka-kr6-r700-sixx"), Robot.preset("abb-irb2400")
-    ur5, ur10, ur5n, arm = ur("ur5"), ur("ur10"), ur("ur5", alpha3=1e-9), bent()
+    ur5, ur10, ur5n, arm = ur("ur5"), ur("ur10"), ur("ur5", alpha3=2e-3), bent()
     assert kr6.opw is not None and ur5.offset_wrist is not None and not ur5n.closed_form
 
     print(f"IK throughput, poses/s (median of {args.repeats})")
@@ -113,7 +114,7 @@ def main() -> None:
         res = ik_compiled(robot, T)
         rates[label] = n / median_time(lambda r=robot, T=T: ik_compiled(r, T), args.repeats)
         print(f"  {label:34s} {rates[label]:12.3g}   solved {res.ok.mean():.4f}")
-    for label, robot, n in (("numeric IK (UR5, alpha3 + 1e-9)", ur5n, 10**4),
+    for label, robot, n in (("numeric IK (UR5, alpha3 + 2e-3)", ur5n, 10**4),
                             ("numeric IK (bent arm)", arm, 10**4)):  # fmt: skip
         T = poses(robot, n)
         res = ik_numeric(robot, T)

@@ -25,10 +25,13 @@ def test_robot_takes_one_family_at_most(nachi: Robot) -> None:
     robot = ur("ur5")
     assert robot.opw is None and robot.offset_wrist is not None and robot.closed_form
     assert robot.closed_form_family == "offset wrist, axes 2-4 parallel"
-    # A twist of α2 by 1e-9 rad or a wrist offset a5 leaves the family: numeric IK.
+    # A twist of α2 by 1e-9 rad leaves the exact test but is near-ideal (polished closed form);
+    # a twist of 0.01 rad or a wrist offset a5 of 5 mm leaves the family: numeric IK.
+    near = ur("ur5", alpha=[np.pi / 2, 1e-9, 0.0, np.pi / 2, -np.pi / 2, 0.0])
+    assert near.ideal is not None and near.ideal.family == "offset_wrist" and near.closed_form
     for other in (
-        ur("ur5", alpha=[np.pi / 2, 1e-9, 0.0, np.pi / 2, -np.pi / 2, 0.0]),
+        ur("ur5", alpha=[np.pi / 2, 0.01, 0.0, np.pi / 2, -np.pi / 2, 0.0]),
         ur("ur5", a=[0.0, -425.0, -392.25, 0.0, 5.0, 0.0]),
     ):
-        assert other.offset_wrist is None and not other.closed_form
+        assert other.offset_wrist is None and not other.closed_form and other.ideal is None
         assert other.closed_form_family is None
