@@ -42,6 +42,7 @@ from stiffmap.reference.ik_common import (
 )
 from stiffmap.reference.ik_numeric import solve
 from stiffmap.reference.ik_offset_wrist import offset_wrist_angles
+from stiffmap.reference.ik_polish import polish
 from stiffmap.status import Status
 from stiffmap.validate import real_array
 
@@ -102,11 +103,22 @@ def branch_mask(branch: str | None) -> NDArray[np.bool_]:
 
 def _principal_solutions(robot: Robot, T: NDArray) -> tuple[NDArray, NDArray]:
     """All eight closed-form solutions (ortho-parallel or offset-wrist family), wrapped to
-    (−π, π], without joint limits.
+    (−π, π], without joint limits; a near-ideal arm's polished on its true rows
+    (:func:`stiffmap.reference.ik_polish.polish`). :func:`ik` and :func:`ik_path` polish only
+    the solution they select (among the ideal arm's, by the same rule).
 
     Returns ``q (..., 8, 6)`` and a geometric status ``(..., 8)`` (OK, SINGULAR,
-    UNREACHABLE or INVALID).
+    UNREACHABLE or INVALID; NOT_CONVERGED where a polish failed).
     """
+    q, status, T06 = _ideal_solutions(robot, T)
+    if robot.ideal is None:
+        return q, status
+    return polish(robot, T06, q, status)
+
+
+def _ideal_solutions(robot: Robot, T: NDArray) -> tuple[NDArray, NDArray, NDArray]:
+    """:func:`_principal_solutions` of the ideal arm (the robot's own rows when exact), and
+    the flange poses ``T06 (..., 4, 4)`` in DH frame 0 they solve."""
     g: OPWGeometry = robot.opw
     valid = valid_poses(T)
     T = np.where(valid[..., None, None], T, np.eye(4))
@@ -118,7 +130,7 @@ def _principal_solutions(robot: Robot, T: NDArray) -> tuple[NDArray, NDArray]:
         tols = dict(shoulder_tol=SHOULDER_TOL_MM, elbow_tol=ELBOW_TOL, wrist_tol=WRIST_TOL)
         theta, status = offset_wrist_angles(robot.offset_wrist, T06, **tols)
         status[~valid] = Status.INVALID
-        return wrap_angle(theta - robot.theta_offset), status
+        return wrap_angle(theta - robot.theta_offset), status, T06
     R = T06[..., :3, :3]
     p = T06[..., :3, 3]
     pw = p - g.d6 * (R @ np.asarray(g.w))
@@ -153,10 +165,11 @@ def _principal_solutions(robot: Robot, T: NDArray) -> tuple[NDArray, NDArray]:
     th1 = np.broadcast_to(th1[..., None], th2.shape)
 
     # Joints 4-6: ZYZ decomposition of R03ᵀ R06 Rx(−α6) = Rz(θ4) Ry(σ5 θ5) Rz(θ6).
+    alpha = robot.alpha if robot.ideal is None else robot.ideal.alpha
     R03 = (
-        transform_from_dh(th1, robot.d[0], robot.a[0], robot.alpha[0])
-        @ transform_from_dh(th2, robot.d[1], robot.a[1], robot.alpha[1])
-        @ transform_from_dh(th3, robot.d[2], robot.a[2], robot.alpha[2])
+        transform_from_dh(th1, 0.0, 0.0, alpha[0])
+        @ transform_from_dh(th2, 0.0, 0.0, alpha[1])
+        @ transform_from_dh(th3, 0.0, 0.0, alpha[2])
     )[..., :3, :3]
     M = np.swapaxes(R03, -1, -2) @ (R @ np.asarray(g.rx_alpha6_t))[..., None, None, :, :]
     sb = np.hypot(M[..., 0, 2], M[..., 1, 2])
@@ -189,7 +202,7 @@ def _principal_solutions(robot: Robot, T: NDArray) -> tuple[NDArray, NDArray]:
     bad = unreach[..., None] | unreach_el
     status[np.broadcast_to(bad[..., None, None], shape).reshape(status.shape)] = Status.UNREACHABLE
     status[~valid] = Status.INVALID
-    return q, status
+    return q, status, T06
 
 
 def ik_all(
@@ -274,9 +287,30 @@ def ik(
     T = real_array(T, "T")
     ref = robot.home if q_prev is None else real_array(q_prev, "q_prev")
     ref = np.broadcast_to(np.where(np.isfinite(ref), ref, robot.home), (*T.shape[:-2], 6))
-    q, status = ik_all(robot, T, reference=ref)
+    if robot.ideal is None:
+        q, status = ik_all(robot, T, reference=ref)
+        q_sel, st_sel, idx = _select(q, status, branch_mask(branch), ref)
+        return IKResult(q=q_sel, status=st_sel, branch=idx)
+    if T.shape[-2:] != (4, 4):
+        raise ValueError(f"T must have shape (..., 4, 4), got {T.shape}")
+    q_raw, st_raw, T06 = _ideal_solutions(robot, T)
+    q, status = apply_limits(robot, q_raw, st_raw, ref)
     q_sel, st_sel, idx = _select(q, status, branch_mask(branch), ref)
-    return IKResult(q=q_sel, status=st_sel, branch=idx)
+    return _polish_selected(robot, T06, q_sel, st_sel, idx, ref)
+
+
+def _polish_selected(
+    robot: Robot, T06: NDArray, q: NDArray, status: NDArray, branch: NDArray, ref: NDArray
+) -> IKResult:
+    """A near-ideal arm's selected solutions ``q (..., 6)`` (of its ideal arm, chosen by the
+    usual rule) polished on the true rows towards ``T06 (..., 4, 4)``, each joint then taken
+    modulo 2π within the limits nearest ``ref (..., 6)``; NOT_CONVERGED or JOINT_LIMIT (branch
+    −1) where that fails."""
+    q_p, st_p = polish(robot, T06, q[..., None, :], status[..., None])
+    q_l, st_l = apply_limits(robot, q_p, st_p, ref)
+    q_l, st_l = q_l[..., 0, :], st_l[..., 0]
+    lost = (status <= Status.SINGULAR) & (st_l > Status.SINGULAR)
+    return IKResult(q=q_l, status=st_l, branch=np.where(lost, -1, branch).astype(np.int8))
 
 
 def ik_path(
@@ -305,11 +339,14 @@ def ik_path(
             q_out[..., i, :], st_out[..., i], br_out[..., i] = res.q, res.status, res.branch
             prev = np.where((res.status <= Status.SINGULAR)[..., None], res.q, prev)
         return IKResult(q=q_out, status=st_out, branch=br_out)
-    q_raw, st_raw = _principal_solutions(robot, T)
+    q_raw, st_raw, T06 = _ideal_solutions(robot, T)
     mask = branch_mask(branch)
     for i in range(n):
         q_i, st_i = apply_limits(robot, q_raw[..., i, :, :], st_raw[..., i, :], prev)
         q_sel, st_sel, idx = _select(q_i, st_i, mask, prev)
+        if robot.ideal is not None:
+            res = _polish_selected(robot, T06[..., i, :, :], q_sel, st_sel, idx, prev)
+            q_sel, st_sel, idx = res.q, res.status, res.branch
         q_out[..., i, :], st_out[..., i], br_out[..., i] = q_sel, st_sel, idx
         prev = np.where((st_sel <= Status.SINGULAR)[..., None], q_sel, prev)
     return IKResult(q=q_out, status=st_out, branch=br_out)
