@@ -8,10 +8,12 @@ from __future__ import annotations
 
 import io
 from collections.abc import Callable, Iterator
+from dataclasses import dataclass
 from functools import partial
 from typing import TYPE_CHECKING
 
 import numpy as np
+import pandas as pd
 from matplotlib import colormaps
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.colors import Normalize
@@ -21,16 +23,19 @@ from PIL import Image
 
 from stiffmap.engine.kinematics import fk
 from stiffmap.report.files import slug
+from stiffmap.report.tables import direction_note, short_unit, sig
 
 if TYPE_CHECKING:
-    import pandas as pd
-
+    from stiffmap.indices import IndexSpec
     from stiffmap.model.robot import Robot
     from stiffmap.study import Case, StudyResult
 
 __all__ = [
+    "ColourScale",
     "all_figures",
     "along_path",
+    "colour_bar_label",
+    "colour_scale",
     "comparison_chart",
     "convergence_chart",
     "cube_map",
@@ -113,26 +118,71 @@ def all_figures(result: StudyResult) -> Iterator[tuple[str, Figure]]:
         yield name, build()
 
 
-def _norm(rows: pd.DataFrame) -> Normalize:
-    values = rows["normalized"].to_numpy(dtype=float)
-    finite = values[np.isfinite(values)]
-    lo = float(finite.min()) if finite.size else 0.0
-    return Normalize(vmin=lo, vmax=1.0 if lo < 1.0 else lo + 1e-9)
+@dataclass(frozen=True)
+class ColourScale:
+    """One meaning for colour, whatever the index: ``goodness`` ``(R,)`` per row of a study,
+    in (0, 1], 1 at the best reachable placement (``normalized``, value / largest, for a
+    larger-is-better index; smallest / value, the normalisation inverted, for a
+    smaller-is-better one), NaN where unreachable. The colour map runs from worse (``vmin``)
+    to better (1); :meth:`value` turns a goodness back into the index's value for the colour
+    bar's ticks."""
+
+    goodness: np.ndarray
+    vmin: float
+    larger_is_better: bool
+    best_value: float
+
+    @property
+    def norm(self) -> Normalize:
+        return Normalize(vmin=self.vmin, vmax=1.0 if self.vmin < 1.0 else self.vmin + 1e-9)
+
+    def value(self, goodness: float) -> float:
+        """The index's value at ``goodness`` (the inverse of the normalisation)."""
+        if self.larger_is_better:
+            return goodness * self.best_value
+        return self.best_value / goodness if goodness > 0 else np.inf
+
+
+def colour_scale(rows: pd.DataFrame, larger_is_better: bool) -> ColourScale:
+    """The :class:`ColourScale` of one study's rows (``results.csv`` columns)."""
+    normalized = rows["normalized"].to_numpy(dtype=float)
+    values = rows["value"].to_numpy(dtype=float)
+    finite = np.isfinite(normalized)
+    if larger_is_better:
+        goodness = normalized
+        best = float(values[finite].max()) if finite.any() else np.nan
+    else:
+        top = float(normalized[finite].min()) if finite.any() else np.nan
+        goodness = top / normalized
+        best = float(values[finite].min()) if finite.any() else np.nan
+    lo = float(np.nanmin(goodness)) if finite.any() else 0.0
+    return ColourScale(goodness, lo, larger_is_better, best)
+
+
+def colour_bar_label(info: IndexSpec) -> str:
+    """The colour bar's label: ``"better → · E (paper) [mixed]"``."""
+    return f"better → · {info.label} [{short_unit(info.unit)}]"
 
 
 def cube_map(result: StudyResult, case: Case, rows: pd.DataFrame) -> Figure:
-    """The paper's Fig. 10: workspace cubes coloured by normalised value, a panel per angle."""
+    """The paper's Fig. 10: workspace cubes coloured from worse to better (yellow: the best),
+    a panel per angle, the best placement marked with a red star."""
+    info = result.study.info
     angles = list(dict.fromkeys(rows["angle_deg"]))
     ncols = min(3, len(angles))
     nrows = int(np.ceil(len(angles) / ncols))
-    fig = Figure(figsize=(4.6 * ncols, 4.2 * nrows + 0.6))
-    norm = _norm(rows)
+    fig = Figure(figsize=(4.6 * ncols, 4.2 * nrows + 1.0))
+    scale = colour_scale(rows, info.larger_is_better)
+    goodness = pd.Series(scale.goodness, index=rows.index)
+    best = result.best()
+    best = best[best["study"] == case.name]
     edge = case.cube or position_spacing(case.positions)
     for k, angle in enumerate(angles):
-        ax = fig.add_subplot(nrows, ncols, k + 1, projection="3d")
+        # Drawn in order, not by depth: the star stays on top of the cubes around it.
+        ax = fig.add_subplot(nrows, ncols, k + 1, projection="3d", computed_zorder=False)
         sub, step = every_kth(rows[rows["angle_deg"] == angle], MAX_POINTS_DRAWN)
         xyz = sub[["x", "y", "z"]].to_numpy()
-        colours = CMAP(norm(sub["normalized"].to_numpy(dtype=float)))
+        colours = CMAP(scale.norm(goodness.loc[sub.index].to_numpy(dtype=float)))
         colours[~sub["reachable"].to_numpy()] = UNREACHABLE
         if len(sub) <= MAX_CUBES_DRAWN:
             size = 0.9 * edge
@@ -142,18 +192,26 @@ def cube_map(result: StudyResult, case: Case, rows: pd.DataFrame) -> Figure:
             )  # fmt: skip
         else:
             ax.scatter(*xyz.T, c=colours, marker="s", s=6)
-        ax.set_title(f"{angle:g}°" + (f" (every {step}th position)" if step > 1 else ""),
+        here = not best.empty and best["angle_deg"].iloc[0] == angle
+        if here:
+            b = best.iloc[0]
+            ax.scatter([b["x"]], [b["y"]], [b["z"]], marker="*", s=220, color="red",
+                       edgecolors="k", linewidths=0.6, depthshade=False, zorder=10,
+                       label="best placement")  # fmt: skip
+        ax.set_title(f"{angle:g}°" + (f" (every {step}th position)" if step > 1 else "")
+                     + (f"; ★ best: position {best['position'].iloc[0]}" if here else ""),
                      fontsize=10)  # fmt: skip
         ax.set_xlabel("x [mm]", fontsize=7)
         ax.set_ylabel("y [mm]", fontsize=7)
         ax.set_zlabel("z [mm]", fontsize=7)
         ax.tick_params(labelsize=6)
-    sm = _scalar_mappable(norm)
-    fig.colorbar(sm, ax=fig.axes, shrink=0.6, label="normalised value (value / largest)")
-    info = result.study.info
+    sm = _scalar_mappable(scale.norm)
+    bar = fig.colorbar(sm, ax=fig.axes, orientation="horizontal", shrink=0.6, aspect=40,
+                       pad=0.06, label=plain(colour_bar_label(info)))  # fmt: skip
+    bar.ax.xaxis.set_major_formatter(FuncFormatter(lambda g, _: sig(scale.value(g))))
     fig.suptitle(
-        f"{plain(case.name)}: {info.label}, {'larger' if info.larger_is_better else 'smaller'} is "
-        "stiffer (grey: not reachable)",
+        f"{plain(case.name)}: {info.label}, {direction_note(info.larger_is_better)} (yellow: "
+        "better; grey: not reachable; ★: the best placement)",
         fontsize=11,
     )
     return fig

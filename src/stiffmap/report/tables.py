@@ -1,7 +1,9 @@
-"""Text tables: ``results.csv`` and the paper's Table 2 layout in Markdown."""
+"""Text tables: ``results.csv`` and the paper's Table 2 layout in Markdown; how every table
+of the report writes a number (:func:`sig`, :func:`quantity`)."""
 
 from __future__ import annotations
 
+import math
 from collections.abc import Iterator
 from typing import TYPE_CHECKING
 
@@ -15,12 +17,20 @@ if TYPE_CHECKING:
     from stiffmap.study import Case, StudyResult
 
 __all__ = [
+    "SIGNIFICANT",
+    "better_rank",
     "comparison_markdown",
+    "direction_note",
     "paper_table",
     "paper_table_markdown",
     "path_points_csv",
     "path_points_csv_chunks",
+    "plural",
+    "quantity",
     "results_csv",
+    "short_unit",
+    "sig",
+    "yes_no",
 ]
 
 MAX_MARKDOWN_POSITIONS = 1000
@@ -29,23 +39,79 @@ POINTS_CSV_ROWS = 100_000
 """Rows of ``points-STUDY.csv`` formatted at a time: memory stays bounded on long paths."""
 
 
+SIGNIFICANT = 4
+"""Significant digits of a value in every table meant to be read (results.csv has them all)."""
+
+
+def sig(value: object, digits: int = SIGNIFICANT) -> str:
+    """``value`` to ``digits`` significant digits (``0.003074``, ``5.215e+11``); a non-zero
+    value never reads ``0``; a missing one (``None``, NaN, ``pd.NA``) is blank."""
+    if value is None or value is pd.NA:
+        return ""
+    v = float(value)  # type: ignore[arg-type]
+    if math.isnan(v):
+        return ""
+    return f"{v:.{digits}g}"
+
+
+def short_unit(unit: str) -> str:
+    """A unit for a column header: ``"mixed (N/mm + N + N·mm/rad)"`` is ``"mixed"``."""
+    return unit.split(" (")[0]
+
+
+def quantity(value: object, unit: str) -> str:
+    """``value`` (:func:`sig`) with its unit, ``"0.003074 mm/N"``; mixed units are said so."""
+    text = sig(value)
+    if not text:
+        return ""
+    return f"{text} (mixed units)" if unit.startswith("mixed") else f"{text} {unit}"
+
+
+def yes_no(flag: object) -> str:
+    """A boolean as a word; a missing one blank."""
+    if flag is None or flag is pd.NA:
+        return ""
+    return "yes" if bool(flag) else "no"
+
+
+def plural(n: int, word: str, many: str | None = None) -> str:
+    """``"1 position"``, ``"45 positions"``."""
+    return f"{n:,} {word if n == 1 else (many or word + 's')}"
+
+
+def direction_note(larger_is_better: bool) -> str:
+    """Which way is better, in words: ``"larger is better (stiffer)"``."""
+    return f"{'larger' if larger_is_better else 'smaller'} is better (stiffer)"
+
+
+def better_rank(rows: pd.DataFrame, larger_is_better: bool) -> pd.Series:
+    """The report's rank of each row among all placements of ``rows`` (one study): 1 is the
+    best reachable placement, whichever way the index points; ties share a rank; blank (NA)
+    where unreachable. ``results.csv`` and ``table.md`` keep the paper's rank instead."""
+    rank = rows["value"].rank(method="min", ascending=not larger_is_better)
+    return rank.astype("Int64")
+
+
 def results_csv(table: pd.DataFrame) -> str:
     """The results table as CSV text; floats in full precision, so reruns are byte-identical."""
     return table.to_csv(index=False, lineterminator="\n", na_rep="")
 
 
-def paper_table(table: pd.DataFrame, study: str) -> pd.DataFrame:
-    """One study in the paper's Table 2 layout: positions as rows, a Value/Rank pair per angle.
+def paper_table(table: pd.DataFrame, study: str, rank: pd.Series | None = None) -> pd.DataFrame:
+    """One study in the paper's Table 2 layout: positions as rows, a Value/Rank pair per angle,
+    values to :data:`SIGNIFICANT` digits (text).
 
-    Unreachable placements show their status instead of a value.
+    ``rank`` (aligned with ``table``'s rows) replaces the paper's rank (:func:`better_rank` for
+    the report). Unreachable placements show their status instead of a value.
     """
     rows = table[table["study"] == study]
+    ranks = rows["rank"] if rank is None else rank.loc[rows.index]
     shown = rows.assign(
         Value=[
-            f"{v:.1f}" if ok else status
+            sig(v) if ok else status
             for v, ok, status in zip(rows["value"], rows["reachable"], rows["status"], strict=True)
         ],
-        Rank=[str(r) if r is not pd.NA else "" for r in rows["rank"]],
+        Rank=[str(r) if r is not pd.NA else "" for r in ranks],
     )
     wide = shown.pivot(index="position", columns="angle_deg", values=["Value", "Rank"])
     wide = wide.swaplevel(0, 1, axis=1).sort_index(axis=1, level=0, sort_remaining=False)
@@ -56,19 +122,25 @@ def paper_table(table: pd.DataFrame, study: str) -> pd.DataFrame:
 def paper_table_markdown(result: StudyResult) -> str:
     """``table.md``: every study of the result in the paper's Table 2 layout."""
     info = result.study.info
+    best_rank = "the highest rank" if info.larger_is_better else "rank 0"
+    unit = short_unit(info.unit)
     lines = [
         "# Trajectory stiffness evaluation values",
         "",
         f"Index: {info.label} [{info.unit}], {result.study.aggregate} over the turning points; "
-        f"{'larger' if info.larger_is_better else 'smaller'} is stiffer. "
-        "Rank 0 is the lowest value within each angle group.",
+        f"{direction_note(info.larger_is_better)}. "
+        "Rank as in the paper's Table 2: 0 is the lowest value within each angle group, so the "
+        f"best placement of an angle has {best_rank}. Values to {SIGNIFICANT} significant "
+        "digits (results.csv has them in full).",
         "",
     ]
     for case in result.study.cases:
         wide = paper_table(result.table, case.name)
         angles = list(dict.fromkeys(c[0] for c in wide.columns))
-        header = ["Position"] + [f"{_fmt(a)}° {k}" for a in angles for k in ("Value", "Rank")]
-        lines += [f"## {case.name} ({case.path.n_turning} turning points)", ""]
+        header = ["Position"] + [
+            f"{_fmt(a)}° {k}" for a in angles for k in (f"Value [{unit}]", "Rank")
+        ]
+        lines += [f"## {case.name} ({plural(case.path.n_turning, 'turning point')})", ""]
         if len(wide) > MAX_MARKDOWN_POSITIONS:
             lines += [f"The first {MAX_MARKDOWN_POSITIONS} of {len(wide)} positions; "
                       "results.csv has them all.", ""]  # fmt: skip
@@ -93,10 +165,11 @@ def comparison_markdown(result: StudyResult) -> str:
         "# Robot comparison",
         "",
         f"Index: {info.label} [{info.unit}], {result.study.aggregate} over the turning points; "
-        f"{'larger' if info.larger_is_better else 'smaller'} is stiffer. `relative` compares "
+        f"{direction_note(info.larger_is_better)}. `relative` compares "
         "each robot's best placement with the best robot's (1 is the best).",
         "",
-        "| study | robot | position | x | y | z | angle | value | relative | reachable |",
+        "| study | robot | position | x [mm] | y [mm] | z [mm] | angle [°] | "
+        f"value [{short_unit(info.unit)}] | relative | reachable placements |",
         "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|",
     ]
     for _, r in table.iterrows():
@@ -107,7 +180,7 @@ def comparison_markdown(result: StudyResult) -> str:
                 f"{int(r['position'])}",
                 *(f"{r[k]:g}" for k in ("x", "y", "z")),
                 f"{r['angle_deg']:g}°",
-                f"{r['value']:.6g}",
+                sig(r["value"]),
                 f"{r['relative']:.3f}",
             ]
         cells = [r["study"], r["robot"], *cells, f"{r['reachable_share']:.0%}"]
