@@ -64,6 +64,8 @@ from stiffmap.report.figures import robot_figure
 from stiffmap.report.files import slug
 from stiffmap.report.html import report_html
 from stiffmap.report.identification import write_identification
+from stiffmap.report.recommend import summary_lines
+from stiffmap.report.tables import quantity
 from stiffmap.status import status_labels
 from stiffmap.study import default_study_text, load_study, paper_study, run_study
 from stiffmap.study.toolaxis import tool_rotation
@@ -499,6 +501,7 @@ def _print_summary(result) -> None:
         f"{result.study.aggregate} over turning points, "
         f"{'larger' if info.larger_is_better else 'smaller'} is stiffer"
     )
+    print("\n".join(summary_lines(result)))
     best = result.best()
     for case in result.study.cases:
         rows = table[table["study"] == case.name]
@@ -510,7 +513,8 @@ def _print_summary(result) -> None:
         r = row.iloc[0]
         print(
             f"  {case.name}: best position {r['position']} at ({r['x']:g}, {r['y']:g}, "
-            f"{r['z']:g}) mm, angle {r['angle_deg']:g} deg, value {r['value']:.6g}"
+            f"{r['z']:g}) mm, angle {r['angle_deg']:g} deg, value "
+            f"{quantity(r['value'], info.unit)}"
             + (f"; {n_bad} of {len(rows)} placements not reachable" if n_bad else "")
         )
         wide = rows.pivot(index="position", columns="angle_deg", values="value")
@@ -522,7 +526,7 @@ def _print_summary(result) -> None:
         print(msg)
     if result.others:
         for _, r in result.comparison().iterrows():
-            print(f"  {r['robot']}, {r['study']}: best value {r['value']:.6g} "
+            print(f"  {r['robot']}, {r['study']}: best value {quantity(r['value'], info.unit)} "
                   f"({r['relative']:.1%} of the best robot's)")  # fmt: skip
     info = result.study.info
     for opt in result.optima:
@@ -535,7 +539,7 @@ def _print_summary(result) -> None:
             continue
         print(f"  {who}: optimum at ({p.x:.2f}, {p.y:.2f}, {p.z:.2f}) mm, angle "
               f"{p.angle_deg:.3f} deg, tool angle {p.tool_angle_deg:.3f} deg, value "
-              f"{p.value:.6g} ({relative:+.2%} over the grid's best)")  # fmt: skip
+              f"{quantity(p.value, info.unit)} ({relative:+.2%} over the grid's best)")  # fmt: skip
     print(f"evaluated in {result.seconds:.2f} s")
 
 

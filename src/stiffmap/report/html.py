@@ -1,5 +1,7 @@
-"""``report.html``: one self-contained page (plotly.js inlined, no network) with the 3-D map,
-the orientation chart, the Table-2 layout and the study's settings."""
+"""``report.html``: one self-contained page (plotly.js inlined, no network) that opens with the
+recommendation, then the 3-D map, the orientation chart, the Table-2 layout and the study's
+settings. Every table writes its values to a few significant digits with units; the report's
+rank is 1 for the best placement, whichever way the index points."""
 
 from __future__ import annotations
 
@@ -7,20 +9,37 @@ import html
 from typing import TYPE_CHECKING
 
 import numpy as np
+import pandas as pd
 import plotly.graph_objects as go
 from plotly.offline import get_plotlyjs
 
 from stiffmap.paths.frames import CONVENTION, placement_frame
-from stiffmap.report.figures import MAX_POINTS_DRAWN, along_path, every_kth, position_spacing
+from stiffmap.report.figures import (
+    MAX_POINTS_DRAWN,
+    along_path,
+    colour_bar_label,
+    colour_scale,
+    every_kth,
+    position_spacing,
+)
 from stiffmap.report.files import slug
-from stiffmap.report.tables import paper_table
+from stiffmap.report.recommend import placeholder_warning, recommendations
+from stiffmap.report.tables import (
+    better_rank,
+    direction_note,
+    paper_table,
+    plural,
+    quantity,
+    short_unit,
+    sig,
+    yes_no,
+)
 from stiffmap.version import __version__
 
 if TYPE_CHECKING:
     from collections.abc import Sequence
 
-    import pandas as pd
-
+    from stiffmap.indices import IndexSpec
     from stiffmap.study import Case, StudyResult
 
 __all__ = [
@@ -60,14 +79,26 @@ def _cube_mesh(centres: np.ndarray, edge: float) -> tuple[np.ndarray, np.ndarray
 
 
 def cube_map_figure(result: StudyResult, case: Case, rows: pd.DataFrame) -> go.Figure:
-    """An interactive 3-D map of one study: a cube per position coloured by normalised value,
-    a button per angle; hover shows position, value and rank."""
+    """An interactive 3-D map of one study: a cube per position coloured from worse to better
+    (:func:`~stiffmap.report.figures.colour_scale`; yellow is the best), the best placement
+    marked, a button per angle; hover shows position, value and rank (1 = best)."""
     edge = 0.9 * (case.cube or position_spacing(case.positions))
     angles = list(dict.fromkeys(rows["angle_deg"]))
     info = result.study.info
-    finite = rows["normalized"].to_numpy(dtype=float)
-    finite = finite[np.isfinite(finite)]
-    cmin = float(finite.min()) if finite.size else 0.0
+    scale = colour_scale(rows, info.larger_is_better)
+    goodness = pd.Series(scale.goodness, index=rows.index)
+    cmin = scale.vmin if np.isfinite(scale.vmin) else 0.0
+    ticks = np.linspace(cmin, 1.0, 5)
+    colour_bar = {
+        "title": {"text": colour_bar_label(info).replace(" · ", "<br>"), "side": "top"},
+        "orientation": "h", "y": -0.02, "yanchor": "top", "len": 0.7,
+        "tickvals": ticks.tolist(), "ticktext": [sig(scale.value(g)) for g in ticks],
+    }  # fmt: skip
+    ranks = better_rank(rows, info.larger_is_better)
+    best = result.best()
+    best = best[best["study"] == case.name]
+    # The map opens at the best placement's angle.
+    first = angles.index(best["angle_deg"].iloc[0]) if not best.empty else 0
     fig = go.Figure()
     traces_per_angle = []
     for k, angle in enumerate(angles):
@@ -75,10 +106,11 @@ def cube_map_figure(result: StudyResult, case: Case, rows: pd.DataFrame) -> go.F
         ok = sub["reachable"].to_numpy()
         texts = [
             f"position {p}<br>({x:g}, {y:g}, {z:g}) mm<br>angle {angle:g}°<br>"
-            + (f"value {v:.6g}<br>rank {r}<br>normalised {n:.4f}" if good else f"status: {s}")
-            for p, x, y, z, v, r, n, s, good in zip(
-                sub["position"], sub["x"], sub["y"], sub["z"], sub["value"], sub["rank"],
-                sub["normalized"], sub["status"], ok, strict=True,
+            + (f"{info.label}: {quantity(v, info.unit)}<br>rank {r} (1 = best)" if good
+               else f"status: {s}")
+            for p, x, y, z, v, r, s, good in zip(
+                sub["position"], sub["x"], sub["y"], sub["z"], sub["value"], ranks.loc[sub.index],
+                sub["status"], ok, strict=True,
             )
         ]  # fmt: skip
         centres = sub[["x", "y", "z"]].to_numpy()
@@ -89,28 +121,42 @@ def cube_map_figure(result: StudyResult, case: Case, rows: pd.DataFrame) -> go.F
             sel = np.flatnonzero(mask)
             if len(sel) <= MAX_MESH_CUBES:
                 verts, faces = _cube_mesh(centres[sel], edge)
-                colour = np.repeat(sub["normalized"].to_numpy()[sel], 8)
+                colour = np.repeat(goodness.loc[sub.index].to_numpy()[sel], 8)
                 trace = go.Mesh3d(
                     x=verts[:, 0], y=verts[:, 1], z=verts[:, 2],
                     i=faces[:, 0], j=faces[:, 1], k=faces[:, 2],
                     hovertext=np.repeat(np.array(texts, dtype=object)[sel], 8),
-                    hoverinfo="text", flatshading=True, visible=k == 0,
+                    hoverinfo="text", flatshading=True, visible=k == first,
                     name=f"{angle:g}°" + ("" if reachable else " not reachable"),
                 )  # fmt: skip
                 if reachable:
                     trace.update(intensity=colour, colorscale="Viridis", cmin=cmin, cmax=1.0,
-                                 colorbar={"title": "normalised"})  # fmt: skip
+                                 colorbar=colour_bar)  # fmt: skip
                 else:
                     trace.update(color="lightgrey", opacity=0.35)
             else:
                 trace = go.Scatter3d(
                     x=centres[sel, 0], y=centres[sel, 1], z=centres[sel, 2], mode="markers",
-                    marker={"size": 3, "color": sub["normalized"].to_numpy()[sel] if reachable
-                            else "lightgrey", "colorscale": "Viridis", "symbol": "square"},
+                    marker={"size": 3, "color": goodness.loc[sub.index].to_numpy()[sel]
+                            if reachable else "lightgrey", "colorscale": "Viridis",
+                            "cmin": cmin, "cmax": 1.0, "symbol": "square"},
                     hovertext=np.array(texts, dtype=object)[sel], hoverinfo="text",
-                    visible=k == 0,
+                    visible=k == first,
                 )  # fmt: skip
             fig.add_trace(trace)
+            n_traces += 1
+        if not best.empty and best["angle_deg"].iloc[0] == angle:
+            b = best.iloc[0]
+            fig.add_trace(
+                go.Scatter3d(
+                    x=[b["x"]], y=[b["y"]], z=[b["z"] + 0.6 * edge], mode="markers+text",
+                    text=["best"], textposition="top center", name="best placement",
+                    marker={"size": 8, "color": "red", "symbol": "diamond",
+                            "line": {"color": "black", "width": 1}},
+                    hovertext=f"best placement: position {b['position']}", hoverinfo="text",
+                    visible=k == first,
+                )
+            )  # fmt: skip
             n_traces += 1
         traces_per_angle.append(n_traces)
     buttons = []
@@ -121,14 +167,15 @@ def cube_map_figure(result: StudyResult, case: Case, rows: pd.DataFrame) -> go.F
             visible[t] = True
         buttons.append({"label": f"{angle:g}°", "method": "update", "args": [{"visible": visible}]})
     fig.update_layout(
-        title=f"{case.name}: {info.label} (normalised; grey = not reachable)"
+        title=f"{case.name}: {info.label}, {direction_note(info.larger_is_better)} (yellow: "
+        "better; grey: not reachable; red diamond: the best placement)"
         + (f", {MAX_POINTS_DRAWN} of {len(case.positions)} positions shown"
            if len(case.positions) > MAX_POINTS_DRAWN else ""),
         scene={"xaxis_title": "x [mm]", "yaxis_title": "y [mm]", "zaxis_title": "z [mm]",
                "aspectmode": "data"},
-        updatemenus=[{"buttons": buttons, "direction": "right", "x": 0.0, "y": 1.0,
-                      "xanchor": "left", "yanchor": "bottom", "type": "buttons"}],
-        margin={"l": 0, "r": 0, "t": 100, "b": 0}, height=600,
+        updatemenus=[{"buttons": buttons, "active": first, "direction": "right", "x": 0.0,
+                      "y": 1.0, "xanchor": "left", "yanchor": "bottom", "type": "buttons"}],
+        margin={"l": 0, "r": 0, "t": 100, "b": 90}, height=650,
     )  # fmt: skip
     return fig
 
@@ -177,37 +224,45 @@ def report_html(result: StudyResult, extra: Sequence[str] = ()) -> str:
         "<style>body{font-family:sans-serif;margin:1.5em;max-width:1200px}"
         "table{border-collapse:collapse;font-size:12px}td,th{border:1px solid #ccc;"
         "padding:2px 6px;text-align:right}pre{background:#f6f6f6;padding:1em;overflow:auto}"
-        ".warn{background:#fff4d6;padding:.6em;border-left:4px solid #e0a800}</style>",
+        ".warn{background:#fff4d6;padding:.6em;border-left:4px solid #e0a800}"
+        ".recommendation{font-size:1.1em;background:#eef6ee;padding:.6em;"
+        "border-left:4px solid #2e7d32}</style>",
         f"<script>{get_plotlyjs()}</script></head><body>",
         "<h1>Trajectory stiffness map</h1>",
+        *_recommendation_section(result),
         f"<p>Robot <b>{html.escape(study.robot.name)}</b>: {html.escape(study.robot.description)}."
         f" Index: <b>{html.escape(info.label)}</b> [{html.escape(info.unit)}], "
         f"{study.aggregate} over the turning points; "
-        f"{'larger' if info.larger_is_better else 'smaller'} is stiffer. "
+        f"{direction_note(info.larger_is_better)}. "
         f"IK branch: {html.escape(str(study.branch))}. Evaluated in {result.seconds:.2f} s.</p>",
     ]
     if study.robot.notes:
         parts.append(f"<p class='warn'><b>Placeholders:</b> {html.escape(study.robot.notes)}</p>")
     parts.append("<h2>Best placement of each study</h2>")
-    parts.append(result.best().to_html(index=False, na_rep="", float_format=lambda v: f"{v:.6g}"))
+    parts.append(_best_table(result))
     for case in study.cases:
         rows = result.table[result.table["study"] == case.name]
+        ranks = better_rank(rows, info.larger_is_better)
         parts.append(f"<h2>{html.escape(case.name)}</h2>")
         parts.append(
-            f"<p>{case.path.n_turning} turning points, {len(case.positions)} positions × "
-            f"{len(case.angles_deg)} angles; path from {html.escape(case.path.source)}.</p>"
+            f"<p>{plural(case.path.n_turning, 'turning point')}, "
+            f"{plural(len(case.positions), 'position')} × {plural(len(case.angles_deg), 'angle')}"
+            f"; path from {html.escape(case.path.source)}.</p>"
         )
         if len(case.positions) > 1:
             parts.append(_div(cube_map_figure(result, case, rows)))
         parts.append(_div(orientation_figure(result, case, rows)))
+        parts.append(f"<p>Rank 1 is the best of the study's {plural(len(rows), 'placement')} "
+                     f"({direction_note(info.larger_is_better)}); values to a few significant "
+                     "digits, results.csv has them in full and the paper's rank.</p>")  # fmt: skip
         if len(case.positions) <= MAX_TABLE_POSITIONS:
-            parts.append(paper_table(result.table, case.name).to_html(na_rep=""))
+            parts.append(_paper_table_html(result, case, ranks))
         else:
-            order = not info.larger_is_better
-            top = rows.sort_values("value", ascending=order).head(MAX_TABLE_POSITIONS)
-            parts.append(f"<p>The {MAX_TABLE_POSITIONS} best of {len(rows)} placements "
+            top = rows.assign(_rank=ranks).sort_values("_rank", kind="stable")
+            top = top.head(MAX_TABLE_POSITIONS)
+            parts.append(f"<p>The {MAX_TABLE_POSITIONS} best of {len(rows):,} placements "
                          "(results.csv has them all):</p>")  # fmt: skip
-            parts.append(top.to_html(index=False, na_rep="", float_format=lambda v: f"{v:.6g}"))
+            parts.append(_placements_table(top, top["_rank"], info))
         detail = result.details.get(case.name)
         if detail is not None and detail.best_deflection is not None:
             parts.append(_div(deflection_figure(result, case)))
@@ -223,9 +278,7 @@ def report_html(result: StudyResult, extra: Sequence[str] = ()) -> str:
             )
     if result.others:
         parts.append("<h2>Robot comparison</h2>")
-        parts.append(
-            result.comparison().to_html(index=False, na_rep="", float_format=lambda v: f"{v:.6g}")
-        )
+        parts.append(_comparison_table(result))
         parts.append(_div(comparison_figure(result)))
         for other in result.others:
             if other.study.robot.notes:
@@ -245,6 +298,119 @@ def report_html(result: StudyResult, extra: Sequence[str] = ()) -> str:
         "</body></html>",
     ]
     return "\n".join(parts)
+
+
+def _recommendation_section(result: StudyResult) -> list[str]:
+    """The recommendation of each study (:mod:`stiffmap.report.recommend`) and, beside it, the
+    placeholder-stiffness warning when it applies."""
+    parts = ["<section id='recommendation'><h2>Recommendation</h2>"]
+    for rec in recommendations(result):
+        parts.append(
+            f"<p class='recommendation' data-study='{html.escape(rec.study, quote=True)}'>"
+            f"{html.escape(rec.text)}</p>"
+        )
+    warning = placeholder_warning(result.study.robot)
+    if warning is not None:
+        parts.append(f"<p class='warn' id='placeholder-warning'><b>Placeholder stiffness:</b> "
+                     f"{html.escape(warning)}</p>")  # fmt: skip
+    parts.append("</section>")
+    return parts
+
+
+def _table(header: Sequence[str], rows: Sequence[Sequence[str]]) -> str:
+    """An HTML table of text cells (escaped here)."""
+    head = "".join(f"<th>{html.escape(h)}</th>" for h in header)
+    body = "".join(
+        "<tr>" + "".join(f"<td>{html.escape(c)}</td>" for c in row) + "</tr>" for row in rows
+    )
+    return f"<table><thead><tr>{head}</tr></thead><tbody>{body}</tbody></table>"
+
+
+def _best_table(result: StudyResult) -> str:
+    """The best placement of each study; after ``optimise``, the optimum first."""
+    study = result.study
+    info = study.info
+    best = result.best()
+    header = ["study", "placement", "x [mm]", "y [mm]", "z [mm]", "angle [°]",
+              f"{info.label} [{short_unit(info.unit)}]", "vs the grid's best",
+              "reachable placements"]  # fmt: skip
+    rows = []
+    for case in study.cases:
+        t = result.table[result.table["study"] == case.name]
+        reach = f"{int(t['reachable'].sum()):,} of {len(t):,}"
+        for opt in result.optima:
+            if opt.case != case.name or opt.robot != study.robot.name:
+                continue
+            p = opt.optimum
+            relative = opt.improvement(info.larger_is_better)[1]
+            gain = f"{relative * 100:+.3g} %" if np.isfinite(relative) else ""
+            value = sig(p.value) if p.feasible else f"not feasible ({p.status})"
+            rows.append([case.name, "optimum", f"{p.x:.1f}", f"{p.y:.1f}", f"{p.z:.1f}",
+                         f"{p.angle_deg:.2f}", value, gain, ""])  # fmt: skip
+        row = best[best["study"] == case.name]
+        if row.empty:
+            rows.append([case.name, "none reachable", "", "", "", "", "", "", reach])
+            continue
+        b = row.iloc[0]
+        rows.append([case.name, f"grid's best: position {b['position']}", f"{b['x']:g}",
+                     f"{b['y']:g}", f"{b['z']:g}", f"{b['angle_deg']:g}", sig(b["value"]), "",
+                     reach])  # fmt: skip
+    return _table(header, rows)
+
+
+def _paper_table_html(result: StudyResult, case: Case, ranks: pd.Series) -> str:
+    """The Table-2 layout of one study with the report's rank (1 = best)."""
+    info = result.study.info
+    wide = paper_table(result.table, case.name, rank=ranks)
+    angles = list(dict.fromkeys(c[0] for c in wide.columns))
+    top = "".join(f"<th colspan='2'>{a:g}°</th>" for a in angles)
+    unit = html.escape(short_unit(info.unit))
+    sub = f"<th>value [{unit}]</th><th>rank</th>" * len(angles)
+    body = "".join(
+        f"<tr><td>{position}</td>" + "".join(f"<td>{html.escape(c)}</td>" for c in row) + "</tr>"
+        for position, row in zip(wide.index, wide.to_numpy().tolist(), strict=True)
+    )
+    return (
+        f"<table><thead><tr><th rowspan='2'>position</th>{top}</tr><tr>{sub}</tr></thead>"
+        f"<tbody>{body}</tbody></table>"
+    )
+
+
+def _placements_table(rows: pd.DataFrame, ranks: pd.Series, info: IndexSpec) -> str:
+    """Placements as rows: the report's rank, where, the value, and what failed."""
+    header = ["rank", "position", "x [mm]", "y [mm]", "z [mm]", "angle [°]",
+              f"{info.label} [{short_unit(info.unit)}]", "reachable", "status",
+              "failed points", "first failed point"]  # fmt: skip
+    cells = [
+        [sig(r), str(p), f"{x:g}", f"{y:g}", f"{z:g}", f"{a:g}", sig(v), yes_no(ok), s,
+         str(n), "" if f is pd.NA else str(f)]
+        for r, p, x, y, z, a, v, ok, s, n, f in zip(
+            ranks, rows["position"], rows["x"], rows["y"], rows["z"], rows["angle_deg"],
+            rows["value"], rows["reachable"], rows["status"], rows["n_failed"],
+            rows["first_failed"], strict=True,
+        )
+    ]  # fmt: skip
+    return _table(header, cells)
+
+
+def _comparison_table(result: StudyResult) -> str:
+    """The robot comparison: each robot's best placement per study."""
+    info = result.study.info
+    header = ["robot", "study", "position", "x [mm]", "y [mm]", "z [mm]", "angle [°]",
+              f"{info.label} [{short_unit(info.unit)}]", "of the best robot's",
+              "reachable placements"]  # fmt: skip
+    rows = []
+    for _, r in result.comparison().iterrows():
+        where = (
+            ["unreachable", "", "", "", ""]
+            if pd.isna(r["value"])
+            else [f"{int(r['position'])}", *(f"{r[k]:g}" for k in ("x", "y", "z")),
+                  f"{r['angle_deg']:g}"]
+        )  # fmt: skip
+        relative = "" if pd.isna(r["relative"]) else f"{r['relative'] * 100:.3g} %"
+        rows.append([str(r["robot"]), str(r["study"]), *where, sig(r["value"]), relative,
+                     f"{r['reachable_share'] * 100:.3g} %"])  # fmt: skip
+    return _table(header, rows)
 
 
 def _study_text(text: str) -> list[str]:
@@ -318,14 +484,15 @@ def _optimisation_section(result: StudyResult) -> list[str]:
                 f"<tr><td>{html.escape(name)}</td><td>{label}</td>"
                 f"<td>{p.x:.2f}</td><td>{p.y:.2f}</td><td>{p.z:.2f}</td>"
                 f"<td>{p.angle_deg:.3f}</td><td>{p.tool_angle_deg:.3f}</td>"
-                f"<td>{p.value:.6g}</td><td>{part.a:.3f}, {part.b:.3f}, {part.c:.3f}</td><td>"
+                f"<td>{sig(p.value)}</td><td>{part.a:.3f}, {part.b:.3f}, {part.c:.3f}</td><td>"
                 + ", ".join(f"{q:.6f}" for q in part.quaternion)
                 + "</td></tr>"
             )
         rows.append(
             f"<tr><td colspan='10'>{html.escape(name)}: improvement over the grid "
-            f"{gain:.6g} ({relative:.2%}), {opt.generations} generations, "
-            f"{opt.evaluations} evaluations</td></tr>"
+            f"{html.escape(quantity(gain, info.unit))} ({sig(relative * 100, 3)} %), "
+            f"{plural(opt.generations, 'generation')}, "
+            f"{plural(opt.evaluations, 'evaluation')}</td></tr>"
         )
     fig.update_layout(
         title="Placement optimisation: best value per generation",
@@ -341,8 +508,10 @@ def _optimisation_section(result: StudyResult) -> list[str]:
         else "<p>SciPy's differential evolution within the bounds, seeded with the grid's best; ",
         "placements with a failed point are infeasible. optimum.json has the details.</p>",
         _div(fig),
-        "<table><tr><th>study</th><th></th><th>x</th><th>y</th><th>z</th><th>angle °</th>"
-        "<th>tool angle °</th><th>value</th><th>A, B, C °</th><th>q1, q2, q3, q4</th></tr>",
+        "<table><tr><th>study</th><th></th><th>x [mm]</th><th>y [mm]</th><th>z [mm]</th>"
+        "<th>angle [°]</th><th>tool angle [°]</th>"
+        f"<th>{html.escape(info.label)} [{html.escape(short_unit(info.unit))}]</th>"
+        "<th>A, B, C [°]</th><th>q1, q2, q3, q4</th></tr>",
         *rows,
         "</table>",
         f"<p>Frames: {html.escape(CONVENTION)}.</p>",
