@@ -67,7 +67,8 @@ def test_study_writes_outputs_and_refuses_to_overwrite(
     at = [float(best[k]) for k in (2, 3, 4)]
     np.testing.assert_allclose(at, row[["x", "y", "z"]].to_numpy(float))
     values, _ = by_hand(NACHI, SMALL_PATH, at, float(best[5]), 0.0)
-    assert float(best[6]) == pytest.approx(values.sum(), rel=1e-5)
+    # The summary prints 4 significant digits: half a unit of the last.
+    assert float(best[6]) == pytest.approx(values.sum(), rel=5e-4)
     assert row["value"] == pytest.approx(values.sum(), rel=1e-9)
     assert "paper-small" in (out / "report.html").read_text()
     assert main(["study", "--out", str(out)]) == 2

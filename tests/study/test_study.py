@@ -146,7 +146,7 @@ def test_outputs_written_and_reruns_identical(paper_result, tmp_path: Path) -> N
     save_study(run_study(paper_study()), out, force=True)
     assert (out / "results.csv").read_bytes() == first
     table_md = (out / "table.md").read_text()
-    assert "| Position | 0° Value | 0° Rank | 60° Value |" in table_md
+    assert "| Position | 0° Value [mixed] | 0° Rank | 60° Value [mixed] |" in table_md
     assert table_md.count("\n| ") >= 45 + 1
 
 
