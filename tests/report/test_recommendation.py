@@ -295,3 +295,24 @@ def test_the_recommendation_without_optimise_and_in_the_summary(tmp_path: Path) 
     assert lines[-1].startswith("  note: nachi-sc300f-02: the joint stiffness is a placeholder")
     page = (out / "report.html").read_text()
     assert html_lib.escape(recs[1].text) in page
+
+
+def test_the_recommendation_of_one_placement_and_of_none(tmp_path: Path) -> None:
+    one = tmp_path / "one.toml"
+    one.write_text(
+        zigzag_study(
+            "one", angles=(0.0,), placements='kind = "list"\npositions = [[0.0, 1500.0, 1000.0]]'
+        )
+    )
+    (rec,) = recommendations(run_study(load_study(one)))
+    assert "(position 1 of 1)" in rec.text and "1 of 1 placement is reachable." in rec.text
+    assert "Under the load" not in rec.text  # no load, no deflection
+    none = tmp_path / "none.toml"
+    none.write_text(
+        zigzag_study("none", placements='kind = "list"\npositions = [[0.0, 9000.0, 1000.0]]')
+    )
+    (rec,) = recommendations(run_study(load_study(none)))
+    assert rec.text == (
+        "none: no placement of the grid is reachable (all 2 placements fail; most often: "
+        "unreachable)."
+    )

@@ -303,7 +303,8 @@ def report_html(result: StudyResult, extra: Sequence[str] = ()) -> str:
 def _recommendation_section(result: StudyResult) -> list[str]:
     """The recommendation of each study (:mod:`stiffmap.report.recommend`) and, beside it, the
     placeholder-stiffness warning when it applies."""
-    parts = ["<section id='recommendation'><h2>Recommendation</h2>"]
+    robot = html.escape(result.study.robot.name)
+    parts = [f"<section id='recommendation'><h2>Recommendation for {robot}</h2>"]
     for rec in recommendations(result):
         parts.append(
             f"<p class='recommendation' data-study='{html.escape(rec.study, quote=True)}'>"

@@ -167,7 +167,8 @@ def _grid_sentences(
         f"{quantity(best['value'], info.unit)}, "
         f"{_share(best['value'], median, info.larger_is_better, 'the median placement')} "
         f"and {_share(best['value'], worst, info.larger_is_better, 'the worst')}; "
-        f"{len(ok):,} of {plural(len(rows), 'placement')} are reachable."
+        f"{len(ok):,} of {plural(len(rows), 'placement')} {'is' if len(ok) == 1 else 'are'} "
+        "reachable."
     )
     if study.tool_axis.mode == "point":
         first = first[:-1] + " (the tool angle changes along the path: see the points file)."
