@@ -137,9 +137,10 @@ def cube_map_figure(result: StudyResult, case: Case, rows: pd.DataFrame) -> go.F
             else:
                 trace = go.Scatter3d(
                     x=centres[sel, 0], y=centres[sel, 1], z=centres[sel, 2], mode="markers",
-                    marker={"size": 3, "color": goodness.loc[sub.index].to_numpy()[sel]
-                            if reachable else "lightgrey", "colorscale": "Viridis",
-                            "cmin": cmin, "cmax": 1.0, "symbol": "square"},
+                    marker={"size": 3, "symbol": "square"} | (
+                        {"color": goodness.loc[sub.index].to_numpy()[sel], "cmin": cmin,
+                         "cmax": 1.0, "colorscale": "Viridis", "colorbar": colour_bar,
+                         "showscale": True} if reachable else {"color": "lightgrey"}),
                     hovertext=np.array(texts, dtype=object)[sel], hoverinfo="text",
                     visible=k == first,
                 )  # fmt: skip
