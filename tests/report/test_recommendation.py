@@ -19,6 +19,7 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from test_report_browser import CHROMIUM, render
 
 from stiffmap.optimise import optimise_study
+from stiffmap.report import html as report_page
 from stiffmap.report import save_study
 from stiffmap.report.figures import colour_scale, cube_map
 from stiffmap.report.html import cube_map_figure
@@ -316,3 +317,25 @@ def test_the_recommendation_of_one_placement_and_of_none(tmp_path: Path) -> None
         "none: no placement of the grid is reachable (all 2 placements fail; most often: "
         "unreachable)."
     )
+
+
+def test_large_studies_list_their_best_placements_readably(displacement, monkeypatch) -> None:
+    """Above the caps the page lists the best placements (rank 1 first, words for booleans,
+    blanks for what is missing) and the map draws markers with the same colour bar."""
+    result, _ = displacement
+    monkeypatch.setattr(report_page, "MAX_TABLE_POSITIONS", 3)
+    monkeypatch.setattr(report_page, "MAX_MESH_CUBES", 1)
+    page = report_page.report_html(result)
+    assert "The 3 best of 16 placements" in page
+    listed = page[page.index("The 3 best of 16 placements") :]
+    listed = listed[: listed.index("</table>")]
+    assert "<th>rank</th>" in listed and "<th>angle [°]</th>" in listed
+    assert "[mm/N]</th>" in listed
+    rows = re.findall(r"<tr>((?:<td>[^<]*</td>)+)</tr>", listed)
+    cells = [re.findall(r"<td>([^<]*)</td>", r) for r in rows]
+    assert [c[0] for c in cells] == ["1", "1", "3"]  # two mirror images tie for the best
+    assert all(c[7] == "yes" and c[10] == "" for c in cells)
+    assert "True" not in page and "&lt;NA&gt;" not in page and "<NA>" not in page
+    fig = report_page.cube_map_figure(result, result.study.cases[0], result.table)
+    markers = [t for t in fig.data if t.type == "scatter3d" and t.name != "best placement"]
+    assert markers and markers[0].marker.colorbar.title.text.startswith("better →")
