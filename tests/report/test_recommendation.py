@@ -194,7 +194,7 @@ BODY = (
     r": by E \(paper\), sum over ([\d,]+) turning points, it scores {n} \(mixed units\), {n} % "
     r"above the median placement \({n}\) and {n} % above the worst \({n}\); ([\d,]+) of "
     r"([\d,]+) placements are reachable\. Under the load, the predicted TCP deflection at this "
-    r"placement is at most {n} mm, at turning point (\d+) of (\d+) \(\({n}, {n}, {n}\) mm in "
+    r"placement is at most {n} mm, at turning point ([\d,]+) of ([\d,]+) \(\({n}, {n}, {n}\) mm in "
     r"the base frame\)\."
 )
 OPTIMUM = (
@@ -234,7 +234,8 @@ def check_grid(text: str, name: str, csv: pd.DataFrame, points: pd.DataFrame) ->
     # The deflection: the largest of points-NAME.csv (the best placement's points), and where.
     k = points["deflection_mm"].idxmax()
     assert close(g[8], points.loc[k, "deflection_mm"])
-    assert int(g[9]) == points.loc[k, "point"] and int(g[10]) == len(points)
+    assert int(g[9].replace(",", "")) == points.loc[k, "point"]
+    assert int(g[10].replace(",", "")) == len(points)
     for text_xyz, col in zip(g[11:14], ("x", "y", "z"), strict=True):
         assert abs(float(text_xyz) - points.loc[k, col]) <= 0.05 + 1e-9
 

@@ -184,7 +184,7 @@ def _grid_sentences(
         )[0]
         sentences.append(
             f"Under the load, the predicted TCP deflection at this placement is at most "
-            f"{sig(d[k])} mm, at turning point {k + 1} of {case.path.n_turning} "
+            f"{sig(d[k])} mm, at turning point {k + 1:,} of {case.path.n_turning:,} "
             f"({_where(*point)} in the base frame)."
         )
     return sentences
