@@ -18,7 +18,7 @@ from matplotlib import colormaps
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.colors import Normalize
 from matplotlib.figure import Figure
-from matplotlib.ticker import FuncFormatter
+from matplotlib.ticker import FuncFormatter, LinearLocator
 from PIL import Image
 
 from stiffmap.engine.kinematics import fk
@@ -208,7 +208,10 @@ def cube_map(result: StudyResult, case: Case, rows: pd.DataFrame) -> Figure:
     sm = _scalar_mappable(scale.norm)
     bar = fig.colorbar(sm, ax=fig.axes, orientation="horizontal", shrink=0.6, aspect=40,
                        pad=0.06, label=plain(colour_bar_label(info)))  # fmt: skip
-    bar.ax.xaxis.set_major_formatter(FuncFormatter(lambda g, _: sig(scale.value(g))))
+    # At most five ticks of at most 9 characters each: they never collide on a narrow map.
+    bar.ax.xaxis.set_major_locator(LinearLocator(5))
+    bar.ax.xaxis.set_major_formatter(FuncFormatter(lambda g, _: sig(scale.value(g), 3)))
+    bar.ax.tick_params(labelsize=8)
     fig.suptitle(
         f"{plain(case.name)}: {info.label}, {direction_note(info.larger_is_better)} (yellow: "
         "better; grey: not reachable; ★: the best placement)",
