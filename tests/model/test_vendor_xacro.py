@@ -13,7 +13,6 @@ import numpy as np
 import pytest
 from lxml import etree
 
-from stiffmap.errors import InputError
 from stiffmap.model.ros import expand_xacro, xml_kind
 from stiffmap.model.urdf import robot_from_urdf
 
@@ -173,16 +172,7 @@ def _numpy_fk(urdf: etree._Element, base: str, tip: str, q: np.ndarray) -> np.nd
     return T
 
 
-CONTINUOUS = pytest.mark.xfail(
-    raises=InputError,
-    reason="continuous joints (Kinova Gen3's 1, 4 and 6, UR3e's wrist 3): accepted by the "
-    "continuous-joint change of issue 27 (item 2), refused until then",
-)
-LOADING = [pytest.param(k, marks=CONTINUOUS) if k in ("kinova-gen3-6dof", "ur3e") else k
-           for k in ARMS]  # fmt: skip
-
-
-@pytest.mark.parametrize("key", LOADING)
+@pytest.mark.parametrize("key", ARMS)
 def test_each_vendor_arm_loads_and_matches_a_numpy_chain_of_the_expected_urdf(
     key: str, no_python_eval: None
 ) -> None:
@@ -190,7 +180,7 @@ def test_each_vendor_arm_loads_and_matches_a_numpy_chain_of_the_expected_urdf(
     robot = robot_from_urdf(top, xacro_args=args, packages=[VENDOR], stiffness=K_NM)
     base, tip = robot.description.split(": ")[-1].split(" -> ")
     urdf = _parse(expected.read_bytes())
-    lo, hi = robot.joint_limits.T
+    lo, hi = np.clip(robot.joint_limits.T, -np.pi, np.pi)  # continuous joints: one turn
     u = np.random.default_rng(3).uniform(lo, hi, size=(30, 6))
     q_urdf = u * robot.controller_sign  # URDF joint values are the controller's
     want = np.array([_numpy_fk(urdf, base, tip, q) for q in q_urdf])
