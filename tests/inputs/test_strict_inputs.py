@@ -23,12 +23,16 @@ CEILING = 1 << 30
 
 
 def run_capped(code: str, *args: str) -> subprocess.CompletedProcess[str]:
-    """``code`` in a child Python under a 1 GiB address-space ceiling; it prints its peak RSS."""
+    """``code`` in a child Python under a 1 GiB address-space ceiling; it prints its peak RSS
+    (``VmHWM``: ``ru_maxrss`` keeps the forking parent's peak across ``exec``)."""
     prelude = textwrap.dedent(f"""
         import resource, sys
         resource.setrlimit(resource.RLIMIT_AS, ({CEILING}, {CEILING}))
     """)
-    coda = "\nprint('peak', resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024)\n"
+    coda = (
+        "\nprint('peak', 1024 * int(next(line for line in open('/proc/self/status')"
+        " if line.startswith('VmHWM:')).split()[1]))\n"
+    )
     return subprocess.run(
         [sys.executable, "-c", prelude + textwrap.dedent(code) + coda, *args],
         capture_output=True, text=True, timeout=300, env=os.environ.copy(),

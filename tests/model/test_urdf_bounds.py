@@ -118,7 +118,8 @@ def test_ten_to_the_five_fixed_links_parse_under_a_1_gib_data_ceiling(
         assert big.tip_link == "x{N_FIXED - 1}", big.tip_link
         np.testing.assert_allclose(big.chain.origins, small.chain.origins, atol=1e-9)
         np.testing.assert_allclose(big.chain.tool, small.chain.tool, atol=1e-9)
-        print(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024)
+        status = open("/proc/self/status").read().split("VmHWM:")[1]
+        print(int(status.split()[0]) * 1024)  # peak RSS (ru_maxrss keeps the parent's peak)
     """)
     done = subprocess.run(
         [sys.executable, "-c", code, str(big), str(small)],
