@@ -274,6 +274,17 @@ def test_the_report_opens_with_the_recommendation_read_in_chromium(tmp_path: Pat
         assert close(g[6], case["grid_best"]["value"])
         assert case["grid_best"]["value"] == csv[csv["study"] == name]["value"].max()
         check_grid(text[m.end() :], name, csv, pd.read_csv(out / f"points-{name}.csv"))
+        # The map marks the optimum and draws the robot's base, whichever angle is shown.
+        case_spec = next(c for c in study.cases if c.name == name)
+        web = cube_map_figure(result, case_spec, result.table[result.table["study"] == name])
+        (mark,) = [t for t in web.data if t.name == "optimum"]
+        (base,) = [t for t in web.data if t.name == "robot base"]
+        assert (mark.x[0], mark.y[0]) == pytest.approx((o["x_mm"], o["y_mm"]))
+        assert (base.x[0], base.y[0], base.z[0]) == (0.0, 0.0, 0.0)
+        shown = [i for i, t in enumerate(web.data) if t.name in ("optimum", "robot base")]
+        for button in web.layout.updatemenus[0].buttons:
+            assert all(button.args[0]["visible"][i] for i in shown)
+        assert "orange diamond: the optimum" in web.layout.title.text
     # The placeholder warning stands beside it and says what the placeholder does to the mm.
     warning = re.search(r'<p class="warn" id="placeholder-warning">(.*?)</p>', section, re.S)
     assert warning is not None

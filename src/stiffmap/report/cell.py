@@ -1,8 +1,11 @@
-"""The cell in 3-D (plotly): the robot drawn from its kinematic chain at a path point chosen
+"""The cell in 3-D (plotly): the robot drawn from its kinematic chain, its links as solids of
+the arm's proportions (prisms along the chain, 4 % of the reach thick), at a path point chosen
 with a slider, the placed path coloured by the predicted deflection, the base and part frames
 with their axes."""
 
 from __future__ import annotations
+
+import itertools
 
 import numpy as np
 import plotly.graph_objects as go
@@ -11,14 +14,14 @@ from numpy.typing import NDArray
 from stiffmap.model.robot import Robot
 from stiffmap.reference.kinematics import fk
 
-__all__ = ["MAX_POSES", "cell_figure"]
+__all__ = ["MAX_POSES", "cell_figure", "frame_traces", "link_solids"]
 
 MAX_POSES = 60
 """Most robot poses the slider offers (evenly spread along the path)."""
 AXIS_COLOURS = ("red", "green", "blue")
 
 
-def _frame_traces(T: NDArray[np.float64], length: float, name: str) -> list[go.Scatter3d]:
+def frame_traces(T: NDArray[np.float64], length: float, name: str) -> list[go.Scatter3d]:
     """Three lines (x red, y green, z blue) of frame ``T (4, 4)``, ``length`` mm long."""
     traces = []
     for k, colour in enumerate(AXIS_COLOURS):
@@ -32,6 +35,46 @@ def _frame_traces(T: NDArray[np.float64], length: float, name: str) -> list[go.S
             )
         )  # fmt: skip
     return traces
+
+
+LINK_SIDES = 16
+"""Sides of the prism that draws a link."""
+
+
+def link_solids(
+    points: NDArray[np.float64], radius: float
+) -> tuple[NDArray[np.float64], NDArray[np.int64]]:
+    """Closed prisms of ``LINK_SIDES`` sides along the chain ``points (F, 3)`` (mm), one per
+    segment of non-zero length, tapering from ``radius`` (mm) at the base to half of it at the
+    flange: ``(vertices (V, 3), triangles (T, 3))`` for a plotly ``Mesh3d``."""
+    verts: list[NDArray[np.float64]] = []
+    faces: list[NDArray[np.int64]] = []
+    segments = [(a, b) for a, b in itertools.pairwise(points)
+                if np.linalg.norm(b - a) > 1e-6 * radius]  # fmt: skip
+    angle = np.linspace(0.0, 2.0 * np.pi, LINK_SIDES, endpoint=False)
+    k = np.arange(LINK_SIDES)
+    ring = np.stack([k, (k + 1) % LINK_SIDES], axis=1)
+    for n, (a, b) in enumerate(segments):
+        axis = (b - a) / np.linalg.norm(b - a)
+        helper = np.eye(3)[np.argmin(np.abs(axis))]
+        u = np.cross(axis, helper)
+        u /= np.linalg.norm(u)
+        v = np.cross(axis, u)
+        r = radius * (1.0 - 0.5 * n / max(len(segments), 1))
+        circle = r * (np.cos(angle)[:, None] * u + np.sin(angle)[:, None] * v)
+        start = sum(len(x) for x in verts)
+        verts.append(np.vstack([a + circle, b + circle, a, b]))
+        lo, hi = start + ring, start + LINK_SIDES + ring
+        centre_a, centre_b = start + 2 * LINK_SIDES, start + 2 * LINK_SIDES + 1
+        faces += [
+            np.column_stack([lo[:, 0], lo[:, 1], hi[:, 1]]),
+            np.column_stack([lo[:, 0], hi[:, 1], hi[:, 0]]),
+            np.column_stack([np.full(LINK_SIDES, centre_a), lo[:, 1], lo[:, 0]]),
+            np.column_stack([np.full(LINK_SIDES, centre_b), hi[:, 0], hi[:, 1]]),
+        ]
+    if not verts:
+        return np.zeros((0, 3)), np.zeros((0, 3), dtype=np.int64)
+    return np.vstack(verts), np.vstack(faces).astype(np.int64)
 
 
 def cell_figure(
@@ -81,17 +124,19 @@ def cell_figure(
             hoverinfo="text",
         )
     )  # fmt: skip
-    fixed = [*_frame_traces(np.eye(4), 0.25 * reach, "base"),
-             *_frame_traces(T_base_part, 0.1 * reach, "part")]  # fmt: skip
+    fixed = [*frame_traces(np.eye(4), 0.25 * reach, "base"),
+             *frame_traces(T_base_part, 0.1 * reach, "part")]  # fmt: skip
     for trace in fixed:
         fig.add_trace(trace)
     n_fixed = 1 + len(fixed)
     for j, (i, pts) in enumerate(zip(picks, chain, strict=True)):
+        verts, faces = link_solids(pts, 0.04 * reach)
         fig.add_trace(
-            go.Scatter3d(
-                x=pts[:, 0], y=pts[:, 1], z=pts[:, 2], mode="lines+markers",
-                line={"color": "#444", "width": 10}, marker={"size": 4, "color": "orange"},
-                name=f"robot at point {i + 1}", visible=j == 0,
+            go.Mesh3d(
+                x=verts[:, 0], y=verts[:, 1], z=verts[:, 2],
+                i=faces[:, 0], j=faces[:, 1], k=faces[:, 2], color="#f28e2b",
+                flatshading=True, name=f"robot at point {i + 1}", showlegend=True,
+                hoverinfo="name", visible=j == 0,
             )
         )  # fmt: skip
     steps = []

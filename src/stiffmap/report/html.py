@@ -14,6 +14,7 @@ import plotly.graph_objects as go
 from plotly.offline import get_plotlyjs
 
 from stiffmap.paths.frames import CONVENTION, placement_frame
+from stiffmap.report.cell import frame_traces
 from stiffmap.report.figures import (
     MAX_POINTS_DRAWN,
     along_path,
@@ -160,16 +161,21 @@ def cube_map_figure(result: StudyResult, case: Case, rows: pd.DataFrame) -> go.F
             )  # fmt: skip
             n_traces += 1
         traces_per_angle.append(n_traces)
+    fixed = _base_and_optimum_traces(result, case, edge)
+    for trace in fixed:
+        fig.add_trace(trace)
     buttons = []
     offsets = np.cumsum([0, *traces_per_angle])
     for k, angle in enumerate(angles):
-        visible = [False] * int(offsets[-1])
+        visible = [False] * int(offsets[-1]) + [True] * len(fixed)
         for t in range(int(offsets[k]), int(offsets[k + 1])):
             visible[t] = True
         buttons.append({"label": f"{angle:g}°", "method": "update", "args": [{"visible": visible}]})
     fig.update_layout(
         title=f"{case.name}: {info.label}, {direction_note(info.larger_is_better)} (yellow: "
-        "better; grey: not reachable; red diamond: the best placement)"
+        "better; grey: not reachable; red diamond: the best placement"
+        + ("; orange diamond: the optimum" if any(t.name == "optimum" for t in fixed) else "")
+        + ")"
         + (f", {MAX_POINTS_DRAWN} of {len(case.positions)} positions shown"
            if len(case.positions) > MAX_POINTS_DRAWN else ""),
         scene={"xaxis_title": "x [mm]", "yaxis_title": "y [mm]", "zaxis_title": "z [mm]",
@@ -179,6 +185,36 @@ def cube_map_figure(result: StudyResult, case: Case, rows: pd.DataFrame) -> go.F
         margin={"l": 0, "r": 0, "t": 100, "b": 90}, height=650,
     )  # fmt: skip
     return fig
+
+
+def _base_and_optimum_traces(result: StudyResult, case: Case, edge: float) -> list[go.Scatter3d]:
+    """Traces shown at every angle: the robot's base (a marker and its frame's axes, at the
+    base frame's origin) and, after ``optimise``, the case's feasible optimum."""
+    robot = result.study.robot
+    traces = [
+        go.Scatter3d(
+            x=[0.0], y=[0.0], z=[0.0], mode="markers+text", text=["robot base"],
+            textposition="bottom center", name="robot base",
+            marker={"size": 6, "color": "black", "symbol": "cross"},
+            hovertext=f"{robot.name}: base frame origin", hoverinfo="text",
+        ),
+        *frame_traces(np.eye(4), max(0.15 * float(robot.reach), 2.0 * edge), "base"),
+    ]  # fmt: skip
+    for opt in result.optima:
+        p = opt.optimum
+        if opt.case != case.name or opt.robot != robot.name or not p.feasible:
+            continue
+        traces.append(
+            go.Scatter3d(
+                x=[p.x], y=[p.y], z=[p.z + 0.6 * edge], mode="markers+text",
+                text=[f"optimum ({p.angle_deg:.1f}°)"], textposition="top center",
+                name="optimum", marker={"size": 8, "color": "orange", "symbol": "diamond",
+                                        "line": {"color": "black", "width": 1}},
+                hovertext=f"optimum: ({p.x:.1f}, {p.y:.1f}, {p.z:.1f}) mm, "
+                f"{p.angle_deg:.2f}°", hoverinfo="text",
+            )
+        )  # fmt: skip
+    return traces
 
 
 MAX_LINES = 12
