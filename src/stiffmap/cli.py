@@ -647,8 +647,8 @@ def _cmd_compensate(args: argparse.Namespace) -> int:
     print(f"{case.name} at ({p.position[0]:g}, {p.position[1]:g}, {p.position[2]:g}) mm, angle "
           f"{np.degrees(p.angle):g} deg: {s['points']} points")  # fmt: skip
     print(f"  deflection before: max {s['max_before_mm']:.4g} mm, RMS {s['rms_before_mm']:.4g} mm")
-    print(f"  residual after (model): max {s['max_after_mm']:.2g} mm; linearisation error "
-          f"(FK of the deflected joints): max {s['max_nonlinear_mm']:.2g} mm")  # fmt: skip
+    print(f"  residual after: max {s['max_after_mm']:.2g} mm (joint-spring model), "
+          f"{s['max_linear_mm']:.2g} mm (first-order prediction)")  # fmt: skip
     print(f"  points not compensable: {s['not_compensable']}"
           + (" (their G-code and CSV rows keep the nominal path / are empty)"
              if s["not_compensable"] else ""))  # fmt: skip

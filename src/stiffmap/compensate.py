@@ -1,18 +1,24 @@
-"""Mirror compensation of a placed path: the commanded poses whose loaded poses are nominal.
+"""Mirror compensation of a placed path: the commanded joints whose loaded pose is nominal.
 
-Under the wrench ``w`` applied to the robot at the TCP (base frame; see
-:mod:`stiffmap.reference.loads` and :mod:`stiffmap.paths.processload`), the joints deflect
-by ``Δq = Kq⁻¹ J(q)ᵀ w`` and the TCP by ``δ = J Δq = C(q) w`` (``C = J Kq⁻¹ Jᵀ``, or
-``J (Kq − K_g)⁻¹ Jᵀ`` with the geometric stiffness), translation mm and a small rotation
-vector rad, base frame. The loaded pose of a commanded pose ``x_c`` is
-``L(x_c) = (p_c + δ_t, exp([δ_r]) R_c)`` with ``δ`` evaluated at the joints of ``x_c``.
-:func:`compensate` solves ``L(x_c) = x_nominal`` at every path point by the fixed-point
-iteration ``p_c ← p_n − δ_t(x_c)``, ``R_c ← exp(−[δ_r(x_c)]) R_n``, which converges because
-``δ`` changes little with the pose. The wrench is that of the loaded pose, the nominal one.
+The robot is rigid links on joint springs ``Kq``. Under the wrench ``w`` applied to the robot
+at the TCP (base frame; see :mod:`stiffmap.reference.loads` and
+:mod:`stiffmap.paths.processload`), commanded joints ``q_c`` settle at the loaded joints
+``q_l`` where the springs balance the load: ``Kq (q_l − q_c) = J(q_l)ᵀ w``. For the loaded
+TCP to be the nominal pose, ``q_l`` must be the nominal pose's IK solution, so
+:func:`compensate` needs no iteration: ``q_c = q_l − Kq⁻¹ J(q_l)ᵀ w``, with ``w`` the wrench
+at the nominal (loaded) pose. This is exact within the joint-spring model, the change of the
+joint torques with the pose (what the geometric stiffness linearises) included.
 
-Every point keeps its row: a point whose commanded pose is unreachable, outside the joint
-limits or not converged carries that status and NaN values; a singular one carries
-``SINGULAR`` with its (finite) values.
+Two checks are reported per point: ``residual``, the nominal pose against the equilibrium of
+the commanded joints solved independently by the fixed-point iteration
+``q ← q_c + Kq⁻¹ J(q)ᵀ w`` (the exact model; about 1e-12 mm); and ``linear``, the nominal pose
+against the first-order prediction ``L(x_c) = (p_c + δ_t, exp([δ_r]) R_c)``,
+``δ = C(q_c) w`` (``C = J Kq⁻¹ Jᵀ``, or ``J (Kq − K_g)⁻¹ Jᵀ`` with the geometric stiffness),
+which a first-order compensation would drive to zero instead.
+
+Every point keeps its row: a point whose nominal pose is unreachable, whose commanded joints
+leave the joint limits or whose equilibrium does not converge carries that status and NaN
+values; a singular one carries ``SINGULAR`` with its (finite) values.
 """
 
 from __future__ import annotations
@@ -22,7 +28,6 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from stiffmap.engine.kinematics import ik
 from stiffmap.errors import InputError
 from stiffmap.model.robot import Robot, require_robot
 from stiffmap.model.rotations import matrix_from_rotvec, rotvec_from_matrix
@@ -42,10 +47,8 @@ from stiffmap.reference.stiffness import (
 from stiffmap.status import Status
 from stiffmap.study.toolaxis import tool_rotation
 
-__all__ = ["Compensation", "compensate", "loaded_pose", "pose_error"]
+__all__ = ["Compensation", "compensate", "equilibrium", "loaded_pose", "pose_error"]
 
-TOL_MM = 1e-9
-"""Default convergence tolerance of the model residual, mm (and ``TOL_MM * 1e-3`` rad)."""
 MAX_ITER = 50
 
 
@@ -88,6 +91,8 @@ class Compensation:
         ``(N, 4, 4)`` the poses to command; NaN where the status is worse than SINGULAR.
     q
         ``(N, 6)`` DH joints of the commanded poses, rad; NaN likewise.
+    q_loaded
+        ``(N, 6)`` DH joints of the nominal poses (the loaded joints), rad; NaN likewise.
     status
         ``(N,)`` :class:`~stiffmap.status.Status` codes (int8): the worst of the nominal and
         the commanded pose.
@@ -96,22 +101,23 @@ class Compensation:
     deflection
         ``(N, 6)`` predicted deflection at the nominal pose, before compensation.
     residual
-        ``(N, 6)`` ``x_nominal ⊖ L(x_commanded)`` under the linear model (:func:`pose_error`).
-    nonlinear
-        ``(N, 6)`` ``x_nominal ⊖ FK(q + Kq⁻¹ Jᵀ w)``: the joints deflected, the chain moved
-        exactly (the linearisation error of the model; without the geometric stiffness).
+        ``(N, 6)`` ``x_nominal ⊖ FK(q_eq)`` with ``q_eq`` the equilibrium of the commanded
+        joints under the load (the exact joint-spring model, :func:`pose_error`).
+    linear
+        ``(N, 6)`` ``x_nominal ⊖ L(x_commanded)`` under the first-order model.
     iterations
-        Fixed-point iterations used.
+        Fixed-point iterations the equilibrium check used.
     """
 
     nominal: NDArray[np.float64]
     commanded: NDArray[np.float64]
     q: NDArray[np.float64]
+    q_loaded: NDArray[np.float64]
     status: NDArray[np.int8]
     wrench: NDArray[np.float64]
     deflection: NDArray[np.float64]
     residual: NDArray[np.float64]
-    nonlinear: NDArray[np.float64]
+    linear: NDArray[np.float64]
     iterations: int
     placement: Placement
     toolpath: Toolpath
@@ -148,6 +154,32 @@ def _deflection(
     return np.einsum("nij,nj->ni", C, wrench), condition_number(J, DEFAULT_LENGTH_MM)
 
 
+def equilibrium(
+    robot: Robot,
+    q_commanded: NDArray[np.float64],
+    wrench: NDArray[np.float64],
+    tol_rad: float = 1e-15,
+    max_iter: int = MAX_ITER,
+) -> tuple[NDArray[np.float64], NDArray[np.bool_], int]:
+    """Loaded joints ``(N, 6)`` rad of commanded joints ``q_commanded (N, 6)`` under the TCP
+    wrenches ``(N, 6)`` (base frame, N and N·mm): the fixed point of
+    ``q ← q_c + Kq⁻¹ J(q)ᵀ w``; ``(q, converged (N,), iterations)``. The map contracts when
+    the load's geometric stiffness is small against ``Kq``, as for any usable robot."""
+    q = q_commanded.copy()
+    converged = np.zeros(len(q), bool)
+    iterations = 0
+    while not converged.all() and iterations < max_iter:
+        iterations += 1
+        rows = np.flatnonzero(~converged)
+        J = jacobian(robot, q[rows])
+        new = q_commanded[rows] + np.einsum("nji,nj->ni", J, wrench[rows]) / robot.joint_stiffness
+        converged[rows] = np.max(np.abs(new - q[rows]), axis=1) <= tol_rad + 1e-13 * np.max(
+            np.abs(new), axis=1
+        )
+        q[rows] = new
+    return q, converged, iterations
+
+
 def compensate(
     robot: Robot,
     toolpath: Toolpath,
@@ -159,7 +191,6 @@ def compensate(
     branch: str | None = None,
     tool_angle: ArrayLike = 0.0,
     geometric: bool = False,
-    tol_mm: float = TOL_MM,
     max_iter: int = MAX_ITER,
 ) -> Compensation:
     """Commanded poses of every path point so that the loaded TCP lands on the nominal one.
@@ -180,17 +211,16 @@ def compensate(
     point_loads
         One wrench per point (:class:`~stiffmap.paths.processload.PointLoads`).
     branch
-        IK branch (``None``: nearest the previous point).
+        IK branch of the nominal (loaded) poses (``None``: nearest the previous point).
     tool_angle
         Turn of the tool about its axis, rad, scalar or ``(N,)``: the nominal orientation is
         ``TOOL_DOWN · Rz(γ)`` (:func:`stiffmap.study.toolaxis.tool_rotation`).
     geometric
-        Add the load's geometric stiffness to ``C``
-        (:func:`stiffmap.reference.stiffness.compliance`).
-    tol_mm
-        Convergence of the model residual, mm; rotations to ``tol_mm * 1e-3`` rad.
+        Add the load's geometric stiffness to ``C`` in the first-order prediction (the
+        deflection before compensation and :attr:`Compensation.linear`); the exact model
+        holds it already (:func:`stiffmap.reference.stiffness.compliance`).
     max_iter
-        Iterations before a point is ``NOT_CONVERGED``.
+        Iterations of the equilibrium check before a point is ``NOT_CONVERGED``.
 
     Returns
     -------
@@ -216,59 +246,46 @@ def compensate(
 
     nominal_ik = ik_path(robot, T_nom, branch=branch)
     status = nominal_ik.status.copy()
-    q = nominal_ik.q.copy()
-    usable = status <= Status.SINGULAR
+    usable = np.flatnonzero(status <= Status.SINGULAR)
+    q_l = np.full((n, 6), np.nan)
+    q_c = np.full((n, 6), np.nan)
     d0 = np.full((n, 6), np.nan)
-    d, cond = _deflection(robot, q[usable], wrench[usable], load, extra[usable], geometric)
+    q_l[usable] = nominal_ik.q[usable]
+    d, cond = _deflection(robot, q_l[usable], wrench[usable], load, extra[usable], geometric)
     d0[usable] = d
-    sing = np.zeros(n, bool)
-    sing[usable] = ~(cond <= SINGULAR_COND)
-    status[sing & (status == Status.OK)] = Status.SINGULAR
+    J = jacobian(robot, q_l[usable])
+    q_c[usable] = q_l[usable] - np.einsum("nji,nj->ni", J, wrench[usable]) / robot.joint_stiffness
+    outside = ~robot.within_limits(q_c[usable])
+    status[usable[outside]] = Status.JOINT_LIMIT
+    q_eq, converged, iterations = equilibrium(robot, q_c[usable], wrench[usable], max_iter=max_iter)
+    status[usable[~converged & ~outside]] = Status.NOT_CONVERGED
+    _, cond_c = _deflection(robot, q_c[usable], wrench[usable], load, extra[usable], geometric)
+    sing = ~(cond <= SINGULAR_COND) | ~(cond_c <= SINGULAR_COND)
+    status[usable[sing & (status[usable] == Status.OK)]] = Status.SINGULAR
 
-    T_cmd = T_nom.copy()
-    delta = d0.copy()
-    active = usable.copy()
-    iterations = 0
-    while active.any() and iterations < max_iter:
-        iterations += 1
-        rows = np.flatnonzero(active)
-        T_cmd[rows] = _displace(T_nom[rows], -delta[rows])
-        res = ik(robot, T_cmd[rows], branch=branch, q_prev=q[rows])
-        bad = res.status > Status.SINGULAR
-        status[rows[bad]] = res.status[bad]
-        q[rows] = res.q
-        good = rows[~bad]
-        d, cond = _deflection(robot, q[good], wrench[good], load, extra[good], geometric)
-        sing_now = ~(cond <= SINGULAR_COND)
-        status[good[sing_now & (status[good] == Status.OK)]] = Status.SINGULAR
-        err = pose_error(T_nom[good], _displace(T_cmd[good], d))
-        done = (np.max(np.abs(err[:, :3]), axis=1) <= tol_mm) & (
-            np.max(np.abs(err[:, 3:]), axis=1) <= tol_mm * 1e-3
-        )
-        delta[good] = d
-        active[rows[bad]] = False
-        active[good[done]] = False
-    status[active] = Status.NOT_CONVERGED
     ok = status <= Status.SINGULAR
-    q = np.where(ok[:, None], q, np.nan)
-    T_cmd = np.where(ok[:, None, None], T_cmd, np.nan)
-    d_final = np.where(ok[:, None], delta, np.nan)
+    q_c[~ok] = np.nan
+    q_l[~ok] = np.nan
+    T_cmd = np.full((n, 4, 4), np.nan)
     residual = np.full((n, 6), np.nan)
-    nonlinear = np.full((n, 6), np.nan)
+    linear = np.full((n, 6), np.nan)
     if ok.any():
-        residual[ok] = pose_error(T_nom[ok], _displace(T_cmd[ok], d_final[ok]))
-        J = jacobian(robot, q[ok])
-        dq = np.einsum("nji,nj->ni", J, wrench[ok]) / robot.joint_stiffness
-        nonlinear[ok] = pose_error(T_nom[ok], fk(robot, q[ok] + dq))
+        T_cmd[ok] = fk(robot, q_c[ok])
+        eq = np.full((n, 6), np.nan)
+        eq[usable] = q_eq
+        residual[ok] = pose_error(T_nom[ok], fk(robot, eq[ok]))
+        d_cmd, _ = _deflection(robot, q_c[ok], wrench[ok], load, extra[ok], geometric)
+        linear[ok] = pose_error(T_nom[ok], _displace(T_cmd[ok], d_cmd))
     return Compensation(
         nominal=T_nom,
         commanded=T_cmd,
-        q=q,
+        q=q_c,
+        q_loaded=q_l,
         status=status.astype(np.int8),
         wrench=wrench,
-        deflection=d0,
+        deflection=np.where(ok[:, None], d0, np.nan),
         residual=residual,
-        nonlinear=nonlinear,
+        linear=linear,
         iterations=iterations,
         placement=placement,
         toolpath=toolpath,

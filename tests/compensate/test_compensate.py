@@ -51,27 +51,64 @@ def _wrench_by_hand(T: np.ndarray) -> np.ndarray:
     return np.concatenate([np.broadcast_to(w, r.shape), np.cross(r, w)], axis=1)
 
 
+def _loaded_joints(robot: Robot, q_c: np.ndarray, w: np.ndarray) -> np.ndarray:
+    """The joint springs' equilibrium under ``w``, by plain fixed-point iteration written out
+    in the test: ``q_l = q_c + Kq⁻¹ J(q_l)ᵀ w``."""
+    q = q_c.copy()
+    for _ in range(100):
+        q = q_c + np.einsum("nji,nj->ni", jacobian(robot, q), w) / robot.joint_stiffness
+    return q
+
+
 def test_closed_loop_ik_deflect_fk(robot, path) -> None:
     comp = compensate(robot, path, PLACE, LOAD, branch="front-up")
     assert np.all(comp.status == 0)
     q = ik(robot, comp.commanded, branch="front-up").q  # independent IK of the commanded poses
-    J = jacobian(robot, q)
+    np.testing.assert_allclose(q, comp.q, atol=1e-9)
     w = _wrench_by_hand(comp.nominal)
-    dq = np.einsum("nji,nj->ni", J, w) / robot.joint_stiffness
-    T = fk(robot, q)
-    d = np.einsum("nij,nj->ni", J, dq)
-    p_loaded = T[:, :3, 3] + d[:, :3]
-    R_loaded = Rotation.from_rotvec(d[:, 3:]).as_matrix() @ T[:, :3, :3]
-    assert np.max(np.linalg.norm(p_loaded - comp.nominal[:, :3, 3], axis=1)) < 1e-3
-    rot = Rotation.from_matrix(R_loaded @ np.swapaxes(comp.nominal[:, :3, :3], 1, 2))
-    assert np.max(rot.magnitude()) < 1e-5
-    assert np.max(np.linalg.norm(comp.residual[:, :3], axis=1)) <= 1e-4
+    T_loaded = fk(robot, _loaded_joints(robot, q, w))
+    # Exact within the joint-spring model: the loaded TCP is the nominal pose.
+    assert np.max(np.linalg.norm(T_loaded[:, :3, 3] - comp.nominal[:, :3, 3], axis=1)) < 1e-6
+    rot = Rotation.from_matrix(T_loaded[:, :3, :3] @ np.swapaxes(comp.nominal[:, :3, :3], 1, 2))
+    assert np.max(rot.magnitude()) < 1e-9
+    assert np.max(np.linalg.norm(comp.residual[:, :3], axis=1)) <= 1e-6
+    # The loaded joints are the nominal pose's IK solution.
+    np.testing.assert_allclose(comp.q_loaded, ik(robot, comp.nominal, branch="front-up").q,
+                               atol=1e-9)  # fmt: skip
     # Before compensation the nominal pose is off by the full deflection.
     assert np.min(np.linalg.norm(comp.deflection[:, :3], axis=1)) > 0.5
-    # The nonlinear check: FK of the deflected joints, reported per point.
-    nonlinear = np.linalg.norm(comp.nominal[:, :3, 3] - fk(robot, q + dq)[:, :3, 3], axis=1)
-    np.testing.assert_allclose(np.linalg.norm(comp.nonlinear[:, :3], axis=1), nonlinear, atol=1e-6)
-    assert 1e-5 < nonlinear.max() < 0.1
+    # The first-order prediction at the commanded joints, written out: it misses by what the
+    # linearisation leaves, reported per point.
+    J = jacobian(robot, q)
+    d = np.einsum("nij,nj->ni", J, np.einsum("nji,nj->ni", J, w) / robot.joint_stiffness)
+    p_linear = fk(robot, q)[:, :3, 3] + d[:, :3]
+    linear = np.linalg.norm(comp.nominal[:, :3, 3] - p_linear, axis=1)
+    np.testing.assert_allclose(np.linalg.norm(comp.linear[:, :3], axis=1), linear, atol=1e-9)
+    assert 1e-5 < linear.max() < 0.1
+
+
+def test_the_built_in_compensation_is_exact_under_the_joint_springs(tmp_path, capsys) -> None:
+    """``stiffmap compensate`` on the built-in study: the controller joints it writes, deflected
+    to their equilibrium under the tool's weight (fixed point in the test), put the TCP on the
+    nominal path within 1e-6 mm; a first-order compensation would miss it by about 0.03 mm."""
+    assert main(["compensate", "--out", str(tmp_path / "o")]) == 0
+    printed = capsys.readouterr().out
+    robot = Robot.preset("nachi-sc300f-02")
+    joints = pd.read_csv(tmp_path / "o" / "joints-paper-small.csv")
+    table = pd.read_csv(tmp_path / "o" / "compensation-paper-small.csv")
+    q_c = robot.joints_from_controller(joints[[f"j{i}_deg" for i in range(1, 7)]].to_numpy())
+    n = len(q_c)
+    weight = np.tile([0.0, 0.0, -226.8 * G, 0.0, 0.0, 0.0], (n, 1))  # [load]: cog at the TCP
+    T_loaded = fk(robot, _loaded_joints(robot, q_c, weight))
+    nominal = table[["x_mm", "y_mm", "z_mm"]].to_numpy()
+    miss = np.linalg.norm(T_loaded[:, :3, 3] - nominal, axis=1)
+    assert n == 48 and miss.max() < 1e-6
+    R_nominal = Rotation.from_rotvec(table[["rx_rad", "ry_rad", "rz_rad"]].to_numpy())
+    turn = R_nominal * Rotation.from_matrix(T_loaded[:, :3, :3]).inv()
+    assert turn.magnitude().max() < 1e-9
+    assert (table["residual_mm"] < 1e-6).all()
+    assert 0.01 < table["linear_mm"].max() < 0.05
+    assert re.search(r"residual after: max \S+ mm \(joint-spring model\), 0\.0\d+ mm", printed)
 
 
 def test_feed_force_flips_with_the_pass_direction(robot, path) -> None:

@@ -67,8 +67,8 @@ def joints_csv(comp: Compensation, robot: Robot) -> str:
 
 def compensation_csv(comp: Compensation) -> str:
     """One row per path point, base frame: nominal pose (position mm, rotation vector rad),
-    predicted deflection (mm, mrad), commanded pose, residual after compensation under the
-    model and the nonlinear check (mm, mrad), status."""
+    predicted deflection (mm, mrad), commanded pose, the residual after compensation under the
+    joint-spring model and under the first-order model (mm, mrad), status."""
     nominal = comp.nominal
     rv_nom = rotvec_from_matrix(nominal[:, :3, :3])
     rv_cmd = rotvec_from_matrix(comp.commanded[:, :3, :3])
@@ -78,7 +78,7 @@ def compensation_csv(comp: Compensation) -> str:
     for k, a in enumerate("xyz"):
         frame[f"r{a}_rad"] = rv_nom[:, k]
     for prefix, d in (("deflection", comp.deflection), ("residual", comp.residual),
-                      ("nonlinear", comp.nonlinear)):  # fmt: skip
+                      ("linear", comp.linear)):  # fmt: skip
         for k, a in enumerate("xyz"):
             frame[f"{prefix}_{a}_mm"] = d[:, k]
         for k, a in enumerate("xyz"):
@@ -95,18 +95,18 @@ def compensation_csv(comp: Compensation) -> str:
 
 
 def summary(comp: Compensation) -> dict[str, float | int]:
-    """Max and RMS deflection before (mm), max residual after (mm), max linearisation error
-    (mm) and the number of points not compensable."""
+    """Max and RMS deflection before (mm), max residual after under the joint-spring model
+    and under the first-order model (mm), and the number of points not compensable."""
     before, _ = _norms(comp.deflection)
     after, _ = _norms(comp.residual)
-    nonlinear, _ = _norms(comp.nonlinear)
+    linear, _ = _norms(comp.linear)
     ok = comp.usable
     return {
         "points": len(before),
         "max_before_mm": float(np.max(before[ok])) if ok.any() else np.nan,
         "rms_before_mm": float(np.sqrt(np.mean(before[ok] ** 2))) if ok.any() else np.nan,
         "max_after_mm": float(np.max(after[ok])) if ok.any() else np.nan,
-        "max_nonlinear_mm": float(np.max(nonlinear[ok])) if ok.any() else np.nan,
+        "max_linear_mm": float(np.max(linear[ok])) if ok.any() else np.nan,
         "not_compensable": int(np.sum(~ok)),
         "iterations": comp.iterations,
     }
@@ -120,7 +120,7 @@ def compensation_chart(comp: Compensation, name: str) -> Figure:
     fig = Figure(figsize=(8.0, 4.5))
     ax = fig.add_subplot()
     ax.plot(n, before, "-", color="tab:red", label="deflection before (predicted)")
-    ax.plot(n, after, "-", color="tab:green", label="residual after (model)")
+    ax.plot(n, after, "-", color="tab:green", label="residual after (joint-spring model)")
     ax.set_yscale("symlog", linthresh=1e-6)
     ax.set_xlabel("path point")
     ax.set_ylabel("TCP translation error [mm]")
@@ -148,9 +148,10 @@ def compensation_section(comp: Compensation, robot: Robot, name: str, note: str 
         f"<h2>Compensation: {html.escape(name)}</h2>",
         f"<p>Placement ({p.position[0]:g}, {p.position[1]:g}, {p.position[2]:g}) mm, angle "
         f"{np.degrees(p.angle):g}°. {s['points']} path points: deflection before up to "
-        f"{s['max_before_mm']:.4g} mm (RMS {s['rms_before_mm']:.4g} mm), model residual after "
-        f"{s['max_after_mm']:.2g} mm, linearisation error (FK of the deflected joints) up to "
-        f"{s['max_nonlinear_mm']:.2g} mm; {s['not_compensable']} points not compensable. "
+        f"{s['max_before_mm']:.4g} mm (RMS {s['rms_before_mm']:.4g} mm); residual after "
+        f"{s['max_after_mm']:.2g} mm under the joint-spring model (the commanded joints' "
+        f"equilibrium under the load), {s['max_linear_mm']:.2g} mm by the first-order "
+        f"prediction; {s['not_compensable']} points not compensable. "
         f"{html.escape(note)}</p>",
         chart.to_html(full_html=False, include_plotlyjs=False),
         cell.to_html(full_html=False, include_plotlyjs=False),
