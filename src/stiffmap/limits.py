@@ -18,6 +18,7 @@ from stiffmap.errors import InputError
 
 __all__ = [
     "MAX_EVALUATIONS",
+    "MAX_MESH_BYTES",
     "MAX_STREAM_BYTES",
     "MAX_TEXT_BYTES",
     "MAX_XACRO_ELEMENTS",
@@ -67,6 +68,8 @@ MAX_XACRO_ELEMENTS = 100_000
 parsed) plus those it processes: about 8 s and 120 MB of xacro's DOM (a real arm: hundreds)."""
 MAX_XACRO_INCLUDE_DEPTH = 50
 """Deepest nesting of xacro includes (a file including itself stops here)."""
+MAX_MESH_BYTES = 64 << 20
+"""Largest visual mesh file the cell view reads, bytes (64 MiB; a vendor link's STL: 1–10 MB)."""
 MAX_STREAM_BYTES = 1 << 30
 """Largest G-code or points CSV file, bytes (1 GiB): read line by line."""
 MAX_EVALUATIONS = 1_000_000_000

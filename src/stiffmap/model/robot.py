@@ -40,6 +40,7 @@ from stiffmap.model.near_ideal import IdealArm, near_ideal
 from stiffmap.model.offset_wrist import OffsetWristGeometry, offset_wrist_geometry
 from stiffmap.model.opw import OPWGeometry, opw_geometry
 from stiffmap.model.rotations import is_rigid, matrix_from_zyx, zyx_from_matrix
+from stiffmap.model.visuals import LinkVisual
 from stiffmap.validate import Fields, display_name, load_toml, real_array
 
 if TYPE_CHECKING:
@@ -119,6 +120,8 @@ class Robot:
         when the values are not identified (see :attr:`stiffness_is_placeholder`).
     chain
         The general chain the DH rows were converted from (a URDF robot), else ``None``.
+    visuals
+        The links' visual shapes on ``chain`` (a URDF robot; empty otherwise).
     ideal
         The ideal arm (:class:`stiffmap.model.near_ideal.IdealArm`) when the rows are near, but
         not exactly, of a closed-form family: :attr:`opw` or :attr:`offset_wrist` are then the
@@ -142,6 +145,7 @@ class Robot:
     notes: str = ""
     stiffness_source: str = ""
     chain: KinematicChain | None = None
+    visuals: tuple[LinkVisual, ...] = ()
     opw: OPWGeometry | None = field(init=False, repr=False)
     offset_wrist: OffsetWristGeometry | None = field(init=False, repr=False)
     ideal: IdealArm | None = field(init=False, repr=False)

@@ -15,7 +15,7 @@ import io
 import logging
 import math
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -27,8 +27,9 @@ from stiffmap.model.chain import KinematicChain
 from stiffmap.model.near_ideal import near_ideal
 from stiffmap.model.offset_wrist import offset_wrist_geometry
 from stiffmap.model.robot import STIFFNESS_UNITS, Robot
-from stiffmap.model.ros import expand_xacro, looks_like_xacro, xml_kind
+from stiffmap.model.ros import expand_xacro, find_packages, looks_like_xacro, xml_kind
 from stiffmap.model.rotations import is_rigid
+from stiffmap.model.visuals import LinkVisual, link_visuals
 from stiffmap.validate import Fields, decimal, display_name, load_toml
 
 if TYPE_CHECKING:
@@ -62,6 +63,8 @@ class UrdfChain:
         continuous joint.
     robot_name, base_link, tip_link
         The URDF robot's name and the chain's end links.
+    visuals
+        The visual shapes of the chain's links (:class:`~stiffmap.model.visuals.LinkVisual`).
     """
 
     chain: KinematicChain
@@ -69,6 +72,7 @@ class UrdfChain:
     robot_name: str
     base_link: str
     tip_link: str
+    visuals: tuple[LinkVisual, ...] = ()
 
 
 def _names(names: Sequence[str]) -> str:
@@ -293,6 +297,7 @@ def read_urdf_chain(
         link = joint.parent
         seen.add(link)
     path_joints = up_from_tip[: above_tip[link]][::-1]
+    junction, T_base_junction = link, pending
     origins, axes, names, limits = [], [], [], []
     for joint in path_joints:  # ``pending``: fixed transforms since the last revolute joint
         where = f"joint {joint.name!r}"
@@ -332,7 +337,40 @@ def read_urdf_chain(
     chain = KinematicChain(
         origins=np.array(origins), axes=np.array(axes), tool=pending, joint_names=tuple(names)
     )
-    return UrdfChain(chain, np.array(limits), model.name, base_link, tip_link)
+    visuals = _chain_visuals(
+        model, path, packages, base_link, junction, T_base_junction, path_joints
+    )
+    return UrdfChain(chain, np.array(limits), model.name, base_link, tip_link, visuals)
+
+
+def _chain_visuals(
+    model: Any, path: Path, packages: Sequence[str | Path], base_link: str, junction: str,
+    T_base_junction: NDArray[np.float64], path_joints: Sequence[Any],
+) -> tuple[LinkVisual, ...]:  # fmt: skip
+    """The visual shapes of ``base_link``, of the link where the chain joins the path to the
+    tip, and of every link along ``path_joints``, each on its chain frame."""
+    links = {link.name: link for link in model.links}
+    meshes = any(
+        v.geometry.mesh is not None and str(v.geometry.mesh.filename).startswith("package://")
+        for link in links.values() for v in (link.visuals or ())
+    )  # fmt: skip
+    found = find_packages(packages) if meshes and packages else {}
+    folder = path.parent
+    placed = [(base_link, 0, np.eye(4))]
+    if junction != base_link:
+        placed.append((junction, 0, T_base_junction))
+    body, T = 0, T_base_junction
+    for joint in path_joints:
+        if joint.type == "fixed":
+            T = T @ _origin(joint, display_name(path))
+        else:
+            body, T = body + 1, np.eye(4)
+        placed.append((joint.child, body, T))
+    return tuple(
+        shape
+        for name, on, T_link in placed
+        for shape in link_visuals(links[name], on, T_link, folder, found)
+    )
 
 
 def _origin(joint: Any, source: str) -> NDArray[np.float64]:
@@ -482,7 +520,7 @@ def robot_from_urdf(
     """
     source = display_name(Path(path))
     loaded = read_urdf_chain(path, base_link, tip_link, xacro_args=xacro_args, packages=packages)
-    chain = loaded.chain
+    chain, visuals = loaded.chain, loaded.visuals
     if base is not None:  # world -> base_link, folded into joint 1's origin
         offset = np.asarray(base, dtype=float)
         if offset.shape != (4, 4) or not is_rigid(offset):
@@ -493,6 +531,8 @@ def robot_from_urdf(
         origins = np.array(chain.origins)
         origins[0] = offset @ origins[0]
         chain = KinematicChain(origins, chain.axes, chain.tool, chain.joint_names)
+        visuals = tuple(replace(v, T_body_shape=offset @ v.T_body_shape) if v.body == 0 else v
+                        for v in visuals)  # fmt: skip
     if tool is not None:
         extra = np.asarray(tool, dtype=float)
         if extra.shape != (4, 4) or not is_rigid(extra):
@@ -592,6 +632,7 @@ def robot_from_urdf(
         notes=notes,
         stiffness_source=k_source,
         chain=chain,
+        visuals=visuals,
     )
 
 

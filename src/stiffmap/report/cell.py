@@ -1,11 +1,12 @@
-"""The cell in 3-D (plotly): the robot drawn from its kinematic chain, its links as solids of
-the arm's proportions (prisms along the chain, 4 % of the reach thick), at a path point chosen
-with a slider, the placed path coloured by the predicted deflection, the base and part frames
-with their axes."""
+"""The cell in 3-D (plotly): the robot drawn from its visual meshes (a URDF robot whose package
+ships them) or else from its kinematic chain, its links as solids of the arm's proportions
+(prisms along the chain, 4 % of the reach thick), at a path point chosen with a slider; the
+placed path coloured by the predicted deflection; the base and part frames with their axes."""
 
 from __future__ import annotations
 
 import itertools
+from collections.abc import Sequence
 
 import numpy as np
 import plotly.graph_objects as go
@@ -13,11 +14,14 @@ from numpy.typing import NDArray
 
 from stiffmap.model.robot import Robot
 from stiffmap.reference.kinematics import fk
+from stiffmap.report.meshes import BodyMesh, posed_mesh
 
-__all__ = ["MAX_POSES", "cell_figure", "frame_traces", "link_solids"]
+__all__ = ["MAX_MESH_POSES", "MAX_POSES", "cell_figure", "frame_traces", "link_solids"]
 
 MAX_POSES = 60
 """Most robot poses the slider offers (evenly spread along the path)."""
+MAX_MESH_POSES = 12
+"""Most poses when the robot is drawn from its meshes (each pose repeats them)."""
 AXIS_COLOURS = ("red", "green", "blue")
 
 
@@ -84,6 +88,7 @@ def cell_figure(
     deflection_mm: NDArray[np.float64],
     T_base_part: NDArray[np.float64],
     title: str = "",
+    meshes: Sequence[BodyMesh] = (),
 ) -> go.Figure:
     """The cell scene.
 
@@ -101,6 +106,10 @@ def cell_figure(
         ``(4, 4)`` the part (path local) frame in the base frame.
     title
         Figure title.
+    meshes
+        The robot's visual meshes (:func:`stiffmap.report.meshes.robot_meshes`); without
+        them the links are drawn as prisms along the chain (:func:`link_solids`), and with
+        them at most :data:`MAX_MESH_POSES` poses are offered.
 
     Returns
     -------
@@ -108,7 +117,8 @@ def cell_figure(
         The path, both frames and one robot trace per selectable point; the slider shows one.
     """
     drawable = np.flatnonzero(np.all(np.isfinite(q), axis=1))
-    picks = drawable[np.unique(np.linspace(0, len(drawable) - 1, MAX_POSES).round().astype(int))]
+    n_poses = MAX_MESH_POSES if meshes else MAX_POSES
+    picks = drawable[np.unique(np.linspace(0, len(drawable) - 1, n_poses).round().astype(int))]
     picks = picks if len(drawable) else drawable
     chain = fk(robot, q[picks], frames=True)[..., :3, 3]  # (P, 8, 3)
     reach = float(robot.reach)
@@ -130,7 +140,10 @@ def cell_figure(
         fig.add_trace(trace)
     n_fixed = 1 + len(fixed)
     for j, (i, pts) in enumerate(zip(picks, chain, strict=True)):
-        verts, faces = link_solids(pts, 0.04 * reach)
+        if meshes:
+            verts, faces = posed_mesh(robot, list(meshes), q[i])
+        else:
+            verts, faces = link_solids(pts, 0.04 * reach)
         fig.add_trace(
             go.Mesh3d(
                 x=verts[:, 0], y=verts[:, 1], z=verts[:, 2],

@@ -21,6 +21,7 @@ from stiffmap.paths.partframe import PartExtent
 from stiffmap.report.cell import cell_figure
 from stiffmap.report.figures import png_bytes
 from stiffmap.report.files import slug
+from stiffmap.report.meshes import robot_meshes
 from stiffmap.report.tables import csv_text
 from stiffmap.report.writer import Content, OutputFolder
 from stiffmap.status import status_labels
@@ -141,8 +142,16 @@ def compensation_section(comp: Compensation, robot: Robot, name: str, note: str 
                         xaxis_title="path point", yaxis_title="mm", yaxis_type="log",
                         height=380)  # fmt: skip
     path_base = comp.nominal[:, :3, 3]
+    meshes, missing = robot_meshes(robot)
     cell = cell_figure(robot, comp.q, path_base, before, comp.placement.T_base_path,
-                       title=f"{name}: the cell at the placement")  # fmt: skip
+                       title=f"{name}: the cell at the placement", meshes=meshes)  # fmt: skip
+    drawn = (f"The robot is drawn from its visual meshes ({sum(len(m.faces) for m in meshes):,} "
+             "triangles after decimation)" if meshes else
+             "The robot is drawn from its kinematic chain (links as solids)")  # fmt: skip
+    if missing:
+        shown = "; ".join(missing[:3]) + (f"; and {len(missing) - 3} more" if len(missing) > 3
+                                          else "")  # fmt: skip
+        drawn += f"; {len(missing)} visual shape(s) left out: {shown}"
     p = comp.placement
     return [
         f"<h2>Compensation: {html.escape(name)}</h2>",
@@ -153,6 +162,7 @@ def compensation_section(comp: Compensation, robot: Robot, name: str, note: str 
         f"equilibrium under the load), {s['max_linear_mm']:.2g} mm by the first-order "
         f"prediction; {s['not_compensable']} points not compensable. "
         f"{html.escape(note)}</p>",
+        f"<p class='cell-note'>{html.escape(drawn)}.</p>",
         chart.to_html(full_html=False, include_plotlyjs=False),
         cell.to_html(full_html=False, include_plotlyjs=False),
     ]
