@@ -140,8 +140,11 @@ def cell_figure(
         fig.add_trace(trace)
     n_fixed = 1 + len(fixed)
     for j, (i, pts) in enumerate(zip(picks, chain, strict=True)):
-        if meshes:
+        if meshes:  # the meshes, and the tool from the flange to the TCP
             verts, faces = posed_mesh(robot, list(meshes), q[i])
+            tool_verts, tool_faces = link_solids(pts[6:], 0.015 * reach)
+            faces = np.vstack([faces, tool_faces + len(verts)])
+            verts = np.vstack([verts, tool_verts])
         else:
             verts, faces = link_solids(pts, 0.04 * reach)
         fig.add_trace(

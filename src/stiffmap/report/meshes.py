@@ -82,13 +82,18 @@ def robot_meshes(robot: Robot, face_budget: int = FACE_BUDGET) -> tuple[list[Bod
     joined = {body: trimesh.util.concatenate(parts) for body, parts in sorted(shapes.items())}
     for mesh in joined.values():
         mesh.merge_vertices()  # STL stores corners per triangle: share them, then decimate
-    total = sum(len(m.faces) for m in joined.values())
-    out = []
-    for body, mesh in joined.items():
-        target = max(12, int(face_budget * len(mesh.faces) / total))
-        if len(mesh.faces) > target:
-            mesh = mesh.simplify_quadric_decimation(face_count=target)
-        out.append(BodyMesh(body, np.asarray(mesh.vertices, float), np.asarray(mesh.faces)))
+    budget = face_budget
+    for _ in range(3):  # the decimation lands near its target, not on it: aim lower if over
+        total = sum(len(m.faces) for m in joined.values())
+        if total <= face_budget:
+            break
+        for body, mesh in joined.items():
+            target = max(12, int(budget * len(mesh.faces) / total))
+            if len(mesh.faces) > target:
+                joined[body] = mesh.simplify_quadric_decimation(face_count=target)
+        budget = int(budget * 0.9)
+    out = [BodyMesh(body, np.asarray(m.vertices, float), np.asarray(m.faces))
+           for body, m in joined.items()]  # fmt: skip
     return out, notes
 
 
