@@ -1,5 +1,5 @@
-"""report.html in a real browser: headless Chromium loads it offline, draws the 3-D map, and
-logs no console error."""
+"""report.html in a real browser: headless Chromium loads it offline, draws the 3-D map, logs
+no console error, and every figure's text fits (:mod:`plotly_text`)."""
 
 from __future__ import annotations
 
@@ -10,6 +10,7 @@ from dataclasses import replace
 from pathlib import Path
 
 import pytest
+from plotly_text import figures_of, problems, with_probe
 
 from stiffmap.model.robot import Robot
 from stiffmap.optimise import optimise_study
@@ -50,12 +51,17 @@ def test_report_opens_offline_and_draws_the_3d_map(tmp_path: Path) -> None:
     html = (out / "report.html").read_text()
     # Nothing is fetched: no script, style sheet or image comes from a URL.
     assert not re.search(r"<(script|link|img)[^>]*(src|href)=[\"']?(https?:)?//", html)
-    dom, console_errors = render(out / "report.html", tmp_path / "profile")
+    dom, console_errors = render(with_probe(out / "report.html", tmp_path / "probe.html"),
+                                 tmp_path / "profile")  # fmt: skip
     # Plotly rendered: a WebGL scene for the 3-D map and SVG for the orientation charts.
     assert dom.count('class="gl-container"') >= 1
     assert dom.count('class="main-svg"') >= 3
     assert "WebGL is not supported" not in dom
     assert console_errors == []
+    drawn = figures_of(dom)
+    assert len(drawn) == 5  # the map; per study, the orientation and the deflection charts
+    assert sum(len(f["scenes"]) for f in drawn) == 1  # the map's scene, its edges checked
+    assert problems(drawn) == []
 
 
 def test_report_of_a_comparison_with_optimum_and_deflection(tmp_path: Path) -> None:
@@ -72,8 +78,10 @@ def test_report_of_a_comparison_with_optimum_and_deflection(tmp_path: Path) -> N
     result = replace(result, optima=optimise_study(study, result))
     out = tmp_path / "out"
     save_study(result, out)
-    dom, console_errors = render(out / "report.html", tmp_path / "profile")
+    dom, console_errors = render(with_probe(out / "report.html", tmp_path / "probe.html"),
+                                 tmp_path / "profile")  # fmt: skip
     for title in ("TCP deflection under the load", "Best placement per robot",
                   "Placement optimisation: best value per generation"):  # fmt: skip
         assert title in dom
     assert console_errors == []
+    assert problems(figures_of(dom)) == []

@@ -11,27 +11,44 @@ from numpy.typing import NDArray
 from stiffmap.model.robot import Robot
 from stiffmap.reference.kinematics import fk
 
-__all__ = ["MAX_POSES", "cell_figure"]
+__all__ = ["MAX_POSES", "SCENE_EYE", "cell_figure"]
 
 MAX_POSES = 60
 """Most robot poses the slider offers (evenly spread along the path)."""
 AXIS_COLOURS = ("red", "green", "blue")
+SCENE_EYE = {"x": 1.6, "y": 1.6, "z": 1.1}
+"""The 3-D scenes' camera: farther out than plotly's (1.25, 1.25, 1.25), so that the scene
+(its axes' tick labels too) stays inside its viewport."""
 
 
 def _frame_traces(T: NDArray[np.float64], length: float, name: str) -> list[go.Scatter3d]:
-    """Three lines (x red, y green, z blue) of frame ``T (4, 4)``, ``length`` mm long."""
+    """Three lines (x red, y green, z blue) of frame ``T (4, 4)``, ``length`` mm long; the
+    legend and the hover name them (text in the scene is cut where a line crosses it)."""
     traces = []
     for k, colour in enumerate(AXIS_COLOURS):
         end = T[:3, 3] + length * T[:3, k]
         traces.append(
             go.Scatter3d(
-                x=[T[0, 3], end[0]], y=[T[1, 3], end[1]], z=[T[2, 3], end[2]],
-                mode="lines+text", text=["", f"{name} {'xyz'[k]}"],
-                line={"color": colour, "width": 6}, name=f"{name} frame",
-                legendgroup=name, showlegend=k == 0, hoverinfo="name",
+                x=[T[0, 3], end[0]], y=[T[1, 3], end[1]], z=[T[2, 3], end[2]], mode="lines",
+                line={"color": colour, "width": 6}, name=f"{name} frame (x red, y green, z blue)",
+                legendgroup=name, showlegend=k == 0, hovertext=f"{name} {'xyz'[k]}",
+                hoverinfo="text",
             )
         )  # fmt: skip
     return traces
+
+
+def _axes(points: NDArray[np.float64]) -> dict[str, dict]:
+    """The scene's x, y, z axes around ``points (M, 3)`` (mm), a margin of a tenth of the
+    largest extent on every side so that no tick sits on the corner where the axes meet, and
+    at most five ticks each."""
+    points = points[np.all(np.isfinite(points), axis=1)]
+    lo, hi = points.min(axis=0), points.max(axis=0)
+    pad = 0.1 * max(float(np.max(hi - lo)), 1.0)
+    return {
+        f"{a}axis": {"title": f"{a} [mm]", "range": [lo[k] - pad, hi[k] + pad], "nticks": 5}
+        for k, a in enumerate("xyz")
+    }
 
 
 def cell_figure(
@@ -76,7 +93,8 @@ def cell_figure(
             name="path (colour: deflection, mm)",
             line={"color": deflection_mm, "colorscale": "Viridis", "width": 4},
             marker={"size": 2, "color": deflection_mm, "colorscale": "Viridis",
-                    "colorbar": {"title": "mm"}},
+                    "colorbar": {"title": {"text": "deflection [mm]", "side": "right"},
+                                 "x": 1.0, "xanchor": "left", "len": 0.75}},
             text=[f"point {i + 1}: {d:.4g} mm" for i, d in enumerate(deflection_mm)],
             hoverinfo="text",
         )
@@ -98,11 +116,17 @@ def cell_figure(
     for j, i in enumerate(picks):
         visible = [True] * n_fixed + [k == j for k in range(len(picks))]
         steps.append({"method": "restyle", "args": [{"visible": visible}], "label": str(i + 1)})
+    # The robot is tall beside the path: the camera stands farther out than for the map.
+    scene = {"aspectmode": "data", "camera": {"eye": {k: 1.3 * v for k, v in SCENE_EYE.items()}}}
+    scene |= _axes(np.vstack([path_base, chain.reshape(-1, 3), np.zeros((1, 3)),
+                              T_base_part[:3, 3][None]]))  # fmt: skip
     fig.update_layout(
         title=title,
-        height=640,
-        scene={"aspectmode": "data", "xaxis_title": "x [mm]", "yaxis_title": "y [mm]",
-               "zaxis_title": "z [mm]"},
+        height=700,
+        scene=scene,
+        # The legend above the scene, the colour bar right of it: neither covers the other.
+        legend={"orientation": "h", "x": 0.0, "y": 1.0, "xanchor": "left", "yanchor": "bottom"},
+        margin={"t": 110},
         sliders=[{"active": 0, "currentvalue": {"prefix": "robot at path point "},
                   "steps": steps}],
     )  # fmt: skip

@@ -18,7 +18,7 @@ from matplotlib import colormaps
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.colors import Normalize
 from matplotlib.figure import Figure
-from matplotlib.ticker import FuncFormatter, LinearLocator
+from matplotlib.ticker import FuncFormatter, LinearLocator, MaxNLocator
 from PIL import Image
 
 from stiffmap.engine.kinematics import fk
@@ -28,6 +28,7 @@ from stiffmap.report.tables import direction_note, short_unit, sig
 if TYPE_CHECKING:
     from stiffmap.indices import IndexSpec
     from stiffmap.model.robot import Robot
+    from stiffmap.optimise import Optimum
     from stiffmap.study import Case, StudyResult
 
 __all__ = [
@@ -41,6 +42,8 @@ __all__ = [
     "cube_map",
     "deflection_chart",
     "figure_plan",
+    "improvement_percent",
+    "optimum_label",
     "orientation_chart",
     "path_values",
     "plain",
@@ -201,9 +204,13 @@ def cube_map(result: StudyResult, case: Case, rows: pd.DataFrame) -> Figure:
         ax.set_title(f"{angle:g}°" + (f" (every {step}th position)" if step > 1 else "")
                      + (f"; ★ best: position {best['position'].iloc[0]}" if here else ""),
                      fontsize=10)  # fmt: skip
-        ax.set_xlabel("x [mm]", fontsize=7)
-        ax.set_ylabel("y [mm]", fontsize=7)
-        ax.set_zlabel("z [mm]", fontsize=7)
+        # Four ticks at most per axis, the labels set off from them: a map many cubes wide
+        # keeps its tick labels apart, and each axis label clear of its ticks.
+        for axis in (ax.xaxis, ax.yaxis, ax.zaxis):
+            axis.set_major_locator(MaxNLocator(4))
+        ax.set_xlabel("x [mm]", fontsize=7, labelpad=8)
+        ax.set_ylabel("y [mm]", fontsize=7, labelpad=8)
+        ax.set_zlabel("z [mm]", fontsize=7, labelpad=8)
         ax.tick_params(labelsize=6)
     sm = _scalar_mappable(scale.norm)
     bar = fig.colorbar(sm, ax=fig.axes, orientation="horizontal", shrink=0.6, aspect=40,
@@ -248,16 +255,15 @@ def orientation_chart(result: StudyResult, case: Case, rows: pd.DataFrame) -> Fi
         sub = rows[rows["position"] == pos]
         x = np.arange(len(angles)) + (k - (len(positions) - 1) / 2) * width
         values = sub["value"].to_numpy(dtype=float)
-        bars = ax.bar(x, np.nan_to_num(values), width=width, label=f"position {pos}")
+        finite = values[np.isfinite(values)]
+        label = f"position {pos}"
+        if finite.size > 1:  # in the legend: beside the bars, labels of close ones collide
+            label += f": spread {(finite.max() - finite.min()) / finite.min() * 100:.1f}%"
+        bars = ax.bar(x, np.nan_to_num(values), width=width, label=label)
         for bar, v, status in zip(bars, values, sub["status"], strict=True):
             if not np.isfinite(v):
                 ax.annotate(status, (bar.get_x() + bar.get_width() / 2, 0), ha="center",
                             va="bottom", rotation=90, fontsize=7)  # fmt: skip
-        finite = values[np.isfinite(values)]
-        if finite.size > 1:
-            spread = (finite.max() - finite.min()) / finite.min() * 100
-            ax.text(x[-1], np.nanmax(values), f"spread {spread:.1f}%", fontsize=8, ha="right",
-                    va="bottom")  # fmt: skip
     ax.set_xticks(np.arange(len(angles)), [f"{a:g}°" for a in angles])
     info = result.study.info
     ax.set_ylabel(f"{info.label} [{info.unit}]")
@@ -269,8 +275,7 @@ def orientation_chart(result: StudyResult, case: Case, rows: pd.DataFrame) -> Fi
         pad = 0.25 * (hi - lo) if hi > lo else 0.05 * hi
         ax.set_ylim(max(0.0, lo - 3 * pad), hi + pad)
     ax.set_title(f"{plain(case.name)}: value by orientation")
-    if len(positions) > 1:
-        ax.legend(fontsize=8)
+    ax.legend(fontsize=8)
     return fig
 
 
@@ -375,6 +380,7 @@ def tool_angle_chart(result: StudyResult, case: Case) -> Figure:
     ax.set_xlabel(_path_label(k))
     ax.set_ylabel("tool angle [°]")
     ax.set_title(f"{plain(case.name)}: tool angle about the tool axis at the best placement")
+    fig.subplots_adjust(bottom=0.16)  # the axis label inside the canvas (one draw: png_bytes)
     return fig
 
 
@@ -398,26 +404,50 @@ def comparison_chart(result: StudyResult) -> Figure:
     return fig
 
 
+def improvement_percent(opt: Optimum, larger_is_better: bool) -> np.ndarray:
+    """``(G,)`` the best value of each generation of ``opt`` as its improvement over the
+    grid's best, percent of the grid's best value (positive: better, whichever the index's
+    direction); NaN without a feasible grid placement."""
+    history = np.asarray(opt.history, dtype=float)
+    if opt.grid_best is None or not opt.grid_best.value:
+        return np.full(history.shape, np.nan)
+    gain = history - opt.grid_best.value
+    return 100.0 * (gain if larger_is_better else -gain) / abs(opt.grid_best.value)
+
+
+def optimum_label(result: StudyResult, opt: Optimum) -> str:
+    """The name of an optimisation in a legend: its case, and its robot in a comparison."""
+    several = len({o.robot for o in result.optima}) > 1
+    return f"{opt.case} ({opt.robot})" if several else opt.case
+
+
 def convergence_chart(result: StudyResult) -> Figure:
-    """Best value per generation of the placement optimisation, with the grid's best."""
+    """The placement optimisation's convergence: each study's best value per iteration (or
+    generation) as its improvement over the grid's best (%), one line per study on one axis,
+    so that studies of very different magnitudes share a readable scale."""
     info = result.study.info
     fig = Figure(figsize=(8.0, 3.8))
     ax = fig.add_subplot()
-    several = len({opt.robot for opt in result.optima}) > 1
+    ax.axhline(0.0, color="0.4", ls=":", lw=1, label="the grid's best placement (0 %)")
     for k, opt in enumerate(result.optima):
-        colour = f"C{k % 10}"
-        label = plain(f"{opt.case} ({opt.robot})" if several else opt.case)
-        ax.plot(np.arange(1, len(opt.history) + 1), opt.history, color=colour, label=label)
-        if opt.grid_best is not None:
-            ax.axhline(opt.grid_best.value, color=colour, ls=":", lw=1,
-                       label=f"{label}: grid's best")  # fmt: skip
+        y = improvement_percent(opt, info.larger_is_better)
+        ax.plot(np.arange(1, len(y) + 1), y, color=f"C{k % 10}", marker=".", ms=3,
+                label=plain(f"{optimum_label(result, opt)}: {_percent_label(y)}"))  # fmt: skip
     local = result.study.optimiser.method == "local"
     ax.set_xlabel("iteration" if local else "generation")
-    ax.set_ylabel(f"best {info.label} [{info.unit}]")
+    ax.set_ylabel("improvement over the grid's best [%]")
+    ax.xaxis.set_major_locator(MaxNLocator(integer=True))
     method = "compass search from the grid's best" if local else "differential evolution"
-    ax.set_title(f"Placement optimisation ({method})")
+    ax.set_title(f"Placement optimisation ({method}): {info.label}, "
+                 f"{direction_note(info.larger_is_better)}", fontsize=10)  # fmt: skip
     ax.legend(fontsize=8)
+    fig.subplots_adjust(bottom=0.14)  # the axis label inside the canvas (one draw: png_bytes)
     return fig
+
+
+def _percent_label(y: np.ndarray) -> str:
+    finite = y[np.isfinite(y)]
+    return f"{finite[-1]:+.2f} %" if finite.size else "no feasible grid placement"
 
 
 def robot_figure(robot: Robot, q: np.ndarray) -> Figure:

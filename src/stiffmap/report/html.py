@@ -14,12 +14,15 @@ import plotly.graph_objects as go
 from plotly.offline import get_plotlyjs
 
 from stiffmap.paths.frames import CONVENTION, placement_frame
+from stiffmap.report.cell import SCENE_EYE
 from stiffmap.report.figures import (
     MAX_POINTS_DRAWN,
     along_path,
     colour_bar_label,
     colour_scale,
     every_kth,
+    improvement_percent,
+    optimum_label,
     position_spacing,
 )
 from stiffmap.report.files import slug
@@ -168,17 +171,27 @@ def cube_map_figure(result: StudyResult, case: Case, rows: pd.DataFrame) -> go.F
             visible[t] = True
         buttons.append({"label": f"{angle:g}°", "method": "update", "args": [{"visible": visible}]})
     fig.update_layout(
-        title=f"{case.name}: {info.label}, {direction_note(info.larger_is_better)} (yellow: "
+        title=f"{case.name}: {info.label}, {direction_note(info.larger_is_better)}<br>(yellow: "
         "better; grey: not reachable; red diamond: the best placement)"
         + (f", {MAX_POINTS_DRAWN} of {len(case.positions)} positions shown"
            if len(case.positions) > MAX_POINTS_DRAWN else ""),
-        scene={"xaxis_title": "x [mm]", "yaxis_title": "y [mm]", "zaxis_title": "z [mm]",
-               "aspectmode": "data"},
+        scene={"aspectmode": "data", "camera": {"eye": SCENE_EYE}}
+        | {f"{a}axis": {"title": f"{a} [mm]", "tickvals": _centre_ticks(rows[a].to_numpy())}
+           for a in "xyz"},
         updatemenus=[{"buttons": buttons, "active": first, "direction": "right", "x": 0.0,
-                      "y": 1.0, "xanchor": "left", "yanchor": "bottom", "type": "buttons"}],
-        margin={"l": 0, "r": 0, "t": 100, "b": 90}, height=650,
+                      "y": 1.02, "xanchor": "left", "yanchor": "bottom", "type": "buttons"}],
+        margin={"l": 0, "r": 0, "t": 130, "b": 90}, height=680,
     )  # fmt: skip
     return fig
+
+
+def _centre_ticks(values: np.ndarray, most: int = 5) -> list[float]:
+    """At most ``most`` of the cube centres' distinct coordinates along one axis, evenly
+    picked: ticks on centres, never on the corner where the three axes' end ticks collide."""
+    centres = np.unique(values[np.isfinite(values)])
+    if len(centres) > most:
+        centres = centres[np.unique(np.linspace(0, len(centres) - 1, most).round().astype(int))]
+    return centres.tolist()
 
 
 MAX_LINES = 12
@@ -435,12 +448,11 @@ def deflection_figure(result: StudyResult, case: Case) -> go.Figure:
     n, drawn, step = along_path(d)
     fig = go.Figure(go.Scatter(x=n, y=drawn, mode="lines+markers", name="deflection",
                                marker={"size": 3}))  # fmt: skip
-    if np.isfinite(d).any():
+    if np.isfinite(d).any():  # named in the legend: a label at the top would be cut off
         k = int(np.nanargmax(d))
         fig.add_trace(
             go.Scatter(
-                x=[k + 1], y=[d[k]], mode="markers+text", name="worst point",
-                text=[f"point {k + 1}: {d[k]:.4g} mm"], textposition="top center",
+                x=[k + 1], y=[d[k]], mode="markers", name=f"worst: point {k + 1}, {d[k]:.4g} mm",
                 marker={"size": 12, "symbol": "triangle-down", "color": "black"},
             )
         )  # fmt: skip
@@ -474,11 +486,12 @@ def _optimisation_section(result: StudyResult) -> list[str]:
     info = result.study.info
     fig = go.Figure()
     rows = []
-    several = len({opt.robot for opt in result.optima}) > 1
+    fig.add_hline(y=0.0, line={"dash": "dot", "color": "grey", "width": 1})
     for opt in result.optima:
-        gen = np.arange(1, len(opt.history) + 1)
-        name = f"{opt.case} ({opt.robot})" if several else opt.case
-        fig.add_trace(go.Scatter(x=gen, y=opt.history, mode="lines", name=name))
+        y = improvement_percent(opt, info.larger_is_better)
+        name = optimum_label(result, opt)
+        fig.add_trace(go.Scatter(x=np.arange(1, len(y) + 1), y=y, mode="lines+markers",
+                                 name=name, hovertemplate="%{y:.3f} %"))  # fmt: skip
         gain, relative = opt.improvement(info.larger_is_better)
         for label, p in (("optimum", opt.optimum), ("grid's best", opt.grid_best)):
             if p is None:
@@ -498,10 +511,11 @@ def _optimisation_section(result: StudyResult) -> list[str]:
             f"{plural(opt.generations, 'generation')}, "
             f"{plural(opt.evaluations, 'evaluation')}</td></tr>"
         )
+    local = result.study.optimiser.method == "local"
     fig.update_layout(
-        title="Placement optimisation: best value per generation",
-        xaxis_title="generation",
-        yaxis_title=f"{info.label} [{info.unit}]",
+        title="Placement optimisation: best value per generation, over the grid's best",
+        xaxis_title="iteration" if local else "generation",
+        yaxis_title="improvement over the grid's best [%]",
         height=380,
     )
 

@@ -17,10 +17,12 @@ from typing import Any
 import numpy as np
 import tomli_w
 from matplotlib.figure import Figure
+from matplotlib.ticker import FuncFormatter, MaxNLocator
 
 from stiffmap.identification import AXES, Identification, identified_robot
 from stiffmap.model.robot import Robot
 from stiffmap.report.figures import png_bytes
+from stiffmap.report.tables import sig
 from stiffmap.report.writer import Content, OutputFolder
 from stiffmap.status import status_labels
 from stiffmap.version import __version__
@@ -86,6 +88,8 @@ def identification_figure(result: Identification) -> Figure:
         ax.set_xlabel("measured", fontsize=8)
         if col == 0:
             ax.set_ylabel("predicted", fontsize=8)
+        for axis in (ax.xaxis, ax.yaxis):
+            axis.set_major_locator(MaxNLocator(4))  # tick labels apart on a narrow panel
         ax.tick_params(labelsize=7)
     ax = fig.add_subplot(grid[1, :])
     k = result.stiffness / 1000.0
@@ -99,9 +103,14 @@ def identification_figure(result: Identification) -> Figure:
         if ok[j]:
             ax.errorbar(joints[j], k[j], yerr=yerr[:, j : j + 1], fmt="o", color=colors[j],
                         capsize=4)  # fmt: skip
-        else:
-            ax.text(joints[j], 0, "not loaded", color="tab:red", ha="center", fontsize=8)
+        else:  # upright at mid-height, whatever the other joints' values
+            ax.annotate("not loaded", (joints[j], 0.5), xycoords=("data", "axes fraction"),
+                        color="tab:red", ha="center", va="center", rotation=90,
+                        fontsize=8)  # fmt: skip
     ax.set_xticks(joints, [f"k{j}" for j in joints])
+    ax.set_xlim(0.5, 6.5)
+    # Plain numbers of four digits: no offset text ("1e6") to collide with the title.
+    ax.yaxis.set_major_formatter(FuncFormatter(lambda v, _: sig(v, 4)))
     ax.set_ylabel("joint stiffness [N·m/rad]")
     ax.set_title(f"identified from {Path(result.source).name}, {result.n_tests} tests "
                  "(95 % intervals; red: not identifiable)", fontsize=9)  # fmt: skip
