@@ -4,8 +4,10 @@ fails on a figure that breaks each rule."""
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 
+import numpy as np
 import pytest
 from matplotlib.figure import Figure
 
@@ -43,6 +45,28 @@ def test_the_built_in_study_and_its_optimisation(command: str, tmp_path: Path) -
     assert sum("value along the path" in n for n in names) == 2  # both studies drawn
     assert any("Placement optimisation" in n for n in names) == (command == "optimise")
     _assert_all_fit(figures)
+    if command == "optimise":
+        assert_convergence_from_the_json(figures, tmp_path / "out" / "optimum.json")
+
+
+def assert_convergence_from_the_json(figures: list[Figure], optimum_json: Path) -> None:
+    """The convergence chart against optimum.json: each study's line is its best value per
+    iteration relative to its grid's best (%), ending at the reported improvement, and each
+    line rises over a fifth of the shared axis at least (none is flat beside another)."""
+    (chart,) = [f for f in figures if "Placement optimisation" in title_of(f)]
+    ax = chart.axes[0]
+    lines = {ln.get_label().split(":")[0]: ln for ln in ax.get_lines()
+             if not ln.get_label().startswith("the grid's best")}  # fmt: skip
+    cases = json.loads(optimum_json.read_text())["cases"]
+    assert sorted(lines) == sorted(c["study"] for c in cases)
+    low, high = ax.get_ylim()
+    for case in cases:
+        grid = case["grid_best"]["value"]
+        history = np.array(case["search"]["best_value_per_generation"])
+        y = lines[case["study"]].get_ydata()
+        np.testing.assert_allclose(y, 100 * (history - grid) / grid, rtol=1e-12)
+        assert y[-1] == pytest.approx(100 * case["improvement"]["relative"], rel=1e-9)
+        assert (y.max() - y.min()) / (high - low) > 0.2
 
 
 def test_a_small_study_with_every_figure_on_a_map_four_cubes_wide(tmp_path: Path) -> None:

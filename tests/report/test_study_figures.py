@@ -10,6 +10,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
+from figure_text import assert_text_fits
 from stiffmap.report import figures, save_study
 from stiffmap.study import load_study, run_study
 
@@ -51,6 +52,7 @@ def test_spread_figure_shows_the_spread_across_angles(written) -> None:
     case = result.study.cases[0]
     rows = result.table[result.table["study"] == case.name]
     fig = figures.spread_chart(result, case, rows)
+    assert_text_fits(fig)
     ax = fig.axes[0]
     bars = [p.get_height() for p in ax.patches]
     np.testing.assert_allclose(bars, want, rtol=1e-9)
@@ -78,6 +80,7 @@ def test_tool_angle_figure_shows_the_best_placements_angles(written) -> None:
     column = next(c for c in points.columns if "tool_angle" in c)
     np.testing.assert_array_equal(points[column].to_numpy(float), angles)
     fig = figures.tool_angle_chart(result, case)
+    assert_text_fits(fig)
     (line,) = fig.axes[0].get_lines()
     np.testing.assert_array_equal(line.get_xdata(), np.arange(1, 49))
     np.testing.assert_array_equal(line.get_ydata(), angles)
@@ -119,6 +122,7 @@ def test_the_built_in_studys_figures_fit_their_canvas() -> None:
     result = run_study(replace(study, robot=long, cases=study.cases[:1]))
     fig = figures.deflection_chart(result, result.study.cases[0])
     assert fits(fig)
+    assert_text_fits(fig)
     (note,) = fig.texts
     assert len(note.get_text()) == figures.NOTE_CHARS and note.get_text().endswith("…")
     assert r"\$us\$" in note.get_text()
