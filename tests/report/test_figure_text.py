@@ -10,6 +10,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from matplotlib.figure import Figure
+from plotly_text import problems
 
 from figure_text import assert_text_fits, capture_figures, text_problems, title_of
 from stiffmap.cli import main
@@ -139,3 +140,19 @@ def test_hidden_tick_labels_are_not_counted() -> None:
     fig.axes[0].set_xlim(-0.1, 1.1)
     problems = text_problems(fig)
     assert problems and all("-5" not in p and "−5" not in p for p in problems)
+
+
+def test_the_browser_check_finds_overlaps_texts_outside_and_cut_scenes() -> None:
+    """:func:`plotly_text.problems` on records as the page's probe writes them."""
+    fine = {"title": "t", "box": [0, 0, 800, 600], "scenes": [],
+            "texts": [{"text": "a", "box": [10, 10, 50, 20]},
+                      {"text": "b", "box": [50.5, 10, 90, 20]}]}  # fmt: skip
+    assert problems([fine]) == []  # touching within a pixel
+    over = fine | {"texts": [*fine["texts"], {"text": "c", "box": [40, 15, 60, 30]}]}
+    assert [p.count("overlaps") for p in problems([over])] == [1, 1]
+    outside = fine | {"texts": [{"text": "long", "box": [700, 10, 820, 20]}]}
+    assert "outside" in problems([outside])[0]
+    scene = {"scene": "scene", "viewport": [0, 100, 800, 500],
+             "inked": {"top": 0, "bottom": 12, "left": 0, "right": 0}}  # fmt: skip
+    (cut,) = problems([fine | {"scenes": [scene]}])
+    assert "cut at {'bottom': 12}" in cut

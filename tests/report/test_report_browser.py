@@ -30,10 +30,12 @@ FLAGS = [
 ]  # fmt: skip
 
 
-def render(page: Path, profile: Path) -> tuple[str, list[str]]:
-    """The DOM headless Chromium built from ``page`` (scripts removed) and its console errors."""
+def render(page: Path, profile: Path, *flags: str) -> tuple[str, list[str]]:
+    """The DOM headless Chromium built from ``page`` (scripts removed) and its console errors;
+    ``flags`` are more Chromium switches (``--window-size=W,H``; the default window is 800 px
+    wide)."""
     proc = subprocess.run(
-        [CHROMIUM, *FLAGS, f"--user-data-dir={profile}", "--dump-dom", page.as_uri()],
+        [CHROMIUM, *FLAGS, *flags, f"--user-data-dir={profile}", "--dump-dom", page.as_uri()],
         capture_output=True, text=True, timeout=180,
     )  # fmt: skip
     assert proc.returncode == 0, proc.stderr[-2000:]
@@ -78,10 +80,13 @@ def test_report_of_a_comparison_with_optimum_and_deflection(tmp_path: Path) -> N
     result = replace(result, optima=optimise_study(study, result))
     out = tmp_path / "out"
     save_study(result, out)
+    # A wide window here, the default 800 px one above: the text fits at both widths.
     dom, console_errors = render(with_probe(out / "report.html", tmp_path / "probe.html"),
-                                 tmp_path / "profile")  # fmt: skip
+                                 tmp_path / "profile", "--window-size=1280,1000")  # fmt: skip
     for title in ("TCP deflection under the load", "Best placement per robot",
                   "Placement optimisation: best value per generation"):  # fmt: skip
         assert title in dom
     assert console_errors == []
-    assert problems(figures_of(dom)) == []
+    drawn = figures_of(dom)
+    assert min(f["box"][2] - f["box"][0] for f in drawn) > 1000  # drawn wide
+    assert problems(drawn) == []
