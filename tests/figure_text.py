@@ -20,6 +20,8 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 from matplotlib.transforms import Bbox
 
+from stiffmap.report import compensation, figures, identification
+
 TOUCH_PX = 1.0
 """Boxes may touch: an overlap of up to this many pixels either way is allowed."""
 
@@ -97,8 +99,8 @@ def _px(box: Bbox) -> str:
 
 def title_of(fig: Figure) -> str:
     """A name for ``fig`` in a message: its suptitle, else its first axes' title."""
-    if fig._suptitle is not None and fig._suptitle.get_text():
-        return fig._suptitle.get_text()
+    if fig.get_suptitle():
+        return fig.get_suptitle()
     return next((ax.get_title() for ax in fig.axes if ax.get_title()), "a figure")
 
 
@@ -111,8 +113,6 @@ def assert_text_fits(fig: Figure, name: str = "") -> None:
 @contextlib.contextmanager
 def capture_figures() -> Iterator[list[Figure]]:
     """The figures every stiffmap writer turns into PNG within the block, in order."""
-    from stiffmap.report import compensation, figures, identification
-
     captured: list[Figure] = []
     original = figures.png_bytes
 
