@@ -269,6 +269,7 @@ def report_html(result: StudyResult, extra: Sequence[str] = ()) -> str:
         "<!DOCTYPE html><html lang='en'><head><meta charset='utf-8'>",
         f"<title>stiffmap report: {html.escape(', '.join(c.name for c in study.cases))}</title>",
         "<style>body{font-family:sans-serif;margin:1.5em;max-width:1200px}"
+        "img{max-width:100%;height:auto}"
         "table{border-collapse:collapse;font-size:12px}td,th{border:1px solid #ccc;"
         "padding:2px 6px;text-align:right}pre{background:#f6f6f6;padding:1em;overflow:auto}"
         ".warn{background:#fff4d6;padding:.6em;border-left:4px solid #e0a800}"

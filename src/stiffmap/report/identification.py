@@ -142,6 +142,7 @@ def identification_html(result: Identification, robot: Robot, png: bytes) -> str
             "<!DOCTYPE html><html lang='en'><head><meta charset='utf-8'>",
             f"<title>stiffmap identification: {html.escape(robot.name)}</title>",
             "<style>body{font-family:sans-serif;margin:1.5em;max-width:1200px}"
+            "img{max-width:100%;height:auto}"
             "table{border-collapse:collapse;font-size:12px}td,th{border:1px solid #ccc;"
             "padding:2px 6px;text-align:right}"
             ".warn{background:#fff4d6;padding:.6em;border-left:4px solid #e0a800}</style>",
