@@ -2,9 +2,19 @@
 
 from __future__ import annotations
 
+import unicodedata
 from os import PathLike
 
-__all__ = ["InputError", "StiffmapError"]
+__all__ = ["InputError", "StiffmapError", "display_name"]
+
+
+def display_name(path: str | PathLike[str]) -> str:
+    """A file name for messages: as it is, or escaped if it holds control characters or line
+    breaks (a message stays one line whatever the name)."""
+    text = str(path)
+    if any(unicodedata.category(c) in ("Cc", "Zl", "Zp") for c in text):
+        return repr(text)[1:-1]
+    return text
 
 
 class StiffmapError(Exception):

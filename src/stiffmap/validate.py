@@ -5,7 +5,6 @@ from __future__ import annotations
 import math
 import re
 import tomllib
-import unicodedata
 from collections.abc import Iterable, Mapping
 from pathlib import Path
 from typing import Any
@@ -13,7 +12,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from stiffmap.errors import InputError
+from stiffmap.errors import InputError, display_name
 from stiffmap.limits import MAX_TEXT_BYTES, read_regular
 
 __all__ = [
@@ -25,15 +24,6 @@ __all__ = [
     "read_toml_text",
     "real_array",
 ]
-
-
-def display_name(path: str | Path) -> str:
-    """A file name for messages: as it is, or escaped if it holds control characters or line
-    breaks (a message stays one line whatever the name)."""
-    text = str(path)
-    if any(unicodedata.category(c) in ("Cc", "Zl", "Zp") for c in text):
-        return repr(text)[1:-1]
-    return text
 
 
 _DECIMAL = re.compile(r"[+-]?(?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:[eE][+-]?[0-9]+)?|[+-]?(?:nan|inf)",
