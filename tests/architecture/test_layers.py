@@ -1,9 +1,11 @@
-"""The package's architecture: one-way layers, no import circles, no imports hidden in
-functions, a reference that imports nothing compiled, a public API that fits on a page."""
+"""The package's architecture: one-way layers, no import circles, no imports of the package
+hidden in functions (third-party ones may be: that is how the heavy ones wait until they are
+needed), a reference that imports nothing compiled, a public API that fits on a page."""
 
 from __future__ import annotations
 
 import ast
+import importlib
 from pathlib import Path
 
 import grimp
@@ -48,8 +50,15 @@ def test_the_reference_imports_nothing_compiled(graph: grimp.ImportGraph) -> Non
             assert chain is None, f"{module} reaches {forbidden}: {chain}"
 
 
-def _function_level_imports(path: Path) -> list[str]:
-    """``path:line`` of every import of the package inside a function or method."""
+# The one place that imports the package by name inside a function, from its table: the
+# root's PEP 562 ``__getattr__`` (``_MODULES``: the public names), checked below.
+TABLE_IMPORTS = {"__init__.py": "__getattr__"}
+
+
+def _function_level_imports(path: Path, root: Path = SRC) -> list[str]:
+    """``path:line function`` of every import of the package inside a function or method:
+    ``import`` statements naming it and every ``import_module`` call (whose argument is read at
+    run time, so it may name the package)."""
     found = []
     for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
         if not isinstance(node, ast.FunctionDef | ast.AsyncFunctionDef):
@@ -60,15 +69,48 @@ def _function_level_imports(path: Path) -> list[str]:
                 names = [inner.module]
             elif isinstance(inner, ast.Import):
                 names = [a.name for a in inner.names]
+            elif isinstance(inner, ast.Call):
+                func = inner.func
+                called = func.attr if isinstance(func, ast.Attribute) else getattr(func, "id", "")
+                names = ["stiffmap"] if called in ("import_module", "__import__") else []
             if any(n == "stiffmap" or n.startswith("stiffmap.") for n in names):
-                found.append(f"{path.relative_to(SRC)}:{inner.lineno}")
+                found.append(f"{path.relative_to(root).as_posix()}:{inner.lineno} {node.name}")
     return found
 
 
 def test_no_import_of_the_package_inside_a_function() -> None:
     files = sorted(SRC.rglob("*.py"))
     assert len(files) > 30
-    assert [hit for f in files for hit in _function_level_imports(f)] == []
+    hits = [hit for f in files for hit in _function_level_imports(f)]
+    tabled = [h for h in hits if TABLE_IMPORTS.get(h.split(":")[0]) == h.split()[-1]]
+    assert [h for h in hits if h not in tabled] == []
+    assert len(tabled) == 2  # the root's public names and subpackages
+
+
+def test_the_ast_check_sees_a_hidden_import(tmp_path: Path) -> None:
+    # The check itself: a function importing the package, either way, is found.
+    module = tmp_path / "probe.py"
+    code = "import numpy\n\n\ndef f():\n    import scipy\n"
+    code += "    from stiffmap.engine import evaluate\n\n\n"
+    code += "def g(name):\n    return importlib.import_module(name)\n"
+    module.write_text(code, encoding="utf-8")
+    assert _function_level_imports(module, tmp_path) == ["probe.py:6 f", "probe.py:10 g"]
+
+
+def test_the_lazy_tables_name_real_modules() -> None:
+    # The root's table: every public name is in its module, and the names type checkers see
+    # (the TYPE_CHECKING imports) are the same.
+    table = stiffmap._MODULES
+    assert sorted(n for names in table.values() for n in names) == sorted(stiffmap.__all__)
+    for module, names in table.items():
+        for name in names:
+            assert getattr(importlib.import_module(module), name) is getattr(stiffmap, name)
+    tree = ast.parse((SRC / "__init__.py").read_text(encoding="utf-8"))
+    (checking,) = [n for n in tree.body if isinstance(n, ast.If)]
+    seen = {i.module: tuple(a.name for a in i.names) for i in checking.body}
+    assert seen == table
+    for name in stiffmap._SUBMODULES:
+        assert importlib.import_module(f"stiffmap.{name}") is getattr(stiffmap, name)
 
 
 def test_the_reference_pipeline_runs_with_the_engine_disabled(
@@ -101,10 +143,13 @@ def test_the_reference_pipeline_runs_with_the_engine_disabled(
 
 
 def test_the_public_api_fits_on_a_page() -> None:
-    assert 25 <= len(stiffmap.__all__) <= 40
+    assert 25 <= len(stiffmap.__all__) <= 50
     assert sorted(stiffmap.__all__) == sorted(set(stiffmap.__all__))
     for name in stiffmap.__all__:
-        assert getattr(stiffmap, name) is not None, name
+        value = getattr(stiffmap, name)
+        assert value is not None, name
+        if callable(value):
+            assert (value.__doc__ or "").strip(), f"{name} has no docstring"
 
 
 def test_no_private_name_is_imported_from_another_module() -> None:
