@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 
 import stiffmap
+from stiffmap.cli import COMMANDS
 from stiffmap.reference import pipeline
 
 SRC = Path(stiffmap.__file__).parent
@@ -50,9 +51,10 @@ def test_the_reference_imports_nothing_compiled(graph: grimp.ImportGraph) -> Non
             assert chain is None, f"{module} reaches {forbidden}: {chain}"
 
 
-# The one place that imports the package by name inside a function, from its table: the
-# root's PEP 562 ``__getattr__`` (``_MODULES``: the public names), checked below.
-TABLE_IMPORTS = {"__init__.py": "__getattr__"}
+# The two places that import the package by name inside a function, each from its table: the
+# root's PEP 562 ``__getattr__`` (``_MODULES``: the public names) and the command line's parser
+# (``COMMANDS``: the module of the command that runs). Both tables are checked below.
+TABLE_IMPORTS = {"__init__.py": "__getattr__", "cli/__init__.py": "_parser"}
 
 
 def _function_level_imports(path: Path, root: Path = SRC) -> list[str]:
@@ -84,7 +86,7 @@ def test_no_import_of_the_package_inside_a_function() -> None:
     hits = [hit for f in files for hit in _function_level_imports(f)]
     tabled = [h for h in hits if TABLE_IMPORTS.get(h.split(":")[0]) == h.split()[-1]]
     assert [h for h in hits if h not in tabled] == []
-    assert len(tabled) == 2  # the root's public names and subpackages
+    assert len(tabled) == 3  # the root's public names and subpackages, the CLI's commands
 
 
 def test_the_ast_check_sees_a_hidden_import(tmp_path: Path) -> None:
@@ -111,6 +113,13 @@ def test_the_lazy_tables_name_real_modules() -> None:
     assert seen == table
     for name in stiffmap._SUBMODULES:
         assert importlib.import_module(f"stiffmap.{name}") is getattr(stiffmap, name)
+    # The CLI's table: one module per command, and every module of stiffmap/cli a command's
+    # (besides the package, ``python -m`` and the process helpers).
+    modules = {cmd.module for cmd in COMMANDS.values()}
+    files = {p.stem for p in (SRC / "cli").glob("*.py")} - {"__init__", "__main__", "process"}
+    assert modules == files
+    for cmd in COMMANDS.values():
+        assert callable(importlib.import_module(f"stiffmap.cli.{cmd.module}").arguments)
 
 
 def test_the_reference_pipeline_runs_with_the_engine_disabled(

@@ -15,8 +15,8 @@ import pandas as pd
 import pytest
 
 from hand_routes import by_hand
-from stiffmap import cli
 from stiffmap.cli import main
+from stiffmap.cli import study as study_command
 from stiffmap.model.robot import Robot
 from stiffmap.paths.toolpath import zigzag
 from stiffmap.report import LOCK_NAME
@@ -183,7 +183,7 @@ def test_ctrl_c_while_writing_names_what_was_written(
 ) -> None:
     """Ctrl-C after the second output file: the message names the two files written, and
     exactly they are in the folder (besides the run's own bookkeeping)."""
-    real = cli.write_outputs
+    real = study_command.write_outputs
 
     def interrupted_after_two(result, out, on_written):
         def count(path: Path) -> None:
@@ -193,7 +193,7 @@ def test_ctrl_c_while_writing_names_what_was_written(
 
         return real(result, out, on_written=count)
 
-    monkeypatch.setattr(cli, "write_outputs", interrupted_after_two)
+    monkeypatch.setattr(study_command, "write_outputs", interrupted_after_two)
     study = tmp_path / "s.toml"
     study.write_text(zigzag_study())
     out = tmp_path / "out"

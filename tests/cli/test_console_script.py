@@ -63,10 +63,12 @@ def test_a_cluster_run_turns_the_collector_back_on(tmp_path: Path) -> None:
     probe = PROBE.replace(
         "cli.main = main",
         "cli.main = main\n"
+        "from stiffmap.cli import study\n"
+        "from stiffmap.errors import InputError\n"
         "def connect(*args, **kwargs):\n"
         "    print('connecting, collector', 'on' if gc.isenabled() else 'off', flush=True)\n"
-        "    raise cli.InputError('--scheduler', None, 'refused by the probe')\n"
-        "cli.connect = connect",
+        "    raise InputError('--scheduler', None, 'refused by the probe')\n"
+        "study.connect = connect",
     )
     proc = subprocess.run(
         [sys.executable, "-c", probe, "study", "--scheduler", "tcp://127.0.0.1:1"],

@@ -135,19 +135,20 @@ def _interrupting(tmp_path: Path, where: str) -> subprocess.CompletedProcess[str
         f"""
 import os, signal, sys
 import stiffmap.cli as cli
+import stiffmap.cli.study as study_command
 import stiffmap.report.html as html
 
 def term(*args, **kwargs):
     os.kill(os.getpid(), signal.SIGTERM)
     raise AssertionError("not interrupted")
 
-real = cli.run_study
+real = study_command.run_study
 def evaluate(study, progress=None, **kwargs):
     progress(7)
     term()
 
 if {where!r} == "evaluate":
-    cli.run_study = evaluate
+    study_command.run_study = evaluate
 else:
     html.report_html = term
 sys.exit(cli.main(["study", {str(_tiny(tmp_path))!r}, "--out", {str(tmp_path / "out")!r}]))
@@ -185,7 +186,7 @@ def test_the_interrupt_message_counts_without_a_terminal(
         progress(30)
         raise KeyboardInterrupt
 
-    monkeypatch.setattr("stiffmap.cli.run_study", evaluate)
+    monkeypatch.setattr("stiffmap.cli.study.run_study", evaluate)
     assert not sys.stderr.isatty()
     assert main(["study", str(_tiny(tmp_path)), "--out", str(tmp_path / "out")]) == 130
     assert "interrupted after 80 of 192 pose evaluations" in capsys.readouterr().err
