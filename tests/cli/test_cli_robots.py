@@ -94,3 +94,24 @@ def test_robot_show_reports_a_near_ideal_arm(
     assert "solutions polished by Newton's method on the true rows" in out
     assert main(["robot", "show", "nachi-sc300f-02", "--png", str(tmp_path / "b.png")]) == 0
     assert "near-ideal" not in capsys.readouterr().out
+
+
+def test_robots_help_describes_the_command(capsys: pytest.CaptureFixture[str]) -> None:
+    with pytest.raises(SystemExit, match=r"^0$"):
+        main(["robots", "--help"])
+    out = capsys.readouterr().out
+    usage, description = out.split("\n\n")[:2]
+    assert usage.startswith("usage: stiffmap robots")
+    assert "robot presets" in description and "joint stiffness" in description
+
+
+def test_robot_show_of_an_unknown_name_lists_the_presets(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    monkeypatch.chdir(tmp_path)
+    assert main(["robot", "show", "nosuchname"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1
+    assert err.startswith("stiffmap: error: nosuchname: no such preset or robot file (presets: ")
+    assert err.rstrip().endswith(f"{', '.join(presets())})")
+    assert list(tmp_path.iterdir()) == []  # nothing drawn

@@ -93,6 +93,9 @@ def _cmd_robot_show(args: argparse.Namespace) -> int:
             )  # fmt: skip
     elif args.name in presets():
         robot = Robot.preset(args.name)
+    elif not os.path.lexists(args.name):
+        raise InputError(args.name, None, "no such preset or robot file (presets: "
+                         f"{', '.join(presets())})")  # fmt: skip
     else:
         robot = Robot.from_file(args.name)
     print(f"{robot.name}: {robot.description}")

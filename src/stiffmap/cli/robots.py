@@ -11,6 +11,11 @@ __all__ = ["arguments"]
 
 def arguments(p: argparse.ArgumentParser) -> None:
     """The parser block of ``stiffmap robots``."""
+    p.description = (
+        "List the robot presets (the names `stiffmap robot show`, `identify` and a study's "
+        "[robot] preset take): each one's description, reach, the sources of its geometry and "
+        "of its joint stiffness, and its notes."
+    )
     p.set_defaults(run=_cmd_robots)
 
 
