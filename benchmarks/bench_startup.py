@@ -6,12 +6,14 @@ lazy start, by default; ``--repeats 5``). The baseline's sources are extracted w
 the next run); both code bases run with the same interpreter, each with its ``src`` first on
 ``PYTHONPATH``. Every command runs once untimed per code base (the warm cache: bytecode, Numba's
 kernels, the page cache), then ``--repeats`` times, the two code bases interleaved. Printed:
-the median wall time of each command and, for ``import stiffmap``, the median peak resident
-memory of the process (``ru_maxrss`` of that child alone, from ``os.wait4``).
+the median wall time and CPU time (user + system; the hypervisor's stolen time and the other
+jobs' share of the cores do not count in it) of each command and, for ``import stiffmap``,
+the median peak resident memory of the process (``ru_maxrss`` of that child, ``os.wait4``).
 
-The commands: ``python -c pass`` (the interpreter's own start, the floor), ``python -c "import
-stiffmap"``, the console script's ``stiffmap --help``, ``stiffmap robots`` and the built-in
-``stiffmap study --out TMP --force``.
+The commands: ``python -c pass`` (the interpreter's own start, the floor), ``python -c
+"import stiffmap"``, the console script's ``stiffmap --help``, ``stiffmap robots``,
+``stiffmap evaluate --at -400 1300 900`` (the built-in study's first case at its first
+position) and the built-in ``stiffmap study --out TMP --force``.
 """
 
 from __future__ import annotations
@@ -46,9 +48,9 @@ def baseline_tree(rev: str) -> Path:
     return tree
 
 
-def run(src: Path, args: list[str], cwd: Path) -> tuple[float, int]:
-    """Wall time (s) and peak resident memory (KiB) of ``python ARGS`` with ``src`` first on
-    the path; fails on a nonzero exit."""
+def run(src: Path, args: list[str], cwd: Path) -> tuple[float, float, int]:
+    """Wall time (s), CPU time (user + system, s) and peak resident memory (KiB) of
+    ``python ARGS`` with ``src`` first on the path; fails on a nonzero exit."""
     env = {**os.environ, "PYTHONPATH": str(src)}
     start = time.perf_counter()
     proc = subprocess.Popen(
@@ -60,7 +62,7 @@ def run(src: Path, args: list[str], cwd: Path) -> tuple[float, int]:
     proc.returncode = os.waitstatus_to_exitcode(status)
     if proc.returncode != 0:
         raise SystemExit(f"{src}: python {' '.join(args)} exited with {proc.returncode}")
-    return seconds, usage.ru_maxrss
+    return seconds, usage.ru_utime + usage.ru_stime, usage.ru_maxrss
 
 
 def main() -> None:
@@ -76,6 +78,9 @@ def main() -> None:
             "import stiffmap": ["-c", "import stiffmap"],
             "stiffmap --help": ["-c", CONSOLE, "--help"],
             "stiffmap robots": ["-c", CONSOLE, "robots"],
+            "stiffmap evaluate (built-in, warm)": [
+                "-c", CONSOLE, "evaluate", "--at", "-400", "1300", "900",
+            ],
             "stiffmap study (built-in, warm)": [
                 "-c", CONSOLE, "study", "--out", str(work / "out"), "--force",
             ],
@@ -85,20 +90,24 @@ def main() -> None:
         print("|---|" + "---|" * (len(trees) + 1))
         for name, args in commands.items():
             times: dict[str, list[float]] = {label: [] for label in trees}
+            cpu: dict[str, list[float]] = {label: [] for label in trees}
             rss: dict[str, list[int]] = {label: [] for label in trees}
             for src in trees.values():
                 run(src, args, work)
             for _ in range(opts.repeats):
                 for label, src in trees.items():
-                    seconds, kib = run(src, args, work)
+                    seconds, cpu_seconds, kib = run(src, args, work)
                     times[label].append(seconds)
+                    cpu[label].append(cpu_seconds)
                     rss[label].append(kib)
             med = [statistics.median(times[label]) for label in trees]
-            cells = [f"{m:.2f} s" for m in med]
+            med_cpu = [statistics.median(cpu[label]) for label in trees]
+            cells = [f"{m:.2f} s (CPU {c:.2f} s)" for m, c in zip(med, med_cpu, strict=True)]
             if name == "import stiffmap":
                 mib = [statistics.median(rss[label]) / 1024 for label in trees]
                 cells = [f"{c}, {m:.0f} MiB" for c, m in zip(cells, mib, strict=True)]
-            print(f"| `{name}` | {' | '.join(cells)} | {med[-1] / med[0]:.2f} |")
+            ratios = f"{med[-1] / med[0]:.2f} (CPU {med_cpu[-1] / med_cpu[0]:.2f})"
+            print(f"| `{name}` | {' | '.join(cells)} | {ratios} |")
 
 
 if __name__ == "__main__":
