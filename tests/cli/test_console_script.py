@@ -82,3 +82,16 @@ def test_a_cluster_run_turns_the_collector_back_on(tmp_path: Path) -> None:
     lines = proc.stdout.splitlines()
     assert lines[0] == "collector off"
     assert "connecting, collector on" in lines
+
+
+def test_python_m_runs_the_command() -> None:
+    # ``python -m stiffmap`` and ``python -m stiffmap.cli`` are the command, exit code included.
+    for module in ("stiffmap", "stiffmap.cli"):
+        ok = subprocess.run([sys.executable, "-m", module, "robots"], capture_output=True,
+                            text=True, check=False)  # fmt: skip
+        assert ok.returncode == 0, ok.stderr
+        assert ok.stdout.startswith("abb-irb2400: ")
+        bad = subprocess.run([sys.executable, "-m", module, "robot", "show", "nosuchname"],
+                             capture_output=True, text=True, check=False)  # fmt: skip
+        assert bad.returncode == 2
+        assert bad.stderr.startswith("stiffmap: error: nosuchname: ")
