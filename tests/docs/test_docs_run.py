@@ -22,16 +22,10 @@ from pathlib import Path
 
 import pytest
 
-import stiffmap
-
 ROOT = Path(__file__).resolve().parents[2]
 FILES = sorted([ROOT / "README.md", *(ROOT / "docs").glob("*.md")])
 NOT_RUN = {"docs/cluster.md": 1}
 """Blocks marked ``<!-- not run: ... -->``, per file (a file not listed has none)."""
-PENDING = ("cartesian_stiffness", "compliance", "deflection", "directional_stiffness",
-           "paper_index", "to_si")  # fmt: skip
-"""Names of ``stiffmap`` that become public at top level with the command-line package split;
-a block using one that is not there yet is skipped. Remove once they are public."""
 MARK = re.compile(r"<!--\s*not run:\s*(?P<reason>.+?)\s*-->")
 PRINTS = re.compile(r"^(?P<code>.*?)\s*# prints (?P<text>.+)$")
 
@@ -98,12 +92,6 @@ def run_script(block: Block, namespace: dict, name: str) -> None:
     exec(compile("\n".join(pending) + "\n", name, "exec"), namespace)
 
 
-def waits_for(block: Block) -> list[str]:
-    """The pending names (:data:`PENDING`) the block uses that ``stiffmap`` does not have yet."""
-    used = set(re.findall(r"\bstiffmap\.(\w+)", block.code))
-    return sorted(n for n in used & set(PENDING) if not hasattr(stiffmap, n))
-
-
 @pytest.mark.parametrize("path", FILES, ids=[p.relative_to(ROOT).as_posix() for p in FILES])
 def test_python_blocks_run_and_print_what_they_show(
     path: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
@@ -119,21 +107,14 @@ def test_python_blocks_run_and_print_what_they_show(
         (tmp_path / link).symlink_to(ROOT / link, target_is_directory=True)
     monkeypatch.chdir(tmp_path)
     namespace: dict = {"__name__": "__docs__"}
-    skipped: list[str] = []
     for block in blocks:
         if block.not_run is not None:
             continue
         name = f"{rel}:{block.line}"
-        missing = waits_for(block)
-        if missing:
-            skipped.append(f"{name} uses stiffmap.{', stiffmap.'.join(missing)}")
-            continue
         if re.search(r"^\s*>>> ", block.code, flags=re.MULTILINE):
             run_doctest(block, namespace, name)
         else:
             run_script(block, namespace, name)
-    if skipped:
-        pytest.skip(f"not public yet (after the CLI package split): {'; '.join(skipped)}")
 
 
 def test_blocks_are_found_and_every_skip_is_counted() -> None:
