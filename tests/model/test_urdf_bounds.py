@@ -1,6 +1,6 @@
 """URDF numbers and size (issue 26): vectors of exactly three plain decimals, no NumPy warning
 for a value refused, and parsing linear in the number of links (10⁵ fixed links under a
-1 GiB data ceiling).
+1 GiB address-space ceiling).
 """
 
 from __future__ import annotations
@@ -91,14 +91,12 @@ def test_plain_decimals_in_every_spelling_read(nachi_text: str, tmp_path: Path) 
 N_FIXED = 100_000
 
 
-def test_ten_to_the_five_fixed_links_parse_under_a_1_gib_data_ceiling(
+def test_ten_to_the_five_fixed_links_parse_under_a_1_gib_address_space_ceiling(
     nachi_text: str, tmp_path: Path
 ) -> None:
     """10⁵ fixed links after the flange (11 MB, under the 16 MiB cap). Before, the chain search
-    copied a list per link: 10⁴ links took 640 MB, 10⁵ past 21 GB. The ceiling is
-    ``RLIMIT_DATA`` (heap and private mappings), 1 GiB: an address-space ceiling
-    (``RLIMIT_AS``, ``ulimit -v``) of 1 GiB is below what the imports and two XML trees of
-    the file reserve (1.15 GB of address space, 0.76 GB resident, measured)."""
+    copied a list per link: 10⁴ links took 640 MB, 10⁵ past 21 GB. The ceiling is an
+    address-space one (``RLIMIT_AS``, as ``ulimit -v``) of 1 GiB."""
     tail = "".join(
         f'<link name="x{i}"/><joint name="f{i}" type="fixed"><parent link="'
         f'{f"x{i - 1}" if i else "link_8"}"/><child link="x{i}"/></joint>'
@@ -111,7 +109,7 @@ def test_ten_to_the_five_fixed_links_parse_under_a_1_gib_data_ceiling(
     small.write_text(nachi_text)
     code = textwrap.dedent(f"""
         import resource, sys
-        resource.setrlimit(resource.RLIMIT_DATA, ({1 << 30}, {1 << 30}))
+        resource.setrlimit(resource.RLIMIT_AS, ({1 << 30}, {1 << 30}))
         import numpy as np
         from stiffmap.model.urdf import read_urdf_chain
         big, small = read_urdf_chain(sys.argv[1]), read_urdf_chain(sys.argv[2])
