@@ -28,6 +28,10 @@ __all__ = [
     "zyx_from_matrix",
 ]
 
+GIMBAL_LOCK = 1e-12
+"""Below this ``cos b`` (``hypot(r00, r10)``) :func:`zyx_from_matrix` treats a rotation as gimbal
+locked."""
+
 
 def matrix_from_zyx(angles: ArrayLike) -> NDArray[np.float64]:
     """Rotation ``Rz(a) · Ry(b) · Rx(c)`` from ZYX Euler angles ``(..., 3)`` in radians.
@@ -46,11 +50,17 @@ def matrix_from_zyx(angles: ArrayLike) -> NDArray[np.float64]:
 
 def zyx_from_matrix(rotation: ArrayLike) -> NDArray[np.float64]:
     """ZYX Euler angles ``(..., 3)`` (radians) of rotations ``(..., 3, 3)``; inverse of
-    :func:`matrix_from_zyx` with ``b`` in [−π/2, π/2]."""
+    :func:`matrix_from_zyx` with ``b`` in [−π/2, π/2]. At ``b = ±π/2`` (gimbal lock: only
+    ``a ∓ c`` is defined) ``c`` is 0 and ``a`` carries the whole turn."""
     r = np.asarray(rotation, dtype=float)
     b = np.arcsin(np.clip(-r[..., 2, 0], -1.0, 1.0))
-    a = np.arctan2(r[..., 1, 0], r[..., 0, 0])
-    c = np.arctan2(r[..., 2, 1], r[..., 2, 2])
+    locked = np.hypot(r[..., 0, 0], r[..., 1, 0]) < GIMBAL_LOCK
+    a = np.where(
+        locked,
+        np.arctan2(-r[..., 0, 1], r[..., 1, 1]),
+        np.arctan2(r[..., 1, 0], r[..., 0, 0]),
+    )
+    c = np.where(locked, 0.0, np.arctan2(r[..., 2, 1], r[..., 2, 2]))
     return np.stack([a, b, c], axis=-1)
 
 
