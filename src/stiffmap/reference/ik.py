@@ -116,6 +116,17 @@ def _principal_solutions(robot: Robot, T: NDArray) -> tuple[NDArray, NDArray]:
     return polish(robot, T06, q, status)
 
 
+def _in_order(A: NDArray, B: NDArray) -> NDArray:
+    """``A @ B`` for ``(..., 4, 4)`` and ``(4, 4)``, each entry summed over ``k = 0, 1, 2, 3``
+    in turn: a pose at a singularity (the wrist centre on the joint-1 axis, where the
+    rounding picks joint 1's free angle) then rounds as in the compiled kernel, whose flange
+    pose sums in this order (``engine.kernels.ik.flange_pose``)."""
+    out = A[..., :, 0, None] * B[0]
+    for k in range(1, 4):
+        out = out + A[..., :, k, None] * B[k]
+    return out
+
+
 def _ideal_solutions(robot: Robot, T: NDArray) -> tuple[NDArray, NDArray, NDArray]:
     """:func:`_principal_solutions` of the ideal arm (the robot's own rows when exact), and
     the flange poses ``T06 (..., 4, 4)`` in DH frame 0 they solve."""
@@ -123,7 +134,7 @@ def _ideal_solutions(robot: Robot, T: NDArray) -> tuple[NDArray, NDArray, NDArra
     valid = valid_poses(T)
     T = np.where(valid[..., None, None], T, np.eye(4))
     # T06 = base⁻¹ · T · tool⁻¹, the flange in DH frame 0 (base⁻¹ only for a non-identity base).
-    T06 = T @ np.linalg.inv(robot.tool)
+    T06 = _in_order(T, np.linalg.inv(robot.tool))
     if not robot.base_is_identity:
         T06 = robot.base_inv @ T06
     if g is None:  # the offset-wrist family (stiffmap.reference.ik_offset_wrist)
@@ -133,7 +144,8 @@ def _ideal_solutions(robot: Robot, T: NDArray) -> tuple[NDArray, NDArray, NDArra
         return wrap_angle(theta - robot.theta_offset), status, T06
     R = T06[..., :3, :3]
     p = T06[..., :3, 3]
-    pw = p - g.d6 * (R @ np.asarray(g.w))
+    w = np.asarray(g.w)
+    pw = p - g.d6 * (R[..., 0] * w[0] + R[..., 1] * w[1] + R[..., 2] * w[2])
     px, py, pz = pw[..., 0], pw[..., 1], pw[..., 2]
 
     # Joint 1: the wrist centre's distance from the joint-1 axis, less the lateral offset.
