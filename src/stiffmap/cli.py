@@ -44,6 +44,7 @@ from stiffmap.limits import (
     estimated_seconds,
     max_workers,
 )
+from stiffmap.model.dh import modified_dh_lines
 from stiffmap.model.robot import STIFFNESS_UNITS, Robot, presets
 from stiffmap.model.ros import looks_like_xml, xacro_environment
 from stiffmap.model.rotations import rpy_from_matrix
@@ -800,9 +801,7 @@ def _cmd_robot_show(args: argparse.Namespace) -> int:
     print(f"base (world -> DH frame 0): xyz {xyz.tolist()} mm, rpy {rpy.tolist()} deg")
     print(" joint      d [mm]      a [mm]  alpha [deg]  offset [deg]  sign"
           "   range [deg, controller]   stiffness [N·m/rad]")  # fmt: skip
-    lo, hi = np.sort(
-        np.degrees(robot.controller_sign[:, None] * robot.joint_limits
-                   + robot.controller_offset[:, None]), axis=1).T  # fmt: skip
+    lo, hi = np.degrees(robot.controller_limits).T
     span = [
         "continuous" if c else f"{a:8.1f} … {b:7.1f}"
         for c, a, b in zip(robot.continuous, lo, hi, strict=True)
@@ -818,6 +817,7 @@ def _cmd_robot_show(args: argparse.Namespace) -> int:
             f" {np.degrees(robot.theta_offset[i]):13.1f} {robot.controller_sign[i]:+5.0f}"
             f"   {span[i]:>18}   {k}"
         )
+    print("\n".join(modified_dh_lines(robot.d, robot.a, robot.alpha, robot.theta_offset)))
     if stiffness_given:
         print(f"joint stiffness source: {robot.stiffness_source or 'not stated'}")
     else:

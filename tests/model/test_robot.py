@@ -63,6 +63,8 @@ def test_file_round_trip(name: str, tmp_path: Path) -> None:
         "joint_stiffness",
         "controller_sign",
         "controller_offset",
+        "controller_matrix",
+        "controller_limits",
         "home",
     ):
         np.testing.assert_allclose(getattr(again, attr), getattr(robot, attr), atol=1e-12)

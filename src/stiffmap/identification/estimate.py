@@ -124,7 +124,7 @@ def _test_status(robot: Robot, q: NDArray, J: NDArray) -> NDArray[np.int64]:
     scaled Jacobian beyond SINGULAR_CONDITION) or ok."""
     status = np.full(len(q), int(Status.OK), dtype=np.int64)
     status[condition_number(J, robot.reach) > SINGULAR_CONDITION] = int(Status.SINGULAR)
-    status[~robot.within_limits(q)] = int(Status.JOINT_LIMIT)
+    status[~robot.within_controller_limits(q)] = int(Status.JOINT_LIMIT)
     return status
 
 

@@ -100,6 +100,7 @@ def _candidate_poses(
     total = 0
     for _ in range(20):
         q = rng.uniform(lo + margin, hi - margin, (20 * count, 6))
+        q = q[robot.within_controller_limits(q)]  # coupled limits: the box is an outer bound
         p = fk(robot, q)[:, :3, 3]
         q = q[np.all((p >= box[::2]) & (p <= box[1::2]), axis=1)]
         q = q[condition_number(jacobian(robot, q, frame="base"), robot.reach) < max_condition]

@@ -1,5 +1,5 @@
 """The robot description: standard DH rows, base, tool, joint limits, joint stiffness, controller
-mapping; robot files, URDF files, presets.
+map; robot files (standard or modified DH rows), URDF files, presets.
 
 A :class:`Robot` is immutable data: it holds no work arrays and runs no algorithm. The
 algorithms are free functions of it: :func:`stiffmap.fk`, :func:`stiffmap.jacobian` and
@@ -13,12 +13,25 @@ Conventions
 * The TCP pose is ``base · A_1 ⋯ A_6 · tool`` where ``base`` is ``T_world_dh0`` (identity unless
   given: a robot file's ``[base]``, or the conversion of a URDF chain) and ``tool`` is
   ``T_flange_tcp``. "Base frame" everywhere means the world frame the base maps from.
-* The robot controller shows joint ``i`` as ``controller_i = sign_i · q_i + offset_i``
-  (degrees in files). Joint limits and the home configuration are given in controller degrees
-  in robot files, as datasheets give them. A *continuous* joint (``continuous = true`` in a
-  robot file, a URDF ``continuous`` joint) has no limits: its ``joint_limits`` row is
-  ``(−inf, inf)``, and the IK takes its angle modulo 2π nearest the previous point of a path
-  (or home).
+* The robot controller's joint values ``u`` and the DH joint variables ``q`` are related by the
+  linear map ``q = M · (u − u0)`` (:attr:`Robot.controller_matrix` ``M``,
+  :attr:`Robot.controller_offset` ``u0``; degrees in files). Without a coupling ``M`` is
+  ``diag(sign)``: the controller shows ``u_i = sign_i · q_i + u0_i``. A coupling (a robot file's
+  ``[controller]`` table) adds off-diagonal terms, e.g. FANUC's J2/J3 interaction, whose
+  controller J3 is measured from the horizontal: ``q3 = −(u2 + u3)``. Joint limits and the
+  home configuration are given in controller degrees in robot files, as datasheets give them.
+* Coupled limits: the limits are a box in controller values (:attr:`Robot.controller_limits`),
+  a parallelotope in ``q``. :meth:`Robot.within_controller_limits` checks that box exactly
+  (identification does); :attr:`Robot.joint_limits` is the smallest box of ``q`` holding it,
+  which :meth:`Robot.within_limits`, the IK and the compiled study check (an outer bound: a
+  pose inside it but outside the controller box is not flagged there). Without a coupling the
+  two are the same box.
+* A robot file's rows are standard DH by default; ``convention = "modified"`` reads them as
+  modified (Craig) rows ``(α_{i−1}, a_{i−1}, θ offset, d_i)``, converted exactly to standard
+  rows (:mod:`stiffmap.model.dh`), ``Rx(α_0)Tx(a_0)`` joining the base.
+* A *continuous* joint (``continuous = true`` in a robot file, a URDF ``continuous`` joint)
+  has no limits: its ``joint_limits`` row is ``(−inf, inf)``, and the IK takes its angle modulo
+  2π nearest the previous point of a path (or home).
 * Lengths in mm; joint stiffness in N·mm/rad (files may give N·m/rad, the literature's unit).
 """
 
@@ -36,6 +49,7 @@ import tomli_w
 from stiffmap.errors import InputError
 from stiffmap.limits import range_problem
 from stiffmap.model.chain import KinematicChain
+from stiffmap.model.dh import standard_from_modified
 from stiffmap.model.near_ideal import IdealArm, near_ideal
 from stiffmap.model.offset_wrist import OffsetWristGeometry, offset_wrist_geometry
 from stiffmap.model.opw import OPWGeometry, opw_geometry
@@ -59,12 +73,24 @@ _TOP_KEYS = {
     "description",
     "source",
     "stiffness_source",
+    "convention",
     "units",
+    "controller",
     "base",
     "tool",
     "joint",
     "notes",
 }
+CONVENTIONS = ("standard", "modified")
+"""The DH conventions of robot files (see :mod:`stiffmap.model.dh`)."""
+_CONTROLLER_KEYS = {f"j{i}" for i in range(1, 7)} | {"j23_factor"}
+MAX_COUPLING = 1e3
+"""Largest accepted |coefficient| of a ``[controller]`` coupling."""
+CONTROLLER_SLACK = 1e-10
+"""Rounding allowed beyond a coupled controller limit (rad): ``u → q → u`` is not exact."""
+MAX_COUPLING_COND = 1e8
+"""Largest accepted condition number of a controller map ``M``."""
+
 _JOINT_KEYS = {
     "d",
     "a",
@@ -107,7 +133,9 @@ class Robot:
     joint_stiffness
         ``(6,)`` joint stiffness in N·mm/rad.
     controller_sign, controller_offset
-        ``(6,)`` each: the controller displays ``sign · q + offset`` (offset in radians).
+        ``(6,)`` each: the controller displays ``sign · q + offset`` (offset in radians) when
+        the map is not coupled; with a coupling ``sign`` is the sign of ``M``'s diagonal and
+        ``offset`` is ``u0``.
     home
         ``(6,)`` home configuration ``q`` in radians.
     base
@@ -119,6 +147,13 @@ class Robot:
         when the values are not identified (see :attr:`stiffness_is_placeholder`).
     chain
         The general chain the DH rows were converted from (a URDF robot), else ``None``.
+    controller_matrix
+        ``(6, 6)`` ``M`` of ``q = M · (u − u0)`` (dimensionless); ``None`` (the default) or a
+        diagonal of ±1 means no coupling, and is replaced by ``diag(controller_sign)``.
+    controller_limits
+        ``(6, 2)`` lower and upper controller values ``u`` in radians. Without a coupling it is
+        the image of :attr:`joint_limits` (a given value is replaced by it); with one, ``None``
+        means that image, and a given box must have its image in :attr:`joint_limits`.
     ideal
         The ideal arm (:class:`stiffmap.model.near_ideal.IdealArm`) when the rows are near, but
         not exactly, of a closed-form family: :attr:`opw` or :attr:`offset_wrist` are then the
@@ -142,10 +177,14 @@ class Robot:
     notes: str = ""
     stiffness_source: str = ""
     chain: KinematicChain | None = None
+    controller_matrix: NDArray[np.float64] | None = None
+    controller_limits: NDArray[np.float64] | None = None
     opw: OPWGeometry | None = field(init=False, repr=False)
     offset_wrist: OffsetWristGeometry | None = field(init=False, repr=False)
     ideal: IdealArm | None = field(init=False, repr=False)
     _base_inv: NDArray[np.float64] = field(init=False, repr=False)
+    _coupled: bool = field(init=False, repr=False)
+    _controller_inverse: NDArray[np.float64] = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
         set_ = object.__setattr__
@@ -167,6 +206,7 @@ class Robot:
             "controller_offset",
             _frozen(self.controller_offset, (N_JOINTS,), "controller_offset"),
         )
+        self._set_controller_map(sign)
         if np.any(self.joint_limits[:, 0] >= self.joint_limits[:, 1]):
             raise ValueError("every joint's lower limit must be below its upper limit")
         finite = np.isfinite(self.joint_limits)
@@ -185,6 +225,51 @@ class Robot:
             elif ideal is not None:
                 set_(self, "offset_wrist", offset_wrist_geometry(ideal.d, ideal.a, ideal.alpha))
         set_(self, "ideal", ideal)
+
+    def _set_controller_map(self, sign: NDArray[np.float64]) -> None:
+        """Check and freeze :attr:`controller_matrix` and :attr:`controller_limits`."""
+        set_ = object.__setattr__
+        M = np.diag(sign)
+        given = self.controller_matrix
+        if given is not None:
+            given = np.array(_frozen(given, (N_JOINTS, N_JOINTS), "controller_matrix"))
+        # A diagonal of ±1 carries no coupling: the map is diag(controller_sign), and the
+        # controller limits follow joint_limits (so dataclasses.replace of either stays true).
+        if given is not None and not np.array_equal(np.abs(given), np.eye(N_JOINTS)):
+            M = given
+            if not np.array_equal(np.sign(np.diag(M)), sign):
+                raise ValueError("controller_sign must be the sign of controller_matrix's diagonal")
+            if np.linalg.cond(M) > MAX_COUPLING_COND:
+                raise ValueError("controller_matrix must be invertible (well conditioned)")
+        M.setflags(write=False)
+        set_(self, "controller_matrix", M)
+        coupled = not np.array_equal(M, np.diag(sign))
+        set_(self, "_coupled", coupled)
+        if coupled:
+            couples = (M != 0) & ~np.eye(N_JOINTS, dtype=bool)
+            if np.any(self.continuous & (couples.any(axis=0) | couples.any(axis=1))):
+                raise ValueError("a continuous joint cannot be coupled in controller_matrix")
+            Minv = np.linalg.inv(M)
+            Minv.setflags(write=False)
+            set_(self, "_controller_inverse", Minv)
+        if self.controller_limits is None or not coupled:
+            if coupled:
+                u = _interval_image(self._controller_inverse, self.joint_limits)
+                limits = u + self.controller_offset[:, None]
+            else:
+                u = sign[:, None] * self.joint_limits + self.controller_offset[:, None]
+                limits = np.sort(u, axis=1)
+        else:
+            limits = _frozen(self.controller_limits, (N_JOINTS, 2), "controller_limits")
+            if np.any(~(limits[:, 0] < limits[:, 1])):
+                raise ValueError("every controller lower limit must be below its upper limit")
+            q_box = _interval_image(M, limits - self.controller_offset[:, None])
+            inside = (self.joint_limits[:, 0] <= q_box[:, 0] + 1e-12) & (
+                q_box[:, 1] - 1e-12 <= self.joint_limits[:, 1]
+            )
+            if not np.all(inside | self.continuous):
+                raise ValueError("joint_limits must hold the image of controller_limits")
+        set_(self, "controller_limits", _frozen(limits, (N_JOINTS, 2), "controller_limits"))
 
     # ------------------------------------------------------------------ construction
     @classmethod
@@ -216,23 +301,41 @@ class Robot:
             units.string("joint_stiffness", required=True, choices=STIFFNESS_UNITS)
         ]
 
+        convention = top.string("convention", "standard", choices=CONVENTIONS)
         cols = _joint_columns(top, length, angle, stiff)
-        sign = np.array(cols["sign"])
+        M = _controller_matrix(top, cols["sign"])
         offset = np.array(cols["offset"])
-        # Controller values -> DH joint variables q = sign * (controller - offset).
-        lo = sign * (np.array(cols["lower"]) - offset)
-        hi = sign * (np.array(cols["upper"]) - offset)
-        limits = np.stack([np.minimum(lo, hi), np.maximum(lo, hi)], axis=1)
-        home_q = sign * (np.array(cols["home"]) - offset)
+        ctrl_limits = np.stack([cols["lower"], cols["upper"]], axis=1)
+        if M is None:
+            sign = np.array(cols["sign"])
+            # Controller values -> DH joint variables q = sign * (controller - offset).
+            lo = sign * (np.array(cols["lower"]) - offset)
+            hi = sign * (np.array(cols["upper"]) - offset)
+            limits = np.stack([np.minimum(lo, hi), np.maximum(lo, hi)], axis=1)
+            home_q = sign * (np.array(cols["home"]) - offset)
+        else:
+            sign = np.sign(np.diag(M))
+            couples = (M != 0) & ~np.eye(N_JOINTS, dtype=bool)
+            touched = couples.any(axis=0) | couples.any(axis=1)
+            if np.any(np.isinf(ctrl_limits[:, 0]) & touched):
+                raise top.error("controller", "a continuous joint cannot be coupled")
+            # q = M (u - u0): the controller box's smallest enclosing box of q (see Robot).
+            limits = _interval_image(M, ctrl_limits - offset[:, None])
+            home_q = M @ (np.array(cols["home"]) - offset)
         tool = _tool_transform(top, length, angle)
         base = _base_transform(top, length, angle)
+        rows = (cols["d"], cols["a"], cols["alpha"], cols["theta_offset"])
+        if convention == "modified":  # (alpha_{i-1}, a_{i-1}, theta, d_i), exactly converted
+            std = standard_from_modified(cols["alpha"], cols["a"], cols["theta_offset"], cols["d"])
+            rows = (std.d, std.a, std.alpha, std.theta_offset)
+            base = base @ std.T_dh0_mdh0
 
         return cls(
             name=top.string("name", required=True),
-            d=cols["d"],
-            a=cols["a"],
-            alpha=cols["alpha"],
-            theta_offset=cols["theta_offset"],
+            d=rows[0],
+            a=rows[1],
+            alpha=rows[2],
+            theta_offset=rows[3],
             tool=tool,
             joint_limits=limits,
             joint_stiffness=cols["stiffness"],
@@ -244,6 +347,8 @@ class Robot:
             source=top.string("source", ""),
             notes=top.string("notes", ""),
             stiffness_source=top.string("stiffness_source", ""),
+            controller_matrix=M,
+            controller_limits=None if M is None else ctrl_limits,
         )
 
     def to_file(self, path: str | Path) -> None:
@@ -258,6 +363,12 @@ class Robot:
             .T.copy()
             .reshape(2, N_JOINTS)
         )
+        diagonal = np.diag(self.controller_sign)
+        coupled_rows = [
+            i for i in range(N_JOINTS) if not np.array_equal(self.controller_matrix[i], diagonal[i])
+        ]
+        if self._coupled:
+            ctrl_lo, ctrl_hi = deg(self.controller_limits).T
         ctrl_home = deg(self.controller_from_joints_rad(self.home))
         joints = []
         for i in range(N_JOINTS):
@@ -276,7 +387,7 @@ class Robot:
                 joint
                 | {
                     "stiffness": float(self.joint_stiffness[i] / STIFFNESS_UNITS["N*m/rad"]),
-                    "sign": int(self.controller_sign[i]),
+                    **({} if i in coupled_rows else {"sign": int(self.controller_sign[i])}),
                     "offset": float(deg(self.controller_offset[i])),
                     "home": float(ctrl_home[i]),
                 }
@@ -289,6 +400,12 @@ class Robot:
             "notes": self.notes,
             "units": {"length": "mm", "angle": "deg", "joint_stiffness": "N*m/rad"},
         }
+        if coupled_rows:
+            M = self.controller_matrix
+            doc["controller"] = {
+                f"j{i + 1}": {f"j{k + 1}": float(M[i, k]) for k in np.flatnonzero(M[i])}
+                for i in coupled_rows
+            }
         if not self.base_is_identity:
             doc["base"] = {
                 "xyz": [float(v) for v in self.base[:3, 3]],
@@ -304,9 +421,18 @@ class Robot:
         return tomli_w.dumps(doc)
 
     # ------------------------------------------------------------------ joint conventions
+    @property
+    def controller_coupled(self) -> bool:
+        """True when the controller map couples joints (``M`` is not ``diag(sign)``)."""
+        return self._coupled
+
     def controller_from_joints_rad(self, q: ArrayLike) -> NDArray[np.float64]:
-        """Controller joint values (radians) ``(..., 6)`` of DH joint variables ``q``."""
-        return self.controller_sign * real_array(q, "q") + self.controller_offset
+        """Controller joint values (radians) ``(..., 6)`` of DH joint variables ``q``:
+        ``u = M⁻¹ q + u0``."""
+        q = real_array(q, "q")
+        if self._coupled:
+            return q @ self._controller_inverse.T + self.controller_offset
+        return self.controller_sign * q + self.controller_offset
 
     def controller_from_joints(self, q: ArrayLike) -> NDArray[np.float64]:
         """The joint values the controller displays, in degrees ``(..., 6)``, for ``q`` (rad)."""
@@ -315,12 +441,27 @@ class Robot:
     def joints_from_controller(self, degrees: ArrayLike) -> NDArray[np.float64]:
         """DH joint variables ``q`` (radians) ``(..., 6)`` for controller values in degrees."""
         ctrl = np.radians(real_array(degrees, "degrees"))
+        if self._coupled:
+            return (ctrl - self.controller_offset) @ self.controller_matrix.T
         return self.controller_sign * (ctrl - self.controller_offset)
 
     def within_limits(self, q: ArrayLike) -> NDArray[np.bool_]:
-        """``(...)`` True where every joint of ``q`` ``(..., 6)`` is within its limits."""
+        """``(...)`` True where every joint of ``q`` ``(..., 6)`` is within :attr:`joint_limits`,
+        the box the IK and the compiled study check (with a coupled controller map, the outer
+        box of the controller limits: see :meth:`within_controller_limits`)."""
         q = real_array(q, "q")
         return np.all((q >= self.joint_limits[:, 0]) & (q <= self.joint_limits[:, 1]), axis=-1)
+
+    def within_controller_limits(self, q: ArrayLike) -> NDArray[np.bool_]:
+        """``(...)`` True where the controller values of ``q`` ``(..., 6)`` are within
+        :attr:`controller_limits` (to :data:`CONTROLLER_SLACK`): the exact check of coupled
+        limits (the same as :meth:`within_limits` without a coupling)."""
+        ok = self.within_limits(q)
+        if self._coupled:
+            u, lim = self.controller_from_joints_rad(q), self.controller_limits
+            inside = (u >= lim[:, 0] - CONTROLLER_SLACK) & (u <= lim[:, 1] + CONTROLLER_SLACK)
+            ok &= np.all(inside, axis=-1)
+        return ok
 
     @property
     def continuous(self) -> NDArray[np.bool_]:
@@ -458,6 +599,58 @@ def _joint_columns(
             raise j.error("home", "expected a value within [lower, upper]")
         cols["home"].append(home)
     return cols
+
+
+def _interval_image(M: NDArray[np.float64], box: NDArray[np.float64]) -> NDArray[np.float64]:
+    """``(6, 2)`` the smallest box holding ``M · x`` for ``x`` in ``box (6, 2)`` (interval
+    arithmetic; zero coefficients skipped, so an infinite range stays in its own row)."""
+    out = np.zeros((N_JOINTS, 2))
+    for i in range(N_JOINTS):
+        for j in np.flatnonzero(M[i]):
+            ends = M[i, j] * box[j]
+            out[i] += (ends.min(), ends.max())
+    return out
+
+
+def _controller_matrix(top: Fields, sign: list[float]) -> NDArray[np.float64] | None:
+    """``M (6, 6)`` of the optional ``[controller]`` table: row ``i`` from ``ji = { jk = c, … }``
+    (``q_i = Σ_k c · (u_k − u0_k)``), or from ``j23_factor = f`` for row 3
+    (``q3 = sign3 · ((u3 − u0_3) + f · (u2 − u0_2))``, ROS-Industrial's FANUC ``J23_factor``);
+    ``diag(sign)`` elsewhere. ``None`` without the table."""
+    ctrl = top.subtable("controller")
+    if ctrl is None:
+        return None
+    ctrl.reject_unknown(_CONTROLLER_KEYS)
+    M = np.diag(np.array(sign))
+    if ctrl.has("j23_factor"):
+        if ctrl.has("j3"):
+            raise ctrl.error("j23_factor", "expected one of 'j3' or 'j23_factor', not both")
+        f = ctrl.number("j23_factor", required=True)
+        if not 0.0 < abs(f) <= MAX_COUPLING:
+            raise ctrl.error("j23_factor", f"expected 0 < |factor| <= {MAX_COUPLING:g}, got {f:g}")
+        M[2, 1] = sign[2] * f
+    for i in range(N_JOINTS):
+        row = ctrl.subtable(f"j{i + 1}")
+        if row is None:
+            continue
+        if top.tables("joint")[i].has("sign"):
+            raise ctrl.error(f"j{i + 1}", f"joint[{i}] has a 'sign' too: state the row here only")
+        row.reject_unknown({f"j{k}" for k in range(1, 7)})
+        M[i] = 0.0
+        for k in range(N_JOINTS):
+            c = row.number(f"j{k + 1}", 0.0)
+            if abs(c) > MAX_COUPLING:
+                raise row.error(
+                    f"j{k + 1}", f"expected |coefficient| <= {MAX_COUPLING:g}, got {c:g}"
+                )
+            M[i, k] = c
+        if M[i, i] == 0.0:
+            raise row.error(f"j{i + 1}", f"expected a nonzero coefficient of joint {i + 1} itself")
+    if np.linalg.cond(M) > MAX_COUPLING_COND:
+        raise top.error(
+            "controller", "expected an invertible map q = M (u - u0), got a singular one"
+        )
+    return M
 
 
 def _tool_transform(top: Fields, length: float, angle: float) -> NDArray[np.float64]:
