@@ -18,7 +18,8 @@ def test_robots_lists_source_stiffness_provenance_and_reach(
     out = capsys.readouterr().out
     for name in presets():
         robot = Robot.preset(name)
-        assert robot.stiffness_source.startswith("placeholder")
+        provenance = "identified" if name == "fanuc-r2000ic-165f" else "placeholder"
+        assert robot.stiffness_source.startswith(provenance)
         block = out[out.index(f"{name}: ") :]
         assert f"reach {robot.reach:.0f} mm; source: {robot.source}" in block
         assert f"joint stiffness: {robot.stiffness_source}" in block

@@ -89,6 +89,7 @@ def shoulder_elbow(k: int) -> str:
 def test_evaluate_poses_equals_the_reference(name: str, index: str) -> None:
     robot = Robot.preset(name)
     T = np.concatenate([awkward_poses(robot, 300, seed=21), near_singular_poses(robot)[0]])
+    seen: set[int] = set()  # over every branch: an arm's limits may cut one off entirely
     for branch in ("front-up", None, "back-down-flip"):
         for geometric in (False, True):
             kwargs = dict(index=index, branch=branch, load=LOAD, geometric=geometric)
@@ -98,7 +99,8 @@ def test_evaluate_poses_equals_the_reference(name: str, index: str) -> None:
             np.testing.assert_array_equal(got_s, want_s)
             assert_values(got_v, want_v, got_s)
             assert got_s.dtype == np.int8
-    assert {Status.OK, Status.SINGULAR, Status.UNREACHABLE, Status.INVALID} <= set(got_s)
+            seen |= set(got_s.tolist())
+    assert {Status.OK, Status.SINGULAR, Status.UNREACHABLE, Status.INVALID} <= seen
 
 
 def test_singular_poses_keep_compliance_indices_only(nachi: Robot) -> None:

@@ -206,9 +206,13 @@ def test_base_table_rpy_zyx_and_round_trip(tmp_path: Path) -> None:
 
 
 def test_presets_state_their_stiffness_provenance() -> None:
+    identified = {"fanuc-r2000ic-165f"}  # from the public tests in tests/data/fanuc-r2000ic
     for name in presets():
         robot = Robot.preset(name)
-        assert robot.stiffness_is_placeholder, name
+        assert robot.stiffness_is_placeholder == (name not in identified), name
+        assert robot.stiffness_source.startswith(
+            "identified" if name in identified else "placeholder"
+        )
         assert robot.base_is_identity and robot.chain is None
 
 
