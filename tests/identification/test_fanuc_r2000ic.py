@@ -18,6 +18,8 @@ from scipy.stats import t
 
 import stiffmap
 from stiffmap.cli import main
+from stiffmap.errors import InputError
+from stiffmap.identification import IdentifiabilityWarning, identify, read_measurements
 from stiffmap.model.robot import Robot
 from stiffmap.model.urdf import robot_from_urdf
 from stiffmap.reference.kinematics import fk
@@ -248,6 +250,53 @@ def test_preset_matches_the_data_model_and_stiffmaps_own_xacro_reading() -> None
     flange_urdf = fk(urdf, urdf.joints_from_controller(np.degrees(v)))
     flange = got @ np.linalg.inv(robot.tool)
     np.testing.assert_allclose(flange_urdf[:, :3, 3], flange[:, :3, 3], atol=1e-6)
+
+
+def test_the_ros_i_xacro_with_a_coupled_side_file_identifies_as_the_preset(
+    fit: dict[str, np.ndarray], tmp_path: Path
+) -> None:
+    """A URDF robot takes the same controller map from its stiffness side file: the ROS-I
+    xacro, the FANUC shorthand in [controller] and the spindle moved into link_6's frame give
+    the preset's TCP at the same controller values, and the same identification."""
+    preset = Robot.preset(PRESET)
+    side = tmp_path / "r2000ic165f-stiffness.toml"
+    k = ", ".join(repr(float(v)) for v in preset.joint_stiffness / 1000.0)
+    side.write_text(
+        f'units = "N*m/rad"\nsource = "as the preset"\nstiffness = [{k}]\n'
+        "[controller]\nj23_factor = 1.0\n"
+    )
+    # link_6 is the flange turned by a fixed rotation (the FKs written here, at zero)
+    turn = np.eye(4)
+    turn[:3, :3] = mdh_frames(np.zeros(6))[5][:3, :3].T @ _urdf_flange(np.zeros(6))[:3, :3]
+    urdf = robot_from_urdf(
+        DATA / "fanuc_r2000ic_support/urdf/r2000ic165f.xacro",
+        packages=[VENDOR, DATA],
+        stiffness_file=side,
+        tip_link="link_6",
+        tool=np.linalg.inv(turn) @ preset.tool,
+    )
+    assert urdf.controller_coupled
+    np.testing.assert_allclose(urdf.controller_limits, preset.controller_limits, atol=1e-12)
+    u = np.random.default_rng(31).uniform(-60.0, 60.0, size=(30, 6))
+    got = fk(urdf, urdf.joints_from_controller(u))
+    want = fk(preset, preset.joints_from_controller(u))
+    np.testing.assert_allclose(got[:, :3, 3], want[:, :3, 3], atol=1e-6)
+    np.testing.assert_allclose(got[:, :3, :3], want[:, :3, :3], atol=1e-12)
+    with pytest.warns(IdentifiabilityWarning, match="line 18: outlier"):
+        result = identify(urdf, read_measurements(MEASUREMENTS))
+    np.testing.assert_allclose(result.stiffness / 1000.0, fit["k"], rtol=1e-9)
+
+
+def test_a_coupled_side_file_names_itself_in_its_errors(tmp_path: Path) -> None:
+    side = tmp_path / "k.toml"
+    side.write_text('units = "N*m/rad"\nstiffness = [1e6, 1e6, 1e6, 1e6, 1e6, 1e6]\n'
+                    "[controller]\nj23 = 1.0\n")  # fmt: skip
+    with pytest.raises(InputError, match=r"/k\.toml: controller\.j23: unknown key"):
+        robot_from_urdf(
+            DATA / "fanuc_r2000ic_support/urdf/r2000ic165f.xacro",
+            packages=[VENDOR, DATA],
+            stiffness_file=side,
+        )
 
 
 def test_coupled_limits_are_checked_on_the_controller_values() -> None:

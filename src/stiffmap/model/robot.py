@@ -38,6 +38,7 @@ Conventions
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
@@ -254,7 +255,7 @@ class Robot:
             set_(self, "_controller_inverse", Minv)
         if self.controller_limits is None or not coupled:
             if coupled:
-                u = _interval_image(self._controller_inverse, self.joint_limits)
+                u = interval_image(self._controller_inverse, self.joint_limits)
                 limits = u + self.controller_offset[:, None]
             else:
                 u = sign[:, None] * self.joint_limits + self.controller_offset[:, None]
@@ -263,7 +264,7 @@ class Robot:
             limits = _frozen(self.controller_limits, (N_JOINTS, 2), "controller_limits")
             if np.any(~(limits[:, 0] < limits[:, 1])):
                 raise ValueError("every controller lower limit must be below its upper limit")
-            q_box = _interval_image(M, limits - self.controller_offset[:, None])
+            q_box = interval_image(M, limits - self.controller_offset[:, None])
             inside = (self.joint_limits[:, 0] <= q_box[:, 0] + 1e-12) & (
                 q_box[:, 1] - 1e-12 <= self.joint_limits[:, 1]
             )
@@ -320,7 +321,7 @@ class Robot:
             if np.any(np.isinf(ctrl_limits[:, 0]) & touched):
                 raise top.error("controller", "a continuous joint cannot be coupled")
             # q = M (u - u0): the controller box's smallest enclosing box of q (see Robot).
-            limits = _interval_image(M, ctrl_limits - offset[:, None])
+            limits = interval_image(M, ctrl_limits - offset[:, None])
             home_q = M @ (np.array(cols["home"]) - offset)
         tool = _tool_transform(top, length, angle)
         base = _base_transform(top, length, angle)
@@ -601,7 +602,7 @@ def _joint_columns(
     return cols
 
 
-def _interval_image(M: NDArray[np.float64], box: NDArray[np.float64]) -> NDArray[np.float64]:
+def interval_image(M: NDArray[np.float64], box: NDArray[np.float64]) -> NDArray[np.float64]:
     """``(6, 2)`` the smallest box holding ``M · x`` for ``x`` in ``box (6, 2)`` (interval
     arithmetic; zero coefficients skipped, so an infinite range stays in its own row)."""
     out = np.zeros((N_JOINTS, 2))
@@ -613,13 +614,22 @@ def _interval_image(M: NDArray[np.float64], box: NDArray[np.float64]) -> NDArray
 
 
 def _controller_matrix(top: Fields, sign: list[float]) -> NDArray[np.float64] | None:
-    """``M (6, 6)`` of the optional ``[controller]`` table: row ``i`` from ``ji = { jk = c, … }``
-    (``q_i = Σ_k c · (u_k − u0_k)``), or from ``j23_factor = f`` for row 3
-    (``q3 = sign3 · ((u3 − u0_3) + f · (u2 − u0_2))``, ROS-Industrial's FANUC ``J23_factor``);
-    ``diag(sign)`` elsewhere. ``None`` without the table."""
+    """``M (6, 6)`` of a robot file's optional ``[controller]`` table (:func:`coupling_matrix`;
+    a row replaces its joint's ``sign``), ``None`` without the table."""
     ctrl = top.subtable("controller")
     if ctrl is None:
         return None
+    return coupling_matrix(ctrl, sign, [t.has("sign") for t in top.tables("joint")])
+
+
+def coupling_matrix(
+    ctrl: Fields, sign: Sequence[float], signed: Sequence[bool]
+) -> NDArray[np.float64]:
+    """``M (6, 6)`` of a ``[controller]`` table: row ``i`` from ``ji = { jk = c, … }``
+    (``q_i = Σ_k c · (u_k − u0_k)``), or from ``j23_factor = f`` for row 3
+    (``q3 = sign3 · ((u3 − u0_3) + f · (u2 − u0_2))``, ROS-Industrial's FANUC ``J23_factor``);
+    ``diag(sign)`` elsewhere. ``signed[i]``: joint ``i`` states its sign elsewhere, which
+    a row of its own contradicts (an error)."""
     ctrl.reject_unknown(_CONTROLLER_KEYS)
     M = np.diag(np.array(sign))
     if ctrl.has("j23_factor"):
@@ -633,7 +643,7 @@ def _controller_matrix(top: Fields, sign: list[float]) -> NDArray[np.float64] | 
         row = ctrl.subtable(f"j{i + 1}")
         if row is None:
             continue
-        if top.tables("joint")[i].has("sign"):
+        if signed[i]:
             raise ctrl.error(f"j{i + 1}", f"joint[{i}] has a 'sign' too: state the row here only")
         row.reject_unknown({f"j{k}" for k in range(1, 7)})
         M[i] = 0.0
@@ -647,8 +657,10 @@ def _controller_matrix(top: Fields, sign: list[float]) -> NDArray[np.float64] | 
         if M[i, i] == 0.0:
             raise row.error(f"j{i + 1}", f"expected a nonzero coefficient of joint {i + 1} itself")
     if np.linalg.cond(M) > MAX_COUPLING_COND:
-        raise top.error(
-            "controller", "expected an invertible map q = M (u - u0), got a singular one"
+        raise InputError(
+            ctrl.source,
+            ctrl.prefix,
+            "expected an invertible map q = M (u - u0), got a singular one",
         )
     return M
 

@@ -26,7 +26,7 @@ from stiffmap.limits import MAX_TEXT_BYTES, read_regular
 from stiffmap.model.chain import KinematicChain
 from stiffmap.model.near_ideal import near_ideal
 from stiffmap.model.offset_wrist import offset_wrist_geometry
-from stiffmap.model.robot import STIFFNESS_UNITS, Robot
+from stiffmap.model.robot import STIFFNESS_UNITS, Robot, coupling_matrix, interval_image
 from stiffmap.model.ros import expand_xacro, looks_like_xacro, xml_kind
 from stiffmap.model.rotations import is_rigid
 from stiffmap.validate import Fields, decimal, display_name, load_toml
@@ -37,6 +37,7 @@ if TYPE_CHECKING:
 __all__ = [
     "UrdfChain",
     "joint_stiffness",
+    "read_controller_coupling",
     "read_stiffness_file",
     "read_urdf_chain",
     "robot_from_urdf",
@@ -406,11 +407,13 @@ def read_stiffness_file(
     # or, by joint name:
     # [stiffness]
     # joint_a1 = 1.2e6 ...
+    # [controller]                       # optional: see read_controller_coupling
+    # j23_factor = 1.0
     """
     data = load_toml(path, "joint stiffness")
     source = display_name(path)
     top = Fields(data, source)
-    top.reject_unknown({"units", "source", "stiffness"})
+    top.reject_unknown({"units", "source", "stiffness", "controller"})
     units = top.string("units", required=True)
     if not top.has("stiffness"):
         raise top.error("stiffness", f"missing: one value per joint ({', '.join(joint_names)})")
@@ -419,6 +422,18 @@ def read_stiffness_file(
         raise top.error("stiffness", "expected a list of six numbers or a table by joint name")
     k = joint_stiffness(values, units, joint_names, source)
     return k, top.string("source", f"given in {source}")
+
+
+def read_controller_coupling(path: str | Path) -> NDArray[np.float64] | None:
+    """``C (6, 6)`` of a stiffness side file's optional ``[controller]`` table, ``None``
+    without one: the URDF joint values ``v = C · u`` of the controller's ``u``, with the rows
+    of a robot file's ``[controller]`` (``j3 = { j2 = 1.0, j3 = 1.0 }``, or ``j23_factor = f``
+    for ``v3 = u3 + f · u2``, ROS-Industrial's FANUC driver's ``J23_factor``)."""
+    top = Fields(load_toml(path, "joint stiffness"), display_name(path))
+    ctrl = top.subtable("controller")
+    if ctrl is None:
+        return None
+    return coupling_matrix(ctrl, np.ones(6), [False] * 6)
 
 
 def robot_from_urdf(
@@ -477,8 +492,11 @@ def robot_from_urdf(
 
     The URDF joint values are the controller's: ``controller_sign`` is −1 where the DH
     joint turns against the URDF axis, ``controller_offset`` is 0, and the limits and home
-    are the URDF's. See :mod:`stiffmap.model.chain` for the DH conversion and the closed-form
-    test.
+    are the URDF's. A side file's ``[controller]`` table (:func:`read_controller_coupling`)
+    couples them instead: ``v = C · u``, so ``q = diag(sign) · C · u``; the URDF's limits and
+    home are then read as controller values (as ROS-Industrial's FANUC packages give FANUC's
+    motion ranges), checked as a robot file's coupled limits are. See
+    :mod:`stiffmap.model.chain` for the DH conversion and the closed-form test.
     """
     source = display_name(Path(path))
     loaded = read_urdf_chain(path, base_link, tip_link, xacro_args=xacro_args, packages=packages)
@@ -504,8 +522,10 @@ def robot_from_urdf(
     names = chain.joint_names
     if stiffness is not None and stiffness_file is not None:
         raise InputError("argument", "stiffness", "expected stiffness or stiffness_file, not both")
+    coupling = None
     if stiffness_file is not None:
         k, k_source = read_stiffness_file(stiffness_file, names)
+        coupling = read_controller_coupling(stiffness_file)
     elif stiffness is not None:
         k = _stiffness_argument(stiffness, stiffness_units, names)
         k_source = "given with the robot"
@@ -518,6 +538,14 @@ def robot_from_urdf(
     sign = form.sign
     lo, hi = sign * loaded.limits[:, 0], sign * loaded.limits[:, 1]
     limits = np.stack([np.minimum(lo, hi), np.maximum(lo, hi)], axis=1)
+    M = None
+    if coupling is not None:
+        M = sign[:, None] * coupling
+        couples = (M != 0) & ~np.eye(6, dtype=bool)
+        if np.any(np.isinf(loaded.limits[:, 0]) & (couples.any(axis=0) | couples.any(axis=1))):
+            raise InputError(display_name(stiffness_file), "controller",
+                             "a continuous joint cannot be coupled")  # fmt: skip
+        limits = interval_image(M, loaded.limits)
     moved: list[str] = []
     if home is None:  # 0, or the middle of the range of a joint whose limits exclude 0
         inside = (loaded.limits[:, 0] <= 0.0) & (loaded.limits[:, 1] >= 0.0)
@@ -543,6 +571,10 @@ def robot_from_urdf(
     notes = (
         f"DH rows, base and tool converted from the URDF chain ({model}); the URDF joint values "
         "are the controller values."
+        if M is None
+        else f"DH rows, base and tool converted from the URDF chain ({model}); the controller "
+        f"values map to the URDF joint values by the [controller] table of "
+        f"{display_name(stiffness_file)}; the URDF's limits and home are read as controller values."
     )
     if moved:
         notes += (
@@ -583,15 +615,17 @@ def robot_from_urdf(
         tool=form.tool,
         joint_limits=limits,
         joint_stiffness=k,
-        controller_sign=sign,
+        controller_sign=sign if M is None else np.sign(np.diag(M)),
         controller_offset=np.zeros(6),
-        home=sign * u_home,
+        home=sign * u_home if M is None else M @ u_home,
         base=form.base,
         description=f"URDF {source}: {loaded.base_link} -> {loaded.tip_link}",
         source=source,
         notes=notes,
         stiffness_source=k_source,
         chain=chain,
+        controller_matrix=M,
+        controller_limits=None if M is None else loaded.limits,
     )
 
 
