@@ -72,6 +72,8 @@ MESSAGES = {
     "robot-unknown-key.toml": (None, f"joint[0].stifness: unknown key; expected one of {ROBOT_KEYS}"),
     "robot-deep.toml": (None, "not valid TOML: arrays or tables nested too deeply"),
     "robot-empty-range.toml": (None, "joint[0].offset: expected an offset that leaves a finite, non-empty range [lower, upper], got 1e+20"),
+    "robot-convention.toml": (None, "convention: expected one of standard, modified, got 'craig'"),
+    "robot-singular-coupling.toml": (None, "controller: expected an invertible map q = M (u - u0), got a singular one"),
     # study files
     "study-empty.toml": (None, "robot: missing (required)"),
     "study-junk.toml": (None, "binary data (NUL bytes), expected a TOML study file"),

@@ -70,6 +70,12 @@ def main() -> None:
         "robot-unknown-key.toml": joint1("stiffness = 1.0e6", "stifness = 1.0e6"),
         "robot-deep.toml": "x = " + "[" * 5000 + "]" * 5000 + "\n" + robot,
         "robot-empty-range.toml": joint1("home = 0.0", "home = 0.0\noffset = 1e20"),
+        "robot-convention.toml": sub(robot, "[units]", 'convention = "craig"\n\n[units]'),
+        "robot-singular-coupling.toml": sub(
+            robot,
+            "[tool]",
+            "[controller]\nj1 = { j1 = 1.0, j2 = 1.0 }\nj2 = { j1 = 1.0, j2 = 1.0 }\n\n[tool]",
+        ),
         # study files (they name seeds/robot.toml, seeds/part.gcode and seeds/points.csv)
         "study-empty.toml": b"",
         "study-junk.toml": junk,
