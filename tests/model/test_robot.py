@@ -63,6 +63,8 @@ def test_file_round_trip(name: str, tmp_path: Path) -> None:
         "joint_stiffness",
         "controller_sign",
         "controller_offset",
+        "controller_matrix",
+        "controller_limits",
         "home",
     ):
         np.testing.assert_allclose(getattr(again, attr), getattr(robot, attr), atol=1e-12)
@@ -204,9 +206,13 @@ def test_base_table_rpy_zyx_and_round_trip(tmp_path: Path) -> None:
 
 
 def test_presets_state_their_stiffness_provenance() -> None:
+    identified = {"fanuc-r2000ic-165f"}  # from the public tests in tests/data/fanuc-r2000ic
     for name in presets():
         robot = Robot.preset(name)
-        assert robot.stiffness_is_placeholder, name
+        assert robot.stiffness_is_placeholder == (name not in identified), name
+        assert robot.stiffness_source.startswith(
+            "identified" if name in identified else "placeholder"
+        )
         assert robot.base_is_identity and robot.chain is None
 
 
