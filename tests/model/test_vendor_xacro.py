@@ -47,6 +47,8 @@ ARMS = {
                           {}, "http://wiki.ros.org/xacro"),
     "abb-irb120-3-58": ("abb_irb120_support/urdf/irb120_3_58.xacro", "irb120_3_58", {},
                         "http://ros.org/wiki/xacro"),
+    "fanuc-crx10ial": ("fanuc_crx10ia_support/urdf/crx10ial.xacro", "crx10ial", {},
+                       "http://wiki.ros.org/xacro"),
 }  # fmt: skip
 
 
