@@ -5,10 +5,11 @@ from __future__ import annotations
 from dataclasses import replace
 
 import numpy as np
+import pytest
 
 from stiffmap.model.robot import Robot
 from stiffmap.reference.ik import ik_numeric, ik_path
-from stiffmap.reference.ik_numeric import reach_bound
+from stiffmap.reference.ik_numeric import beyond_reach, reach_limits, wrist_points
 from stiffmap.reference.kinematics import fk
 from stiffmap.status import Status
 
@@ -68,16 +69,39 @@ def test_results_do_not_depend_on_home(bent: Robot) -> None:
         _reproduces(bent, res.q, T)
 
 
+def _tool_down_above_axis_1(robot: Robot, height: float) -> np.ndarray:
+    """A tool-down pose whose wrist point o5 is ``height`` mm above the point ``d1`` up axis
+    1, beside it by ``a1`` (the nearest point of o1's circle): its distance from o1 is
+    ``height``."""
+    T = np.eye(4)
+    T[:3, :3] = np.diag([1.0, -1.0, -1.0])
+    T[:3, 3] = [robot.a[0], 0.0, robot.d[0] + height - robot.d[5]]
+    return T
+
+
 def test_failures_say_why(bent: Robot) -> None:
     T = fk(bent, np.zeros(6))
+    inner, outer = reach_limits(bent)
+    # Rows 2-3 and 4-5 by hand: √(30² + 500² + 80² + 2·80·√(500² + (30 sin 5°)²)) and
+    # √(500² + 10² + 20²) (a5 = 0, cos α4 = 0).
+    high = np.sqrt(30**2 + 500**2 + 80**2 + 160 * np.hypot(500, 30 * np.sin(np.radians(5))))
+    low = np.sqrt(30**2 + 500**2 + 80**2 - 160 * np.hypot(500, 30 * np.sin(np.radians(5))))
+    arm = np.sqrt(500**2 + 10**2 + 20**2)
+    assert outer == pytest.approx(high + arm, rel=1e-12) and outer < 1101.0
+    assert inner == max(0.0, low - arm)
+    np.testing.assert_allclose(wrist_points(bent, _tool_down_above_axis_1(bent, 700.0)),
+                               [bent.a[0], 0.0, bent.d[0] + 700.0])  # fmt: skip
     far = T.copy()
-    far[0, 3] += 2.0 * reach_bound(bent)
+    far[0, 3] += 2.0 * outer
     assert ik_numeric(bent, far).status == Status.UNREACHABLE
+    # Just beyond the bound (by 1 mm; once "not converged" after every start): at once.
+    assert ik_numeric(bent, _tool_down_above_axis_1(bent, outer + 1.0)).status == (
+        Status.UNREACHABLE
+    )
     # Within the bound but out of the arm's true reach: every start fails, not shown.
-    gap = T.copy()
-    gap[:3, 3] = [0.0, 0.0, bent.d[0] + 0.98 * reach_bound(bent)]
-    gap[:3, :3] = np.diag([1.0, -1.0, -1.0])
+    gap = _tool_down_above_axis_1(bent, outer - 20.0)
     assert ik_numeric(bent, gap, max_iter=30).status == Status.NOT_CONVERGED
+    assert ik_numeric(bent, _tool_down_above_axis_1(bent, 900.0)).status == Status.OK
     # Reachable only with joint 1 beyond its limits.
     q = np.array([2.5, 1.0, 0.3, 0.2, 1.0, 0.1])
     tight = replace(bent, joint_limits=np.array([[-0.5, 0.5]] + [[-np.pi, np.pi]] * 5))
@@ -86,3 +110,28 @@ def test_failures_say_why(bent: Robot) -> None:
     bad = T.copy()
     bad[0, 0] = np.nan
     assert ik_numeric(bent, bad).status == Status.INVALID
+
+
+def test_the_reach_bound_holds_for_every_configuration(bent: Robot) -> None:
+    """No configuration (random, and stretched towards the bound) puts its own TCP pose beyond
+    reach, and o5 from the TCP pose is the chain's DH frame-5 origin."""
+    rng = np.random.default_rng(21)
+    q = rng.uniform(-np.pi, np.pi, (20_000, 6))
+    T = fk(bent, q)
+    assert not beyond_reach(bent, T).any()
+    inner, outer = reach_limits(bent)
+    o5 = wrist_points(bent, T)
+    # The DH frame-5 origin by the chain's own frames (rows 1-5 only).
+    five = Robot(**{**_fields(bent), "d": [*bent.d[:5], 0.0], "a": [*bent.a[:5], 0.0],
+                    "alpha": [*bent.alpha[:5], 0.0]})  # fmt: skip
+    np.testing.assert_allclose(o5, fk(five, q)[:, :3, 3], atol=1e-9)
+    o1 = fk(Robot(**{**_fields(bent), "d": [bent.d[0], 0, 0, 0, 0, 0],
+                     "a": [bent.a[0], 0, 0, 0, 0, 0]}), q)[:, :3, 3]  # fmt: skip
+    span = np.linalg.norm(o5 - o1, axis=-1)
+    assert span.max() <= outer and span.min() >= inner and span.max() > 0.9 * outer
+
+
+def _fields(robot: Robot) -> dict:
+    keys = ("name", "d", "a", "alpha", "theta_offset", "tool", "joint_limits", "joint_stiffness",
+            "controller_sign", "controller_offset", "home")  # fmt: skip
+    return {k: getattr(robot, k) for k in keys}

@@ -5,7 +5,8 @@
 the inputs and outputs stays bounded. Their twins in :mod:`stiffmap.reference.pipeline` build
 the same results from the NumPy reference alone; the tests hold the two to the same statuses
 and to 1e-9 relative in every value. Robots without the closed form solve their joints with
-the reference's numeric IK and evaluate the stiffness in the kernels.
+the compiled numeric IK (:mod:`stiffmap.engine.kernels.numeric`, the twin of
+:mod:`stiffmap.reference.ik_numeric`), along a path from the previous point's solution.
 
 Indices: the catalogue :data:`stiffmap.indices.INDICES` (name, formula, unit, direction);
 the engine evaluates :data:`stiffmap.indices.STUDY_INDICES`, all in the base frame, in mm–N–rad
@@ -57,13 +58,15 @@ from stiffmap.engine.kernels.layout import (
     pack_options,
     switches,
 )
+from stiffmap.engine.kernels.numeric import numeric_path_stripe
+from stiffmap.engine.kinematics import ik
 from stiffmap.engine.launch import CHUNK_POSES, as_poses, chunks, kernel_array, launch, packed
 from stiffmap.errors import InputError
 from stiffmap.indices import INDICES
 from stiffmap.model.robot import require_robot
-from stiffmap.paths.placement import TOOL_DOWN, place_points, tcp_poses
+from stiffmap.paths.placement import TOOL_DOWN
 from stiffmap.reference import stiffness
-from stiffmap.reference.ik import LIMIT_SLACK, branch_mask, ik, ik_path
+from stiffmap.reference.ik import LIMIT_SLACK, branch_mask
 from stiffmap.reference.loads import ToolLoad
 from stiffmap.reference.pipeline import (
     AGGREGATES,
@@ -230,36 +233,39 @@ def evaluate_poses(
     return values.reshape(batch), status.reshape(batch)
 
 
-def _placements_general(
+def _placements_numeric(
     robot: Robot,
     pts: NDArray[np.float64],
     pos: NDArray[np.float64],
     ang: NDArray[np.float64],
-    rot: NDArray[np.float64],
     opts: NDArray[np.float64],
     geometric: bool,
-    branch: str | None,
     aggregate: str,
     per_point: bool,
 ) -> PlacementResult:
-    """:func:`evaluate_placements` of a robot without the closed form: joints along the path by
-    the numeric IK (:func:`stiffmap.reference.ik.ik_path`), the index in the kernels, a chunk
-    of positions at a time (the ``(P, A, N, 4, 4)`` poses of a chunk are held)."""
+    """:func:`evaluate_placements` of a robot without the closed form: the compiled numeric IK
+    along the path and the index at every point (``kernels.numeric.numeric_path_stripe``), a
+    chunk of placements at a time (its ``(G, N)`` point values are held), folded along the path
+    by :func:`~stiffmap.reference.pipeline.fold_along_path`."""
     larger = opts[O_LARGER] != 0.0
+    n_pos, n_ang, n_pts = len(pos), len(ang), len(pts)
+    pairs = n_pos * n_ang
+    _, loaded, _, _ = switches(robot, geometric=geometric, fast=False)
+    angles_cs = np.ascontiguousarray(np.stack([np.cos(ang), np.sin(ang)], axis=-1))
+    geometry = (packed(robot), opts, loaded, kernel_array(pts), kernel_array(pos), angles_cs)
+    step = max(1, CHUNK_PLACEMENTS // max(n_pts, 1))
     parts: list[PlacementResult] = []
-    n_pts = len(pts)
-    for lo in range(0, max(len(pos), 1), max(1, CHUNK_PLACEMENTS // max(n_pts, 1))):
-        chunk = pos[lo : lo + max(1, CHUNK_PLACEMENTS // max(n_pts, 1))]
-        base = place_points(pts, chunk[:, None, :], ang[None, :])  # (p, A, N, 3)
-        res = ik_path(robot, tcp_poses(base, rot), branch=branch)
-        q, ik_status = res.q.reshape(-1, 6), res.status.reshape(-1)
-        v, s = _values_at_joints(robot, opts, geometric, q, ik_status)
-        shape = res.status.shape
-        parts.append(
-            fold_along_path(v.reshape(shape), s.reshape(shape), aggregate, larger, per_point)
-        )
+    for lo in range(0, max(pairs, 1), step):
+        hi = min(pairs, lo + step)
+        values = np.empty((hi - lo, n_pts))
+        status = np.empty((hi - lo, n_pts), dtype=np.int8)
+        launch(numeric_path_stripe, (hi - lo) * n_pts, *geometry, lo, hi, values, status)
+        parts.append(fold_along_path(values, status, aggregate, larger, per_point))
+    shape = {"point_value": (n_pos, n_ang, n_pts), "point_status": (n_pos, n_ang, n_pts)}
     joined = {
-        f.name: np.concatenate([getattr(p, f.name) for p in parts], axis=0)
+        f.name: np.concatenate([getattr(p, f.name) for p in parts]).reshape(
+            shape.get(f.name, (n_pos, n_ang))
+        )
         for f in fields(PlacementResult)
         if getattr(parts[0], f.name) is not None
     }
@@ -291,8 +297,8 @@ def evaluate_placements(
     usable one, each joint modulo 2π. Then the index at every point, as
     :func:`evaluate_poses`. Poses are generated inside the kernel, parallel over placements and
     sequential along the path, so memory is the outputs only. Robots without the closed form
-    solve the path with the numeric IK, a chunk of positions at a time, and evaluate the
-    index in the kernels.
+    solve the path with the compiled numeric IK (each point from the previous point's solution,
+    restarts only where that fails; ``branch`` is not used), a chunk of placements at a time.
 
     Parameters
     ----------
@@ -333,10 +339,10 @@ def evaluate_placements(
     pts, pos, ang, rot = check_placement_inputs(points, positions, angles, rotation, aggregate)
     near = near_singular_cond
     if not robot.closed_form:
-        opts = kernel_options(index, load, aggregate=aggregate, near_singular_cond=near)
-        return _placements_general(
-            robot, pts, pos, ang, rot, opts, geometric, branch, aggregate, per_point
+        opts = kernel_options(
+            index, load, aggregate=aggregate, rotation=rot, near_singular_cond=near
         )
+        return _placements_numeric(robot, pts, pos, ang, opts, geometric, aggregate, per_point)
     n_pos, n_ang, n_pts = len(pos), len(ang), len(pts)
     pairs = n_pos * n_ang
     cols = n_pts if per_point else 0

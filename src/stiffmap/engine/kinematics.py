@@ -1,6 +1,6 @@
-"""Forward kinematics, Jacobians and closed-form IK, compiled and batched: the fast twins of
-:mod:`stiffmap.reference.kinematics` and :mod:`stiffmap.reference.ik` (same arguments, same
-results to rounding, tested against them).
+"""Forward kinematics, Jacobians and IK (closed form or numeric), compiled and batched: the
+fast twins of :mod:`stiffmap.reference.kinematics` and :mod:`stiffmap.reference.ik` (same
+arguments, same results to rounding, tested against them).
 
 Frames: poses are ``T_world_tcp`` in the robot's base ("world") frame, the frame
 :attr:`stiffmap.model.robot.Robot.base` maps DH frame 0 into; lengths in mm, angles in rad.
@@ -15,10 +15,10 @@ import numpy as np
 from stiffmap.engine.kernels.ik import ik_stripe
 from stiffmap.engine.kernels.kinematics import fk_stripe, jacobian_stripe
 from stiffmap.engine.kernels.layout import switches
+from stiffmap.engine.kernels.numeric import numeric_ik_stripe
 from stiffmap.engine.launch import CHUNK_POSES, as_poses, as_q, chunks, kernel_array, launch, packed
 from stiffmap.model.robot import require_robot
-from stiffmap.reference import ik as reference_ik
-from stiffmap.reference.ik import IKResult, branch_mask
+from stiffmap.reference.ik import IKResult, branch_mask, require_no_branch
 from stiffmap.reference.kinematics import Frame
 from stiffmap.validate import real_array
 
@@ -109,7 +109,9 @@ def ik(
     order of :data:`stiffmap.reference.ik.BRANCHES`, each joint modulo 2π within its limits (plus
     :data:`~stiffmap.reference.ik.LIMIT_SLACK`) nearest the reference, then among the allowed usable
     solutions OK before SINGULAR and the nearest; with none usable, the mildest allowed status.
-    A robot without the closed form goes to :func:`stiffmap.reference.ik.ik` (numeric, NumPy).
+    A robot without the closed form takes the compiled numeric IK
+    (:mod:`stiffmap.engine.kernels.numeric`, the twin of :func:`stiffmap.reference.ik.ik_numeric`)
+    from the reference and needs ``branch=None``; its ``branch`` is −1.
 
     Parameters
     ----------
@@ -131,7 +133,7 @@ def ik(
     """
     require_robot(robot)
     if not robot.closed_form:
-        return reference_ik.ik(robot, T, branch=branch, q_prev=q_prev)
+        require_no_branch(robot, branch)
     T = as_poses(T)
     batch = T.shape[:-2]
     mask = branch_mask(branch)
@@ -154,6 +156,10 @@ def ik(
         hi = min(n, lo + CHUNK_POSES)
         ref_c = ref if shared else kernel_array(ref[lo:hi])
         T_c = kernel_array(flat[lo:hi])
+        if not robot.closed_form:
+            br[lo:hi] = -1
+            launch(numeric_ik_stripe, hi - lo, P, T_c, ref_c, q[lo:hi], status[lo:hi])
+            continue
         out = (q[lo:hi], status[lo:hi], br[lo:hi])
         launch(ik_stripe, hi - lo, P, family, polish, T_c, mask, ref_c, *out)
     return IKResult(q=q.reshape(*batch, 6), status=status.reshape(batch), branch=br.reshape(batch))

@@ -40,7 +40,7 @@ from stiffmap.reference.ik_common import (
     valid_poses,
     wrap_angle,
 )
-from stiffmap.reference.ik_numeric import solve
+from stiffmap.reference.ik_numeric import MAX_ITER, TOL_MM, TOL_RAD, solve
 from stiffmap.reference.ik_offset_wrist import offset_wrist_angles
 from stiffmap.reference.ik_polish import polish
 from stiffmap.status import Status
@@ -61,6 +61,7 @@ __all__ = [
     "ik_all",
     "ik_numeric",
     "ik_path",
+    "require_no_branch",
     "wrap_angle",
 ]
 
@@ -252,6 +253,18 @@ def _select(
     return q_sel, st_sel, np.where(any_usable, pick, -1).astype(np.int8)
 
 
+def require_no_branch(robot: Robot, branch: str | None) -> None:
+    """Refuse a branch name for a robot without the closed form (its numeric IK follows the
+    reference configuration instead)."""
+    if branch is not None:
+        raise InputError(
+            "branch",
+            None,
+            f"robot {robot.name!r} has no closed-form IK, so branches cannot be chosen; "
+            "pass q_prev to pick the solution",
+        )
+
+
 def ik(
     robot: Robot, T: ArrayLike, branch: str | None = None, q_prev: ArrayLike | None = None
 ) -> IKResult:
@@ -276,13 +289,7 @@ def ik(
     """
     require_robot(robot)
     if not robot.closed_form:
-        if branch is not None:
-            raise InputError(
-                "branch",
-                None,
-                f"robot {robot.name!r} has no closed-form IK, so branches cannot be chosen; "
-                "pass q_prev to pick the solution",
-            )
+        require_no_branch(robot, branch)
         return ik_numeric(robot, T, q0=q_prev)
     T = real_array(T, "T")
     ref = robot.home if q_prev is None else real_array(q_prev, "q_prev")
@@ -357,15 +364,16 @@ def ik_numeric(
     T: ArrayLike,
     q0: ArrayLike | None = None,
     *,
-    tol_mm: float = 1e-7,
-    tol_rad: float = 1e-10,
-    max_iter: int = 100,
+    tol_mm: float = TOL_MM,
+    tol_rad: float = TOL_RAD,
+    max_iter: int = MAX_ITER,
 ) -> IKResult:
     """Numeric IK for any 6R DH arm: Levenberg–Marquardt from ``q0`` (``(..., 6)``, default
     home), then from fixed starts spread over joint space (:mod:`stiffmap.reference.ik_numeric`).
 
-    ``NOT_CONVERGED`` when no start meets ``tol_mm`` / ``tol_rad`` within ``max_iter`` steps,
-    ``UNREACHABLE`` when the pose is also shown out of reach, ``JOINT_LIMIT`` when solutions
+    ``UNREACHABLE`` at once when the pose is shown out of reach
+    (:func:`stiffmap.reference.ik_numeric.beyond_reach`), ``NOT_CONVERGED`` when no start
+    meets ``tol_mm`` / ``tol_rad`` within ``max_iter`` steps, ``JOINT_LIMIT`` when solutions
     were found only outside the limits.
     """
     return solve(robot, T, q0, tol_mm=tol_mm, tol_rad=tol_rad, max_iter=max_iter)

@@ -1,7 +1,8 @@
 """Numeric IK for any 6R DH arm: Levenberg–Marquardt with adaptive damping and restarts.
 
-Each pose is solved from a sequence of starts, the first that converges within the joint
-limits winning:
+A pose whose wrist point lies outside the arm's reach (:func:`beyond_reach`, a proven bound) is
+``UNREACHABLE`` at once. Every other pose is solved from a sequence of starts, the first that
+converges within the joint limits winning:
 
 1. the reference configuration (``q0``: the previous point along a path, else the robot's
    home), so that a path continues on the configuration it started with;
@@ -12,12 +13,13 @@ limits winning:
 Every start runs the batched Levenberg–Marquardt iteration
 ``(JᵀJ + λ diag(JᵀJ) + λ μ I) Δq = Jᵀ e`` on the error ``e`` (position scaled by the arm's
 reach, rotation vector), with λ divided by 3 after a step that lowers ``|e|`` and multiplied
-by 10 (the step undone) after one that does not. A pose is given up only when every start
-fails, with status ``UNREACHABLE`` when its TCP lies beyond the bound of
-:func:`reach_bound` (shown unreachable), ``JOINT_LIMIT`` when some start converged only
-outside the limits, else ``NOT_CONVERGED``.
+by 10 (the step undone) after one that does not; a start is given up when λ reaches its cap
+:data:`LAMBDA_MAX` (eleven failed steps in a row from the first λ: the iteration has stalled).
+A pose is given up only when every start fails, with status ``JOINT_LIMIT`` when some start
+converged only outside the limits, else ``NOT_CONVERGED``.
 
-For a given reference the result does not depend on the robot's home.
+For a given reference the result does not depend on the robot's home. The compiled twin is
+``stiffmap.engine.kernels.numeric``, step for step.
 """
 
 from __future__ import annotations
@@ -42,26 +44,103 @@ if TYPE_CHECKING:
 
     from stiffmap.model.robot import Robot
 
-__all__ = ["N_SPREAD", "levenberg_marquardt", "reach_bound", "solve", "spread_starts"]
+__all__ = [
+    "LAMBDA_MAX",
+    "LAMBDA_MIN",
+    "MAX_ITER",
+    "N_SPREAD",
+    "REACH_SLACK",
+    "TOL_MM",
+    "TOL_RAD",
+    "beyond_reach",
+    "levenberg_marquardt",
+    "reach_limits",
+    "solve",
+    "spread_starts",
+    "wrist_points",
+]
 
 #: Fixed joint-space starts tried after the reference (each both ways round joint 1).
 N_SPREAD = 16
 _SPREAD_SEED = 2016
+#: The damping's bounds; a start whose λ reaches ``LAMBDA_MAX`` has stalled and is given up.
+LAMBDA_MIN = 1e-12
+LAMBDA_MAX = 1e8
+#: The convergence tolerances (mm on the position, rad on the rotation vector) and the steps
+#: of a start: the defaults of :func:`solve`.
+TOL_MM = 1e-9
+TOL_RAD = 1e-10
+MAX_ITER = 100
+#: Relative slack of :func:`beyond_reach` (1e-9 of the bound: far above the tolerances of a
+#: converged solution, 1e-9 mm and 1e-10 rad, carried to the wrist point).
+REACH_SLACK = 1e-9
 
 
-def reach_bound(robot: Robot) -> float:
-    """An upper bound, mm, of the TCP's distance from the point ``d1`` up axis 1 (DH frame 0):
-    ``|a1| + Σ_{i=2..6} |(a_i, d_i)| + |tool translation|`` (each link moves the origin by
-    ``d_i z_{i−1} + a_i x_i``, two orthogonal vectors)."""
-    links = np.hypot(robot.a[1:], robot.d[1:])
-    return float(abs(robot.a[0]) + links.sum() + np.linalg.norm(robot.tool[:3, 3]))
+def _pair_span(robot: Robot, i: int) -> tuple[float, float]:
+    """Least and greatest distance, mm, from ``o_{i−1}`` to ``o_{i+1}`` (DH rows ``i``, ``i + 1``,
+    1-based), over all joint values (see :func:`reach_limits`)."""
+    d0, d1 = robot.d[i - 1], robot.d[i]
+    a0, a1 = robot.a[i - 1], robot.a[i]
+    alpha = robot.alpha[i - 1]
+    mid = d0 * d0 + a0 * a0 + d1 * d1 + a1 * a1 + 2.0 * d0 * d1 * np.cos(alpha)
+    swing = 2.0 * abs(a1) * np.hypot(a0, d0 * np.sin(alpha))
+    return float(np.sqrt(max(mid - swing, 0.0))), float(np.sqrt(mid + swing))
 
 
-def _beyond_reach(robot: Robot, T: NDArray) -> NDArray[np.bool_]:
-    """``(...)`` True where the TCP of ``T (..., 4, 4)`` is provably out of reach."""
-    p = np.einsum("ij,...j->...i", robot.base_inv[:3, :3], T[..., :3, 3]) + robot.base_inv[:3, 3]
-    p[..., 2] -= robot.d[0]
-    return np.linalg.norm(p, axis=-1) > reach_bound(robot) * (1.0 + 1e-9)
+def reach_limits(robot: Robot) -> tuple[float, float]:
+    """``(inner, outer)``, mm: bounds of the distance between the origins ``o1`` and ``o5`` of
+    DH frames 1 and 5 over all joint values.
+
+    Proof. Rows ``i`` and ``i + 1`` move the origin from ``o_{i−1}`` to ``o_{i+1}`` by, in frame
+    ``i − 1``, ``v = d_i e_z + Rz(θ_i) w`` with ``w = a_i e_x + Rx(α_i) s`` and ``s = d_{i+1} e_z +
+    Rz(θ_{i+1}) a_{i+1} e_x`` (``A = Rz(θ) Tz(d) Tx(a) Rx(α)``). ``Rz(θ_i)`` keeps the norm and
+    the z component, so ``|v|² = d_i² + |w|² + 2 d_i w_z`` for every ``θ_i``, and with ``s =
+    (a_{i+1} cos θ_{i+1}, a_{i+1} sin θ_{i+1}, d_{i+1})``
+
+        |v|² = d_i² + a_i² + d_{i+1}² + a_{i+1}² + 2 d_i d_{i+1} cos α_i
+               + 2 a_{i+1} (a_i cos θ_{i+1} + d_i sin α_i sin θ_{i+1}),
+
+    whose least and greatest values over ``θ_{i+1}`` take ``∓ 2 |a_{i+1}| |(a_i, d_i sin α_i)|``
+    (:func:`_pair_span`). So ``|o3 − o1|`` lies in ``[m₂₃, M₂₃]`` and ``|o5 − o3|`` in
+    ``[m₄₅, M₄₅]``, and by the triangle inequality ``|o5 − o1| ≤ M₂₃ + M₄₅`` and ``≥ max(0,
+    m₂₃ − M₄₅, m₄₅ − M₂₃)``."""
+    low_a, high_a = _pair_span(robot, 2)
+    low_b, high_b = _pair_span(robot, 4)
+    return max(0.0, low_a - high_b, low_b - high_a), high_a + high_b
+
+
+def wrist_points(robot: Robot, T: NDArray) -> NDArray:
+    """``(..., 3)`` the origin ``o5`` of DH frame 5 (mm, DH frame 0) that every solution of
+    the TCP poses ``T (..., 4, 4)`` shares.
+
+    The flange pose ``T06 = base⁻¹ · T · tool⁻¹`` fixes ``o6`` and ``x6``, and the axis of joint
+    6, ``z5 = R06 · Rx(α6)ᵀ · e_z = R06 · (0, sin α6, cos α6)`` (row 6 is
+    ``Rz(θ6) Tz(d6) Tx(a6) Rx(α6)``, and ``Rz(θ6)`` keeps ``e_z``); so
+    ``o5 = o6 − d6 z5 − a6 x6`` whatever ``θ6``."""
+    T06 = robot.base_inv @ T @ np.linalg.inv(robot.tool)
+    R, o6 = T06[..., :3, :3], T06[..., :3, 3]
+    z5 = R @ np.array([0.0, np.sin(robot.alpha[5]), np.cos(robot.alpha[5])])
+    return o6 - robot.d[5] * z5 - robot.a[5] * R[..., :, 0]
+
+
+def beyond_reach(robot: Robot, T: NDArray) -> NDArray[np.bool_]:
+    """``(...)`` True where the TCP pose ``T (..., 4, 4)`` is provably out of reach: no joint
+    values put ``o5`` (:func:`wrist_points`) there.
+
+    ``o1`` runs over the circle of radius ``|a1|`` about axis 1 at height ``d1``, so the
+    distance from ``o5`` (at ``ρ`` from the axis, ``h`` above ``d1``) to ``o1`` lies between
+    ``√((ρ − |a1|)² + h²)`` and ``√((ρ + |a1|)² + h²)``; the pose is out of reach when the first
+    exceeds the outer bound of :func:`reach_limits` or the second falls short of the inner one
+    (each by :data:`REACH_SLACK` of the outer bound)."""
+    inner, outer = reach_limits(robot)
+    p = wrist_points(robot, T)
+    rho = np.hypot(p[..., 0], p[..., 1])
+    h = p[..., 2] - robot.d[0]
+    a1 = abs(robot.a[0])
+    slack = REACH_SLACK * outer
+    near = np.hypot(rho - a1, h)
+    far = np.hypot(rho + a1, h)
+    return (near > outer + slack) | (far < inner - slack)
 
 
 def spread_starts(robot: Robot) -> NDArray[np.float64]:
@@ -96,16 +175,18 @@ def levenberg_marquardt(
     max_iter: int,
 ) -> tuple[NDArray, NDArray[np.bool_]]:
     """Run the iteration on poses ``T (n, 4, 4)`` from ``q (n, 6)``; returns the final
-    ``q (n, 6)`` (radians, unwrapped) and ``converged (n,)``."""
+    ``q (n, 6)`` (radians, unwrapped) and ``converged (n,)``. A pose stops when it converges
+    or when its λ reaches :data:`LAMBDA_MAX` (stalled)."""
     q = q.copy()
     n = len(q)
     scale = np.array([1.0 / robot.reach] * 3 + [1.0] * 3)
     lam = np.full(n, 1e-3)
     e = pose_error(T, fk(robot, q))
     done = _converged(e, tol_mm, tol_rad)
+    stalled = np.zeros(n, dtype=bool)
     cost = np.sum((e * scale) ** 2, axis=-1)
     for _ in range(max_iter):
-        act = np.flatnonzero(~done)
+        act = np.flatnonzero(~done & ~stalled)
         if act.size == 0:
             break
         J = jacobian(robot, q[act]) * scale[:, None]
@@ -121,8 +202,9 @@ def levenberg_marquardt(
         good = act[better]
         q[good], e[good], cost[good] = q_new[better], e_new[better], cost_new[better]
         lam[act] = np.where(
-            better, np.maximum(lam[act] / 3.0, 1e-12), np.minimum(lam[act] * 10, 1e8)
+            better, np.maximum(lam[act] / 3.0, LAMBDA_MIN), np.minimum(lam[act] * 10, LAMBDA_MAX)
         )
+        stalled[act] = lam[act] >= LAMBDA_MAX
         done[good] = _converged(e_new[better], tol_mm, tol_rad)
     return q, done
 
@@ -132,9 +214,9 @@ def solve(
     T: ArrayLike,
     q0: ArrayLike | None = None,
     *,
-    tol_mm: float = 1e-7,
-    tol_rad: float = 1e-10,
-    max_iter: int = 100,
+    tol_mm: float = TOL_MM,
+    tol_rad: float = TOL_RAD,
+    max_iter: int = MAX_ITER,
 ) -> IKResult:
     """IK of TCP poses ``T (..., 4, 4)`` (mm) from the reference ``q0 (..., 6)`` (radians,
     default home; NaN entries mean home) and then the spread starts (see the module
@@ -152,7 +234,9 @@ def solve(
     q_out = np.full((n, 6), np.nan)
     status = np.full(n, Status.NOT_CONVERGED, dtype=np.int8)
     status[~valid] = Status.INVALID
-    todo = np.flatnonzero(valid)
+    far = valid & beyond_reach(robot, Tt)
+    status[far] = Status.UNREACHABLE
+    todo = np.flatnonzero(valid & ~far)
     outside = np.zeros(n, dtype=bool)
     spread = spread_starts(robot)
     starts = [None] + [(s, flip) for s in spread for flip in (False, True)]
@@ -170,7 +254,6 @@ def solve(
         status[todo[solved]] = Status.OK
         todo = todo[~solved]
     status[todo[outside[todo]]] = Status.JOINT_LIMIT
-    status[todo[_beyond_reach(robot, Tt[todo])]] = Status.UNREACHABLE
     return IKResult(
         q=q_out.reshape(*batch, 6),
         status=status.reshape(batch),

@@ -13,6 +13,7 @@ import numpy as np
 
 from stiffmap.indices import DEFLECTION, DISPLACEMENT, MIN_STIFFNESS, PAPER
 from stiffmap.reference.ik import LIMIT_SLACK, TWO_PI
+from stiffmap.reference.ik_numeric import N_SPREAD, REACH_SLACK, reach_limits, spread_starts
 from stiffmap.status import Status
 
 if TYPE_CHECKING:
@@ -59,7 +60,10 @@ P_OW = 161  # (OW_SIZE,) the offset-wrist block: s1, d1, a1, a2, a3, a4, b, d5, 
 OW_SIZE = 23
 P_CAI = P_OW + OW_SIZE  # (6,) cos α of the ideal arm (the closed form's; = P_CA when exact)
 P_SAI = P_CAI + 6  # (6,) sin α of the ideal arm
-P_SIZE = P_SAI + 6
+P_NUM = P_SAI + 6  # (4,) the numeric IK's: 1 / reach (1/mm), inner and outer bound of |o5 − o1|
+# and the slack of the reach test (mm), reference.ik_numeric.reach_limits
+P_SPREAD = P_NUM + 4  # (N_SPREAD × 6,) its spread starts (reference.ik_numeric.spread_starts)
+P_SIZE = P_SPREAD + 6 * N_SPREAD
 
 OK = int(Status.OK)
 NEAR_SINGULAR = int(Status.NEAR_SINGULAR)
@@ -154,6 +158,9 @@ def pack_robot(robot: Robot) -> NDArray[np.float64]:
     alpha = robot.alpha if robot.ideal is None else robot.ideal.alpha
     p[P_CAI : P_CAI + 6] = np.cos(alpha)
     p[P_SAI : P_SAI + 6] = np.sin(alpha)
+    inner, outer = reach_limits(robot)
+    p[P_NUM : P_NUM + 4] = (1.0 / robot.reach, inner, outer, REACH_SLACK * outer)
+    p[P_SPREAD:P_SIZE] = spread_starts(robot).ravel()
     g = robot.opw
     if g is not None:
         opw = (g.s1, g.s3, g.sigma5, g.b, g.d1, g.a1, g.a2, g.l3, g.psi, g.d6, *g.w)
