@@ -146,3 +146,21 @@ def test_paths_follow_the_previous_point(crx: Robot) -> None:
         prev = step.q
     # Continuation keeps the configuration: no joint jumps between neighbouring points.
     assert np.max(np.abs(np.diff(path.q, axis=0))) < 0.5
+
+
+def test_chunks_of_placements_join_to_the_whole(crx: Robot, monkeypatch: pytest.MonkeyPatch):
+    """A study in chunks of a few placements (``CHUNK_PLACEMENTS`` over the path's points) gives
+    the one-chunk result, every field to the bit, in the ``(P, A)`` layout."""
+    pts = zigzag_points(length=60.0, passes=2, pitch=30.0, layers=1)
+    pos = np.array([[700.0, 0.0, 300.0], [1250.0, 300.0, 200.0], [0.0, 900.0, 100.0]])
+    ang = np.radians([0.0, 120.0])
+    whole = ev.evaluate_placements(crx, pts, pos, ang, branch=None, per_point=True)
+    monkeypatch.setattr(ev, "CHUNK_PLACEMENTS", 3 * len(pts))  # three placements a chunk
+    parts = ev.evaluate_placements(crx, pts, pos, ang, branch=None, per_point=True)
+    assert whole.value.shape == (3, 2) and whole.point_status.shape == (3, 2, len(pts))
+    for field in ("value", "worst", "status", "n_failed", "first_failed", "point_value",
+                  "point_status"):  # fmt: skip
+        np.testing.assert_array_equal(getattr(parts, field), getattr(whole, field))
+    assert (whole.status == Status.OK).any() and (whole.status != Status.OK).any()
+    empty = ev.evaluate_placements(crx, pts, pos[:0], ang, branch=None)
+    assert empty.value.shape == (0, 2)
