@@ -190,12 +190,15 @@ def main() -> None:
         )
         t_num, r_num = timed(partial(numeric, robot, pts, pos, ang), args.repeats)
         rows = [(f"{opw_name} (OPW, compiled)", t_opw, r_opw)]
+        notes: list[str] = []
         if robot.closed_form:
             route = "polished closed form" if robot.ideal is not None else "closed form"
             t, r = timed(
                 partial(ev.evaluate_placements, robot, pts, pos, ang, branch=None), args.repeats
             )
             rows.append((f"{name}, {route} (its study's route)", t, r))
+            if opw.name == robot.name:  # the M1013 and its exact copy: same study
+                notes.append(f"  {route} vs the exact copy: {top10(r_opw, r)}")
         rows.append((f"{name}, numeric IK compiled" + ("" if robot.closed_form else
                      " (its study's route)"), t_num, r_num))  # fmt: skip
         t_ref, r_ref = timed(
@@ -209,6 +212,8 @@ def main() -> None:
             t_main, ok = on_checkout(args.main, (pts, pos, ang), args.baseline_repeats)
             print(f"| {name}, `evaluate_placements` of {args.main} (before) | {t_main:.4g} | "
                   f"{t_main / t_opw:.1f}x | {ok} OK |")  # fmt: skip
+        for note in notes:
+            print(note)
         same = np.array_equal(r_num.status, r_ref.status)
         print(f"  compiled vs NumPy numeric: same statuses {same}; {top10(r_ref, r_num)}")
         if opw.name == robot.name:  # the M1013 and its exact copy: same study
