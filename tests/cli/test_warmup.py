@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from stiffmap.cli import main
-from stiffmap.engine.kernels import drivers, ik, kinematics
+from stiffmap.engine.kernels import drivers, ik, kinematics, numeric
 
 
 def test_warmup_compiles_every_kernel_a_command_uses(capsys) -> None:
@@ -18,6 +18,8 @@ def test_warmup_compiles_every_kernel_a_command_uses(capsys) -> None:
         "jacobian",
         "ik",
         "evaluate_poses",
+        "evaluate_placements (study, numeric IK)",
+        "ik (numeric)",
     ]
     assert out[-1].startswith("kernels ready in ")
     for kernel in (
@@ -27,5 +29,7 @@ def test_warmup_compiles_every_kernel_a_command_uses(capsys) -> None:
         kinematics.fk_stripe,
         kinematics.jacobian_stripe,
         ik.ik_stripe,
+        numeric.numeric_path_stripe,
+        numeric.numeric_ik_stripe,
     ):
         assert kernel.signatures, kernel.py_func.__name__

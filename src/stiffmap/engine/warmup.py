@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable
+from dataclasses import replace
 from functools import partial
 from typing import Any
 
@@ -27,9 +28,11 @@ __all__ = ["warm_up"]
 def warm_up() -> list[tuple[str, float]]:
     """Call every compiled entry point once (an arm with the closed form, the Nachi preset), the
     study's kernel also with every branch allowed and with the load's geometric stiffness (other
-    specialisations of its switches, ``kernels.layout.switches``); returns each one's name and
-    wall time, seconds (the compile, or the cache's load)."""
+    specialisations of its switches, ``kernels.layout.switches``), and the study's and the IK's
+    kernels of an arm without the closed form (the numeric IK: the Nachi with axis 3 tilted 5°);
+    returns each one's name and wall time, seconds (the compile, or the cache's load)."""
     robot = Robot.preset("nachi-sc300f-02")
+    tilted = replace(robot, alpha=robot.alpha + np.radians([0.0, 5.0, 0.0, 0.0, 0.0, 0.0]))
     q = robot.home[None, :]
     points = np.array([[0.0, 0.0, 0.0], [50.0, 0.0, 0.0]])
     position = np.array([[0.0, 1500.0, 1000.0]])
@@ -52,4 +55,7 @@ def warm_up() -> list[tuple[str, float]]:
     timed("jacobian", lambda: jacobian(robot, q))
     timed("ik", lambda: ik(robot, T))
     timed("evaluate_poses", lambda: evaluate_poses(robot, T, branch="front-up"))
+    timed("evaluate_placements (study, numeric IK)",
+          lambda: evaluate_placements(tilted, points, position, [0.0], branch=None))  # fmt: skip
+    timed("ik (numeric)", lambda: ik(tilted, T))
     return times
