@@ -78,7 +78,7 @@ def small_study(robot: Robot) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 def numeric(robot: Robot, pts: np.ndarray, pos: np.ndarray, ang: np.ndarray) -> PlacementResult:
     """The compiled numeric IK's route, whatever the arm's geometry."""
     opts = ev.kernel_options("paper", None, rotation=TOOL_DOWN)
-    return ev._placements_numeric(robot, pts, pos, ang, opts, False, "sum", False)
+    return ev._placements_numeric(robot, pts, pos, ang, opts, False, None, "sum", False)
 
 
 def numpy_numeric(

@@ -13,13 +13,12 @@ from test_evaluate import assert_same_placements, zigzag_points
 
 from stiffmap import engine
 from stiffmap.engine import evaluate as ev
-from stiffmap.errors import InputError
 from stiffmap.model.robot import Robot
 from stiffmap.model.urdf import robot_from_urdf
 from stiffmap.paths.placement import TOOL_DOWN
 from stiffmap.reference import pipeline
-from stiffmap.reference.ik import ik, ik_path
-from stiffmap.reference.ik_numeric import beyond_reach, reach_limits, wrist_points
+from stiffmap.reference.ik import branch_mask, ik, ik_all, ik_path
+from stiffmap.reference.ik_numeric import beyond_reach, branch_of, reach_limits, wrist_points
 from stiffmap.reference.kinematics import fk
 from stiffmap.status import Status
 
@@ -68,7 +67,7 @@ def test_the_kernel_takes_the_references_decisions(arm: str, request: pytest.Fix
         got = engine.ik(robot, T, q_prev=q_prev)
         want = ik(robot, T, q_prev=q_prev)
         np.testing.assert_array_equal(got.status, want.status)
-        assert (got.branch == -1).all()
+        np.testing.assert_array_equal(got.branch, want.branch)
         ok = got.status == Status.OK
         assert ok.mean() > 0.6 and (got.status == Status.UNREACHABLE).sum() > 20
         assert got.status[0] == Status.INVALID
@@ -106,13 +105,46 @@ def test_a_point_out_of_reach_is_unreachable_at_once(crx: Robot) -> None:
         assert beyond_reach(crx, moved) == (status == Status.UNREACHABLE)
 
 
-def test_joint_limits_and_branches(bent: Robot) -> None:
+def test_joint_limits(bent: Robot) -> None:
     q = np.array([2.5, 1.0, 0.3, 0.2, 1.0, 0.1])
     tight = replace(bent, joint_limits=np.array([[-0.5, 0.5]] + [[-np.pi, np.pi]] * 5))
     got = engine.ik(tight, fk(bent, q))
-    assert got.status == Status.JOINT_LIMIT and np.isnan(got.q).all()
-    with pytest.raises(InputError, match="branches cannot be chosen"):
-        engine.ik(bent, fk(bent, q), branch="front-up")
+    assert got.status == Status.JOINT_LIMIT and np.isnan(got.q).all() and got.branch == -1
+
+
+def test_branches_are_told_as_the_closed_form_names_them(preset_robot: Robot) -> None:
+    """On an ortho-parallel arm ``branch_of`` gives each of the closed form's solutions its
+    own index in ``BRANCHES``."""
+    q = np.random.default_rng(41).uniform(*preset_robot.joint_limits.T, (400, 6))
+    qs, st = ik_all(preset_robot, fk(preset_robot, q))
+    ok = st == Status.OK
+    assert ok.any(axis=0).sum() >= 6  # (some back-down solutions never fit the limits)
+    labels = branch_of(preset_robot, np.where(ok[..., None], qs, 0.0))
+    np.testing.assert_array_equal(labels[ok], np.broadcast_to(np.arange(8), ok.shape)[ok])
+
+
+@pytest.mark.parametrize("arm", ["bent", "crx"])
+@pytest.mark.parametrize("branch", ["front-up", "back", "down-flip"])
+def test_numeric_branches_in_both_routes(arm: str, branch: str, request: pytest.FixtureRequest):
+    """A branch keeps only solutions on it: the kernel takes the reference's decisions, and
+    the poses made on an allowed branch are solved on it."""
+    robot = request.getfixturevalue(arm)
+    lo, hi = np.clip(robot.joint_limits.T, -np.pi, np.pi)
+    q = np.random.default_rng(42).uniform(lo, hi, (300, 6))
+    T = fk(robot, q)
+    got = engine.ik(robot, T, branch=branch)
+    want = ik(robot, T, branch=branch)
+    np.testing.assert_array_equal(got.status, want.status)
+    np.testing.assert_array_equal(got.branch, want.branch)
+    assert np.nanmax(np.abs(got.q - want.q)) < 1e-9
+    allowed = np.flatnonzero(branch_mask(branch))
+    ok = got.status == Status.OK
+    assert np.isin(got.branch[ok], allowed).all() and (got.branch[~ok] == -1).all()
+    np.testing.assert_array_equal(got.branch[ok], branch_of(robot, got.q[ok]))
+    pos, rot = _residuals(robot, got.q[ok], T[ok])
+    assert pos <= 1e-9 and rot <= 1e-9
+    own = np.isin(branch_of(robot, q), allowed)
+    assert ok[own].mean() > 0.8 and ok[own].sum() > 20
 
 
 def test_paths_follow_the_previous_point(crx: Robot) -> None:

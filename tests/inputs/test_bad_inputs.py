@@ -307,11 +307,17 @@ def test_a_study_of_a_robot_without_closed_form_and_no_branch_parses(tmp_path: P
     assert not study.robot.closed_form
 
 
-def test_a_branch_for_a_robot_without_closed_form_is_refused(tmp_path: Path) -> None:
-    path = _not_closed_form_study(tmp_path, "front-up")
+def test_a_branch_for_a_robot_without_closed_form_parses_and_a_bad_one_is_refused(
+    tmp_path: Path,
+) -> None:
+    """The numeric IK tells branches from the joint values, so a branch is accepted; a word
+    that is not one is refused as for any robot."""
+    study = stiffmap.load_study(_not_closed_form_study(tmp_path, "front-up"))
+    assert study.branch == "front-up" and not study.robot.closed_form
+    path = _not_closed_form_study(tmp_path, "sideways")
     with pytest.raises(InputError, match=r": robot\.branch: ") as info:
         stiffmap.load_study(path)
-    assert str(info.value).startswith(f"{path}: robot.branch: ")
+    assert str(info.value).startswith(f"{path}: robot.branch: cannot read 'sideways'")
 
 
 @pytest.mark.timeout(

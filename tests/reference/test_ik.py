@@ -10,7 +10,7 @@ from hypothesis import strategies as st
 from stiffmap import engine
 from stiffmap.errors import InputError
 from stiffmap.model.robot import Robot
-from stiffmap.reference.ik import BRANCHES, branch_mask, ik_all, ik_numeric, ik_path
+from stiffmap.reference.ik import BRANCHES, branch_mask, ik, ik_all, ik_numeric, ik_path
 from stiffmap.status import Status
 
 from conftest import random_configurations
@@ -208,8 +208,12 @@ def test_numeric_solver_on_non_ortho_parallel_arm(nachi: Robot, bent: Robot) -> 
     unreachable = np.eye(4)
     unreachable[:3, 3] = [5000.0, 0.0, 0.0]
     assert engine.ik(bent, unreachable).status == Status.UNREACHABLE  # beyond the reach bound
-    with pytest.raises(InputError, match="no closed-form IK"):
-        engine.ik(bent, T, branch="front-up")
+    # A branch keeps only solutions on it (told from the joint values), in both routes.
+    front_up = engine.ik(bent, T, branch="front-up", q_prev=q + 0.02)
+    assert front_up.ok.any() and set(front_up.branch[front_up.ok]) <= {0, 1}
+    want = ik(bent, T, branch="front-up", q_prev=q + 0.02)
+    np.testing.assert_array_equal(front_up.status, want.status)
+    np.testing.assert_array_equal(front_up.branch, want.branch)
 
 
 @settings(max_examples=60, deadline=None)

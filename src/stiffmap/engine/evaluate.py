@@ -240,19 +240,22 @@ def _placements_numeric(
     ang: NDArray[np.float64],
     opts: NDArray[np.float64],
     geometric: bool,
+    branch: str | None,
     aggregate: str,
     per_point: bool,
 ) -> PlacementResult:
     """:func:`evaluate_placements` of a robot without the closed form: the compiled numeric IK
-    along the path and the index at every point (``kernels.numeric.numeric_path_stripe``), a
-    chunk of placements at a time (its ``(G, N)`` point values are held), folded along the path
-    by :func:`~stiffmap.reference.pipeline.fold_along_path`."""
+    along the path on the allowed branches and the index at every point
+    (``kernels.numeric.numeric_path_stripe``), a chunk of placements at a time (its ``(G, N)``
+    point values are held), folded along the path by
+    :func:`~stiffmap.reference.pipeline.fold_along_path`."""
     larger = opts[O_LARGER] != 0.0
     n_pos, n_ang, n_pts = len(pos), len(ang), len(pts)
     pairs = n_pos * n_ang
     _, loaded, _, _ = switches(robot, geometric=geometric, fast=False)
     angles_cs = np.ascontiguousarray(np.stack([np.cos(ang), np.sin(ang)], axis=-1))
-    geometry = (packed(robot), opts, loaded, kernel_array(pts), kernel_array(pos), angles_cs)
+    geometry = (packed(robot), opts, loaded, kernel_array(pts), kernel_array(pos), angles_cs,
+                branch_mask(branch))  # fmt: skip
     step = max(1, CHUNK_PLACEMENTS // max(n_pts, 1))
     parts: list[PlacementResult] = []
     for lo in range(0, max(pairs, 1), step):
@@ -298,7 +301,8 @@ def evaluate_placements(
     :func:`evaluate_poses`. Poses are generated inside the kernel, parallel over placements and
     sequential along the path, so memory is the outputs only. Robots without the closed form
     solve the path with the compiled numeric IK (each point from the previous point's solution,
-    restarts only where that fails; ``branch`` is not used), a chunk of placements at a time.
+    restarts only where that fails; a solution counts on an allowed branch only, told from its
+    joint values), a chunk of placements at a time.
 
     Parameters
     ----------
@@ -342,7 +346,9 @@ def evaluate_placements(
         opts = kernel_options(
             index, load, aggregate=aggregate, rotation=rot, near_singular_cond=near
         )
-        return _placements_numeric(robot, pts, pos, ang, opts, geometric, aggregate, per_point)
+        return _placements_numeric(
+            robot, pts, pos, ang, opts, geometric, branch, aggregate, per_point
+        )
     n_pos, n_ang, n_pts = len(pos), len(ang), len(pts)
     pairs = n_pos * n_ang
     cols = n_pts if per_point else 0

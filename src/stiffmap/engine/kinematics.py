@@ -18,7 +18,7 @@ from stiffmap.engine.kernels.layout import switches
 from stiffmap.engine.kernels.numeric import numeric_ik_stripe
 from stiffmap.engine.launch import CHUNK_POSES, as_poses, as_q, chunks, kernel_array, launch, packed
 from stiffmap.model.robot import require_robot
-from stiffmap.reference.ik import IKResult, branch_mask, require_no_branch
+from stiffmap.reference.ik import IKResult, branch_mask
 from stiffmap.reference.kinematics import Frame
 from stiffmap.validate import real_array
 
@@ -111,7 +111,8 @@ def ik(
     solutions OK before SINGULAR and the nearest; with none usable, the mildest allowed status.
     A robot without the closed form takes the compiled numeric IK
     (:mod:`stiffmap.engine.kernels.numeric`, the twin of :func:`stiffmap.reference.ik.ik_numeric`)
-    from the reference and needs ``branch=None``; its ``branch`` is −1.
+    from the reference, keeping solutions on the allowed branches (told from the joint values,
+    :func:`stiffmap.reference.ik_numeric.branch_of`).
 
     Parameters
     ----------
@@ -132,8 +133,6 @@ def ik(
         ``q (..., 6)`` rad (NaN where unusable), ``status (...)`` and ``branch (...)`` int8.
     """
     require_robot(robot)
-    if not robot.closed_form:
-        require_no_branch(robot, branch)
     T = as_poses(T)
     batch = T.shape[:-2]
     mask = branch_mask(branch)
@@ -156,10 +155,9 @@ def ik(
         hi = min(n, lo + CHUNK_POSES)
         ref_c = ref if shared else kernel_array(ref[lo:hi])
         T_c = kernel_array(flat[lo:hi])
-        if not robot.closed_form:
-            br[lo:hi] = -1
-            launch(numeric_ik_stripe, hi - lo, P, T_c, ref_c, q[lo:hi], status[lo:hi])
-            continue
         out = (q[lo:hi], status[lo:hi], br[lo:hi])
+        if not robot.closed_form:
+            launch(numeric_ik_stripe, hi - lo, P, T_c, ref_c, mask, *out)
+            continue
         launch(ik_stripe, hi - lo, P, family, polish, T_c, mask, ref_c, *out)
     return IKResult(q=q.reshape(*batch, 6), status=status.reshape(batch), branch=br.reshape(batch))

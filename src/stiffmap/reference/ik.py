@@ -61,7 +61,6 @@ __all__ = [
     "ik_all",
     "ik_numeric",
     "ik_path",
-    "require_no_branch",
     "wrap_angle",
 ]
 
@@ -253,18 +252,6 @@ def _select(
     return q_sel, st_sel, np.where(any_usable, pick, -1).astype(np.int8)
 
 
-def require_no_branch(robot: Robot, branch: str | None) -> None:
-    """Refuse a branch name for a robot without the closed form (its numeric IK follows the
-    reference configuration instead)."""
-    if branch is not None:
-        raise InputError(
-            "branch",
-            None,
-            f"robot {robot.name!r} has no closed-form IK, so branches cannot be chosen; "
-            "pass q_prev to pick the solution",
-        )
-
-
 def ik(
     robot: Robot, T: ArrayLike, branch: str | None = None, q_prev: ArrayLike | None = None
 ) -> IKResult:
@@ -289,8 +276,7 @@ def ik(
     """
     require_robot(robot)
     if not robot.closed_form:
-        require_no_branch(robot, branch)
-        return ik_numeric(robot, T, q0=q_prev)
+        return ik_numeric(robot, T, q0=q_prev, mask=None if branch is None else branch_mask(branch))
     T = real_array(T, "T")
     ref = robot.home if q_prev is None else real_array(q_prev, "q_prev")
     ref = np.broadcast_to(np.where(np.isfinite(ref), ref, robot.home), (*T.shape[:-2], 6))
@@ -341,8 +327,9 @@ def ik_path(
     st_out = np.empty((*batch, n), dtype=np.int8)
     br_out = np.empty((*batch, n), dtype=np.int8)
     if not robot.closed_form:
+        mask = None if branch is None else branch_mask(branch)
         for i in range(n):
-            res = ik_numeric(robot, T[..., i, :, :], q0=prev)
+            res = ik_numeric(robot, T[..., i, :, :], q0=prev, mask=mask)
             q_out[..., i, :], st_out[..., i], br_out[..., i] = res.q, res.status, res.branch
             prev = np.where((res.status <= Status.SINGULAR)[..., None], res.q, prev)
         return IKResult(q=q_out, status=st_out, branch=br_out)
@@ -367,13 +354,17 @@ def ik_numeric(
     tol_mm: float = TOL_MM,
     tol_rad: float = TOL_RAD,
     max_iter: int = MAX_ITER,
+    mask: NDArray[np.bool_] | None = None,
 ) -> IKResult:
     """Numeric IK for any 6R DH arm: Levenberg–Marquardt from ``q0`` (``(..., 6)``, default
-    home), then from fixed starts spread over joint space (:mod:`stiffmap.reference.ik_numeric`).
+    home), then from fixed starts spread over joint space (:mod:`stiffmap.reference.ik_numeric`),
+    keeping only solutions on the branches ``mask (8,)`` allows (:func:`branch_mask`; ``None``:
+    all), each solution's branch told from its joint values
+    (:func:`stiffmap.reference.ik_numeric.branch_of`).
 
     ``UNREACHABLE`` at once when the pose is shown out of reach
     (:func:`stiffmap.reference.ik_numeric.beyond_reach`), ``NOT_CONVERGED`` when no start
     meets ``tol_mm`` / ``tol_rad`` within ``max_iter`` steps, ``JOINT_LIMIT`` when solutions
     were found only outside the limits.
     """
-    return solve(robot, T, q0, tol_mm=tol_mm, tol_rad=tol_rad, max_iter=max_iter)
+    return solve(robot, T, q0, tol_mm=tol_mm, tol_rad=tol_rad, max_iter=max_iter, mask=mask)

@@ -53,6 +53,7 @@ __all__ = [
     "TOL_MM",
     "TOL_RAD",
     "beyond_reach",
+    "branch_of",
     "levenberg_marquardt",
     "reach_limits",
     "solve",
@@ -143,6 +144,31 @@ def beyond_reach(robot: Robot, T: NDArray) -> NDArray[np.bool_]:
     return (near > outer + slack) | (far < inner - slack)
 
 
+def branch_of(robot: Robot, q: NDArray) -> NDArray[np.int8]:
+    """``(...)`` the branch of joint values ``q (..., 6)``, an index into
+    :data:`stiffmap.reference.ik.BRANCHES`, told from the arm's frames as the closed form names
+    its solutions (``reference.ik``'s module docstring), for any arm:
+
+    * shoulder ``back`` when ``x1`` points away from the wrist point ``o5`` seen from above
+      (``x1 · (o5 − o0) < 0``);
+    * elbow ``down`` when the elbow ``o2`` lies below the line from the shoulder ``o1`` to
+      ``o5``: ``side · ((o5 − o1) × (o2 − o1)) · z1 < 0``, ``side`` the sign of ``sin α1 · x1 ·
+      (o5 − o1)`` (``+1`` at 0);
+    * wrist ``flip`` when ``sin θ5 < 0`` (DH angle).
+
+    On an ortho-parallel arm with a spherical wrist this is the closed form's own labelling of
+    its eight solutions (tested)."""
+    F = fk(robot, q, frames=True)  # (..., 8, 4, 4): base, DH frames 1-6, TCP
+    o0, o1, o2, o5 = (F[..., i, :3, 3] for i in (0, 1, 2, 5))
+    x1, z1 = F[..., 1, :3, 0], F[..., 1, :3, 2]
+    w = o5 - o1
+    back = np.einsum("...i,...i", x1, o5 - o0) < 0
+    side = np.where(np.sin(robot.alpha[0]) * np.einsum("...i,...i", x1, w) >= 0, 1.0, -1.0)
+    down = side * np.einsum("...i,...i", np.cross(w, o2 - o1), z1) < 0
+    flip = np.sin(q[..., 4] + robot.theta_offset[4]) < 0
+    return (4 * back + 2 * down + flip).astype(np.int8)
+
+
 def spread_starts(robot: Robot) -> NDArray[np.float64]:
     """``(N_SPREAD, 6)`` fixed starts within the joint limits (clipped to ±π), radians."""
     lo = np.maximum(robot.joint_limits[:, 0], -np.pi)
@@ -217,12 +243,15 @@ def solve(
     tol_mm: float = TOL_MM,
     tol_rad: float = TOL_RAD,
     max_iter: int = MAX_ITER,
+    mask: NDArray[np.bool_] | None = None,
 ) -> IKResult:
     """IK of TCP poses ``T (..., 4, 4)`` (mm) from the reference ``q0 (..., 6)`` (radians,
     default home; NaN entries mean home) and then the spread starts (see the module
     docstring). Each joint of a solution is taken modulo 2π within its limits nearest the
-    reference. Returns ``q (..., 6)`` (NaN unless OK or SINGULAR), ``status (...)`` and
-    ``branch`` −1."""
+    reference. With ``mask (8,)`` (``reference.ik.branch_mask``) a start's solution counts only
+    on an allowed branch (:func:`branch_of`); a pose solved on none is ``NOT_CONVERGED`` (or
+    ``JOINT_LIMIT``). Returns ``q (..., 6)`` (NaN unless OK), ``status (...)`` and ``branch
+    (...)`` (:func:`branch_of`, −1 unless OK)."""
     T = real_array(T, "T")
     batch = T.shape[:-2]
     flat = T.reshape(-1, 4, 4)
@@ -250,12 +279,15 @@ def solve(
         q_lim, st_lim = apply_limits(robot, wrap_angle(q)[:, None, :], st[:, None], ref[todo])
         solved = st_lim[:, 0] == Status.OK
         outside[todo[ok & ~solved]] = True
+        if mask is not None:
+            solved[solved] = mask[branch_of(robot, q_lim[solved, 0])]
         q_out[todo[solved]] = q_lim[solved, 0]
         status[todo[solved]] = Status.OK
         todo = todo[~solved]
     status[todo[outside[todo]]] = Status.JOINT_LIMIT
+    branch = np.full(n, -1, dtype=np.int8)
+    done = status == Status.OK
+    branch[done] = branch_of(robot, q_out[done])
     return IKResult(
-        q=q_out.reshape(*batch, 6),
-        status=status.reshape(batch),
-        branch=np.full(batch, -1, dtype=np.int8),
+        q=q_out.reshape(*batch, 6), status=status.reshape(batch), branch=branch.reshape(batch)
     )

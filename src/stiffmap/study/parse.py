@@ -296,12 +296,6 @@ def parse_robot_table(tbl: Fields, base: Path | None) -> tuple[Robot, str | None
     branch: str | None = "front-up" if robot.closed_form else None
     if tbl.has("branch"):
         branch = tbl.string("branch")
-        if not robot.closed_form:
-            raise tbl.error(
-                "branch",
-                f"robot {robot.name!r} has no closed-form IK, so branches cannot be chosen; "
-                "leave 'branch' out (each point starts from the previous solution)",
-            )
         try:
             branch_mask(branch)
         except InputError as exc:

@@ -194,14 +194,42 @@ def within_limits(P, q, ref):
 
 
 @njit(**HELPER)
-def numeric_solve(P, T, valid, ref, q, NW):
+def branch_of(P, q, F, cs):
+    """``reference.ik_numeric.branch_of`` of ``q[0] (6,)``: its frames into ``F (8, 4, 4)``
+    (``cs (1, 12)`` their angles' cosines and sines), then the index into ``ik.BRANCHES``."""
+    joint_trig(P, q, 0, cs)
+    chain_frames(P, cs, 0, F)
+    wx = F[5, 0, 3] - F[1, 0, 3]
+    wy = F[5, 1, 3] - F[1, 1, 3]
+    wz = F[5, 2, 3] - F[1, 2, 3]
+    ex = F[2, 0, 3] - F[1, 0, 3]
+    ey = F[2, 1, 3] - F[1, 1, 3]
+    ez = F[2, 2, 3] - F[1, 2, 3]
+    to_wrist = 0.0
+    for r in range(3):
+        to_wrist += F[1, r, 0] * (F[5, r, 3] - F[0, r, 3])
+    along = F[1, 0, 0] * wx + F[1, 1, 0] * wy + F[1, 2, 0] * wz
+    side = 1.0 if P[P_SA] * along >= 0 else -1.0
+    cross = (wy * ez - wz * ey) * F[1, 0, 2] + (wz * ex - wx * ez) * F[1, 1, 2]
+    cross += (wx * ey - wy * ex) * F[1, 2, 2]
+    branch = 4 if to_wrist < 0 else 0
+    if side * cross < 0:
+        branch += 2
+    if math.sin(q[0, 4] + P[P_OFF + 4]) < 0:
+        branch += 1
+    return branch
+
+
+@njit(**HELPER)
+def numeric_solve(P, T, valid, ref, mask, q, NW):
     """``reference.ik_numeric.solve`` of one TCP pose ``T[0] (4, 4)`` (``valid``: it is a rigid
-    transform, ``ik.valid_pose``) from the reference ``ref[0] (6,)``: its status, and the
-    solution in ``q[0] (6,)`` (NaN unless OK).
+    transform, ``ik.valid_pose``) from the reference ``ref[0] (6,)`` on the branches ``mask
+    (8,)`` allows: returns ``(status, branch)`` (branch −1 unless OK), the solution in ``q[0]
+    (6,)`` (NaN unless OK).
 
     UNREACHABLE at once beyond the reach bound; else the reference itself as the first start,
     then each spread start with joint 1 turned to face the TCP and away from it, until one
-    converges within the limits."""
+    converges within the limits on an allowed branch (:func:`branch_of`)."""
     code = NOT_CONVERGED
     if not valid:
         code = INVALID
@@ -228,12 +256,15 @@ def numeric_solve(P, T, valid, ref, q, NW):
                 q[0, 0] = wrap_angle(facing + flip - P[P_OFF])
             if levenberg_marquardt(P, T, q, NW):
                 if within_limits(P, q, ref):
-                    return OK
-                outside = True
+                    branch = branch_of(P, q, NW[0], NW[8])
+                    if mask[branch]:
+                        return OK, branch
+                else:
+                    outside = True
         code = JOINT_LIMIT if outside else NOT_CONVERGED
     for j in range(6):
         q[0, j] = np.nan
-    return code
+    return code, -1
 
 
 @njit(**dict(STRIPE, inline="always"))  # once per stripe: inlined, not compiled on its own
@@ -257,14 +288,16 @@ def numeric_work():
 
 
 @njit(**STRIPE)
-def numeric_ik_stripe(P, T, ref, q_out, st_out, first, step):
-    """Numeric IK of ``T (n, 4, 4)`` from ``ref`` (``(n, 6)``, or ``(1, 6)`` shared): writes
-    ``q_out (n, 6)`` rad (NaN unless OK) and ``st_out (n,)``. Blocks ``first, first + step,
+def numeric_ik_stripe(P, T, ref, mask, q_out, st_out, br_out, first, step):
+    """Numeric IK of ``T (n, 4, 4)`` from ``ref`` (``(n, 6)``, or ``(1, 6)`` shared) on the
+    branches ``mask (8,)`` allows: writes ``q_out (n, 6)`` rad (NaN unless OK), ``st_out (n,)``
+    and ``br_out (n,)``. Blocks ``first, first + step,
     …`` of :data:`~.layout.BLOCK` poses (one stripe, ``engine.launch``)."""
     n = T.shape[0]
     shared = ref.shape[0] == 1
     nblocks = (n + BLOCK - 1) // BLOCK
     P = P.copy()  # stripe-local copies: see the package docstring
+    mask = mask.copy()
     Tl = np.empty((1, 4, 4))
     refl = np.empty((1, 6))
     ql = np.empty((1, 6))
@@ -277,20 +310,21 @@ def numeric_ik_stripe(P, T, ref, q_out, st_out, first, step):
             for j in range(4):
                 for k in range(4):
                     Tl[0, j, k] = T[i, j, k]
-            st_out[i] = numeric_solve(P, Tl, valid_pose(Tl, 0), refl, ql, NW)
+            st_out[i], br_out[i] = numeric_solve(P, Tl, valid_pose(Tl, 0), refl, mask, ql, NW)
             for j in range(6):
                 q_out[i, j] = ql[0, j]
 
 
 @njit(**STRIPE)
 def numeric_path_stripe(
-    P, opts, geometric, points, positions, angles_cs, start, stop, point_value, point_status,
-    first, step,
+    P, opts, geometric, points, positions, angles_cs, mask, start, stop, point_value,
+    point_status, first, step,
 ):  # fmt: skip
     """Placements ``g = p · A + a`` for ``g`` in ``[start, stop)`` of a robot without the
     closed form, every pose built here as in ``drivers.placements_stripe``: IK along the path
     as ``reference.ik.ik_path`` (the first point from home, each later one from the previous
-    solved point), then the index of the options ``opts`` at each solved point (``J⁻¹`` by LU;
+    solved point; only solutions on the branches ``mask (8,)`` allows), then the index of the
+    options ``opts`` at each solved point (``J⁻¹`` by LU;
     ``geometric`` the load-stiffness switch). Writes row ``g − start`` of ``point_value (G, N)``
     and ``point_status (G, N)``; the caller folds them along the path."""
     n_pts = points.shape[0]
@@ -299,6 +333,7 @@ def numeric_path_stripe(
     nblocks = (count + BLOCK - 1) // BLOCK
     P = P.copy()  # stripe-local copies: see the package docstring
     opts = opts.copy()
+    mask = mask.copy()
     kind = int(opts[O_KIND])
     prev = np.empty((1, 6))
     q = np.empty((1, 6))
@@ -335,7 +370,7 @@ def numeric_path_stripe(
                     and math.isfinite(T[0, 1, 3])
                     and math.isfinite(T[0, 2, 3])
                 )
-                code = numeric_solve(P, T, valid, prev, q, NW)
+                code, _ = numeric_solve(P, T, valid, prev, mask, q, NW)
                 v = np.nan
                 if code <= SINGULAR:
                     for j in range(6):
