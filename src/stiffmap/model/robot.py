@@ -36,6 +36,7 @@ import tomli_w
 from stiffmap.errors import InputError
 from stiffmap.limits import range_problem
 from stiffmap.model.chain import KinematicChain
+from stiffmap.model.inertia import INERTIA_KEYS, LinkInertias, inertia_fields, inertia_from_joints
 from stiffmap.model.near_ideal import IdealArm, near_ideal
 from stiffmap.model.offset_wrist import OffsetWristGeometry, offset_wrist_geometry
 from stiffmap.model.opw import OPWGeometry, opw_geometry
@@ -122,6 +123,9 @@ class Robot:
         The general chain the DH rows were converted from (a URDF robot), else ``None``.
     visuals
         The links' visual shapes on ``chain`` (a URDF robot; empty otherwise).
+    inertia
+        The six links' masses, centres and inertias in DH frames 1–6
+        (:class:`~stiffmap.model.inertia.LinkInertias`), ``None`` when not given.
     ideal
         The ideal arm (:class:`stiffmap.model.near_ideal.IdealArm`) when the rows are near, but
         not exactly, of a closed-form family: :attr:`opw` or :attr:`offset_wrist` are then the
@@ -146,6 +150,7 @@ class Robot:
     stiffness_source: str = ""
     chain: KinematicChain | None = None
     visuals: tuple[LinkVisual, ...] = ()
+    inertia: LinkInertias | None = None
     opw: OPWGeometry | None = field(init=False, repr=False)
     offset_wrist: OffsetWristGeometry | None = field(init=False, repr=False)
     ideal: IdealArm | None = field(init=False, repr=False)
@@ -248,6 +253,7 @@ class Robot:
             source=top.string("source", ""),
             notes=top.string("notes", ""),
             stiffness_source=top.string("stiffness_source", ""),
+            inertia=inertia_from_joints(top.tables("joint"), length),
         )
 
     def to_file(self, path: str | Path) -> None:
@@ -284,6 +290,7 @@ class Robot:
                     "offset": float(deg(self.controller_offset[i])),
                     "home": float(ctrl_home[i]),
                 }
+                | inertia_fields(self.inertia, i)
             )
         doc: dict[str, Any] = {
             "name": self.name,
@@ -415,7 +422,7 @@ def _joint_columns(
         raise top.error("joint", f"expected {N_JOINTS} [[joint]] tables, got {len(joints)}")
     cols: dict[str, list[float]] = {k: [] for k in _JOINT_KEYS}
     for j in joints:
-        j.reject_unknown(_JOINT_KEYS)
+        j.reject_unknown(_JOINT_KEYS | INERTIA_KEYS)
         for name in ("d", "a"):
             value = _scaled(j, name, j.number(name, required=True), length)
             cols[name].append(_ranged(j, name, "length", value))

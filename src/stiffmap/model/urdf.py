@@ -24,6 +24,7 @@ import numpy as np
 from stiffmap.errors import InputError
 from stiffmap.limits import MAX_TEXT_BYTES, read_regular
 from stiffmap.model.chain import KinematicChain
+from stiffmap.model.inertia import LinkInertias, chain_link_inertias
 from stiffmap.model.near_ideal import near_ideal
 from stiffmap.model.offset_wrist import offset_wrist_geometry
 from stiffmap.model.robot import STIFFNESS_UNITS, Robot
@@ -65,6 +66,10 @@ class UrdfChain:
         The URDF robot's name and the chain's end links.
     visuals
         The visual shapes of the chain's links (:class:`~stiffmap.model.visuals.LinkVisual`).
+    inertias
+        The six moving links' inertias in the chain frames ``F_1 … F_6``, folded from the
+        links' ``<inertial>`` (:func:`~stiffmap.model.inertia.chain_link_inertias`); ``None``
+        when a moving link has none, and then ``inertia_problem`` says why.
     """
 
     chain: KinematicChain
@@ -73,6 +78,8 @@ class UrdfChain:
     base_link: str
     tip_link: str
     visuals: tuple[LinkVisual, ...] = ()
+    inertias: LinkInertias | None = None
+    inertia_problem: str = ""
 
 
 def _names(names: Sequence[str]) -> str:
@@ -155,11 +162,14 @@ _NUMBERS = {
     "origin": {"xyz": 3, "rpy": 3},
     "axis": {"xyz": 3},
     "limit": {"lower": 1, "upper": 1, "effort": 1, "velocity": 1},
+    "mass": {"value": 1},
+    "inertia": dict.fromkeys(("ixx", "iyy", "izz", "ixy", "ixz", "iyz"), 1),
 }
 
 
 def _check_numbers(root: Any, source: str) -> None:
-    """Every ``<origin xyz rpy>``, ``<axis xyz>`` and ``<limit>`` value of the URDF tree
+    """Every ``<origin xyz rpy>``, ``<axis xyz>``, ``<limit>``, ``<mass>`` and ``<inertia>``
+    value of the URDF tree
     ``root``: exactly as many finite plain decimals as the attribute takes (3 for a vector),
     else an InputError naming the element and its joint or link."""
     for element in root.iter(*_NUMBERS):
@@ -337,18 +347,44 @@ def read_urdf_chain(
     chain = KinematicChain(
         origins=np.array(origins), axes=np.array(axes), tool=pending, joint_names=tuple(names)
     )
-    visuals = _chain_visuals(
-        model, path, packages, base_link, junction, T_base_junction, path_joints
+    placed = _placed_links(source, base_link, junction, T_base_junction, path_joints)
+    visuals = _chain_visuals(model, path, packages, placed)
+    fixed: dict[str, list[Any]] = {}
+    for j in model.joints:
+        if j.type == "fixed":
+            fixed.setdefault(j.parent, []).append(j)
+    links_by_name = {link.name: link for link in model.links}
+    inertias, problem = chain_link_inertias(links_by_name, fixed, placed, source)
+    return UrdfChain(
+        chain, np.array(limits), model.name, base_link, tip_link, visuals, inertias, problem
     )
-    return UrdfChain(chain, np.array(limits), model.name, base_link, tip_link, visuals)
+
+
+def _placed_links(
+    source: str, base_link: str, junction: str, T_base_junction: NDArray[np.float64],
+    path_joints: Sequence[Any],
+) -> list[tuple[str, int, NDArray[np.float64]]]:  # fmt: skip
+    """``base_link``, the link where the chain joins the path to the tip, and every link
+    along ``path_joints``, each as ``(name, chain frame it rides on, T_body_link (4, 4) mm)``."""
+    placed = [(base_link, 0, np.eye(4))]
+    if junction != base_link:
+        placed.append((junction, 0, T_base_junction))
+    body, T = 0, T_base_junction
+    for joint in path_joints:
+        if joint.type == "fixed":
+            T = T @ _origin(joint, source)
+        else:
+            body, T = body + 1, np.eye(4)
+        placed.append((joint.child, body, T))
+    return placed
 
 
 def _chain_visuals(
-    model: Any, path: Path, packages: Sequence[str | Path], base_link: str, junction: str,
-    T_base_junction: NDArray[np.float64], path_joints: Sequence[Any],
+    model: Any, path: Path, packages: Sequence[str | Path],
+    placed: Sequence[tuple[str, int, NDArray[np.float64]]],
 ) -> tuple[LinkVisual, ...]:  # fmt: skip
-    """The visual shapes of ``base_link``, of the link where the chain joins the path to the
-    tip, and of every link along ``path_joints``, each on its chain frame."""
+    """The visual shapes of the ``placed`` links (:func:`_placed_links`), each on its chain
+    frame."""
     links = {link.name: link for link in model.links}
     meshes = any(
         v.geometry.mesh is not None and str(v.geometry.mesh.filename).startswith("package://")
@@ -356,16 +392,6 @@ def _chain_visuals(
     )  # fmt: skip
     found = find_packages(packages) if meshes and packages else {}
     folder = path.parent
-    placed = [(base_link, 0, np.eye(4))]
-    if junction != base_link:
-        placed.append((junction, 0, T_base_junction))
-    body, T = 0, T_base_junction
-    for joint in path_joints:
-        if joint.type == "fixed":
-            T = T @ _origin(joint, display_name(path))
-        else:
-            body, T = body + 1, np.eye(4)
-        placed.append((joint.child, body, T))
     return tuple(
         shape
         for name, on, T_link in placed
@@ -614,6 +640,12 @@ def robot_from_urdf(
             f" {what}: frames move by up to {form.deviation_mm:.3g} mm, "
             f"{form.deviation_rad:.3g} rad."
         )
+    inertia = None
+    if loaded.inertias is not None:  # chain frames F_i -> DH frames i, both on link i
+        T_dh_chain = np.linalg.inv(form.fk(np.zeros(6), frames=True)[1:7])
+        inertia = loaded.inertias.moved(T_dh_chain @ chain.fk(np.zeros(6), frames=True)[1:7])
+    elif loaded.inertia_problem:
+        notes += f" No link inertias: {loaded.inertia_problem}."
     return Robot(
         name=name or loaded.robot_name,
         d=form.d,
@@ -633,6 +665,7 @@ def robot_from_urdf(
         stiffness_source=k_source,
         chain=chain,
         visuals=visuals,
+        inertia=inertia,
     )
 
 
