@@ -1,0 +1,257 @@
+"""The joint-space mass matrix and the lowest natural mode at one pose, per pose and batched: the
+kernel twins of :mod:`stiffmap.reference.dynamics`.
+
+The links' inertias (and the tool's) enter as one ``float64`` block (:func:`pack_inertia`,
+offsets ``D_*`` from its start ``o``): masses kg, centres mm in DH frames 1–6, inertia tensors
+kg·m² about the centres, the tool's mass, centre of gravity (TCP frame, mm) and inertia, and
+the joint stiffness in N·m/rad. The block is a vector of its own (:func:`modes_stripe`, ``o =
+0``) or appended to a call's packed options (the pipeline's dynamic indices, ``o =
+layout.O_SIZE``). ``M`` is kg·m², frequencies Hz.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import TYPE_CHECKING
+
+import numpy as np
+from numba import njit
+
+from stiffmap.engine.kernels.kinematics import chain_frames, jacobian_from_frames, joint_trig
+from stiffmap.engine.kernels.layout import BLOCK, HELPER, STRIPE
+from stiffmap.model.inertia import require_inertia
+
+if TYPE_CHECKING:
+    from numpy.typing import ArrayLike, NDArray
+
+    from stiffmap.model.robot import Robot
+    from stiffmap.reference.loads import ToolLoad
+
+D_MASS = 0  # (6,) link masses, kg
+D_COM = 6  # (6, 3) centres in DH frames 1-6, mm, row-major
+D_INERTIA = 24  # (6, 3, 3) inertia about the centre, kg·m², row-major
+D_TOOL_MASS = 78  # the tool load's mass, kg
+D_TOOL_COG = 79  # (3,) its centre of gravity in the TCP frame, mm
+D_TOOL_INERTIA = 82  # (3, 3) its inertia about that centre, TCP axes, kg·m²
+D_KQ = 91  # (6,) joint stiffness, N·m/rad
+D_SIZE = 97
+
+_MM_TO_M = 1e-3
+#: Sweeps of the cyclic Jacobi method at most; 6×6 symmetric matrices converge in 6 to 8.
+JACOBI_SWEEPS = 30
+
+
+def pack_inertia(
+    robot: Robot, load: ToolLoad | None = None, tool_inertia: ArrayLike | None = None, *,
+    index: str | None = None,
+) -> NDArray[np.float64]:  # fmt: skip
+    """The robot's link inertias, its tool's and its joint stiffness as one ``(D_SIZE,)``
+    vector; a robot without inertias is an InputError (naming ``index`` if given)."""
+    inertia = require_inertia(robot, index)
+    d = np.zeros(D_SIZE)
+    d[D_MASS : D_MASS + 6] = inertia.mass
+    d[D_COM : D_COM + 18] = inertia.com.ravel()
+    d[D_INERTIA : D_INERTIA + 54] = inertia.inertia.ravel()
+    if load is not None:
+        d[D_TOOL_MASS] = load.mass_kg
+        d[D_TOOL_COG : D_TOOL_COG + 3] = load.cog
+    if tool_inertia is not None:
+        d[D_TOOL_INERTIA : D_TOOL_INERTIA + 9] = np.asarray(tool_inertia, dtype=float).ravel()
+    d[D_KQ : D_KQ + 6] = robot.joint_stiffness * 1e-3  # N·mm/rad -> N·m/rad
+    return d
+
+
+@njit(**HELPER)
+def _add_body(F, f, D, mass_at, com_at, inertia_at, acc):
+    """Add the body on frame ``F[f]`` (its mass ``D[mass_at]``, centre ``D[com_at:+3]`` mm
+    and inertia ``D[inertia_at:+9]``) to the composite in ``acc (≥ 5, ≥ 3)``: ``acc[0, 0]``
+    the mass, ``acc[1, :3]`` Σ m c (m), ``acc[2:5, :3]`` Σ (I + m (|c|² E − c cᵀ)) about the
+    world origin (kg·m²)."""
+    m = D[mass_at]
+    x, y, z = D[com_at], D[com_at + 1], D[com_at + 2]
+    cx = (F[f, 0, 0] * x + F[f, 0, 1] * y + F[f, 0, 2] * z + F[f, 0, 3]) * _MM_TO_M
+    cy = (F[f, 1, 0] * x + F[f, 1, 1] * y + F[f, 1, 2] * z + F[f, 1, 3]) * _MM_TO_M
+    cz = (F[f, 2, 0] * x + F[f, 2, 1] * y + F[f, 2, 2] * z + F[f, 2, 3]) * _MM_TO_M
+    acc[0, 0] += m
+    acc[1, 0] += m * cx
+    acc[1, 1] += m * cy
+    acc[1, 2] += m * cz
+    cc = cx * cx + cy * cy + cz * cz
+    for r in range(3):
+        cr = cx if r == 0 else (cy if r == 1 else cz)
+        for s in range(3):
+            cs_ = cx if s == 0 else (cy if s == 1 else cz)
+            v = 0.0  # (R I Rᵀ)[r, s]
+            for a in range(3):
+                row = 0.0
+                for b in range(3):
+                    row += D[inertia_at + 3 * a + b] * F[f, s, b]
+                v += F[f, r, a] * row
+            acc[2 + r, s] += v + m * ((cc if r == s else 0.0) - cr * cs_)
+
+
+@njit(**HELPER)
+def mass_matrix_from_frames(F, D, o, acc, M):
+    """``M (6, 6)`` kg·m² by the composite-rigid-body algorithm from the frames ``F (8, 4, 4)``
+    (base, DH frames 1–6, TCP; mm) and the inertia block ``D[o:]``; ``acc (6, 6)`` is scratch.
+
+    From the tip inwards, the composite of links ``i..6`` (and the tool) turning about joint
+    ``i`` (axis ``w_i`` = z of frame ``i − 1`` through its origin ``o_i``) has the linear momentum
+    ``P = m_c w_i × (c_c − o_i)`` and the angular momentum ``I_c w_i`` about its centre ``c_c``;
+    ``M[j, i] = w_j · (I_c w_i + (c_c − o_j) × P)`` for ``j ≤ i``.
+    """
+    for r in range(5):
+        for c in range(3):
+            acc[r, c] = 0.0
+    _add_body(F, 7, D, o + D_TOOL_MASS, o + D_TOOL_COG, o + D_TOOL_INERTIA, acc)
+    for i in range(5, -1, -1):
+        _add_body(F, i + 1, D, o + D_MASS + i, o + D_COM + 3 * i, o + D_INERTIA + 9 * i, acc)
+        mc = acc[0, 0]
+        cx = acc[1, 0] / mc
+        cy = acc[1, 1] / mc
+        cz = acc[1, 2] / mc
+        cc = cx * cx + cy * cy + cz * cz
+        wx = F[i, 0, 2]
+        wy = F[i, 1, 2]
+        wz = F[i, 2, 2]
+        # L = I_c w with I_c = second − m_c (|c|² E − c cᵀ).
+        ic00 = acc[2, 0] - mc * (cc - cx * cx)
+        ic01 = acc[2, 1] + mc * cx * cy
+        ic02 = acc[2, 2] + mc * cx * cz
+        ic11 = acc[3, 1] - mc * (cc - cy * cy)
+        ic12 = acc[3, 2] + mc * cy * cz
+        ic22 = acc[4, 2] - mc * (cc - cz * cz)
+        lx = ic00 * wx + ic01 * wy + ic02 * wz
+        ly = ic01 * wx + ic11 * wy + ic12 * wz
+        lz = ic02 * wx + ic12 * wy + ic22 * wz
+        rx = cx - F[i, 0, 3] * _MM_TO_M
+        ry = cy - F[i, 1, 3] * _MM_TO_M
+        rz = cz - F[i, 2, 3] * _MM_TO_M
+        px = mc * (wy * rz - wz * ry)
+        py = mc * (wz * rx - wx * rz)
+        pz = mc * (wx * ry - wy * rx)
+        for j in range(i + 1):
+            sx = cx - F[j, 0, 3] * _MM_TO_M
+            sy = cy - F[j, 1, 3] * _MM_TO_M
+            sz = cz - F[j, 2, 3] * _MM_TO_M
+            hx = lx + sy * pz - sz * py
+            hy = ly + sz * px - sx * pz
+            hz = lz + sx * py - sy * px
+            v = F[j, 0, 2] * hx + F[j, 1, 2] * hy + F[j, 2, 2] * hz
+            M[j, i] = v
+            M[i, j] = v
+
+
+@njit(**HELPER)
+def jacobi_eigen6(A, V):
+    """Eigenvalues of the symmetric ``A (6, 6)`` on its diagonal (overwritten) and its
+    eigenvectors in the columns of ``V (6, 6)``, by cyclic Jacobi rotations (Golub & Van Loan
+    §8.5) until the off-diagonal part is below 1e-15 of the matrix's size."""
+    for r in range(6):
+        for c in range(6):
+            V[r, c] = 1.0 if r == c else 0.0
+    size = 0.0
+    for r in range(6):
+        for c in range(6):
+            size += A[r, c] * A[r, c]
+    for _ in range(JACOBI_SWEEPS):
+        off = 0.0
+        for r in range(6):
+            for c in range(r + 1, 6):
+                off += A[r, c] * A[r, c]
+        if off <= 1e-30 * size:
+            return
+        for p in range(5):
+            for q in range(p + 1, 6):
+                apq = A[p, q]
+                if apq == 0.0:
+                    continue
+                theta = (A[q, q] - A[p, p]) / (2.0 * apq)
+                t = math.copysign(1.0, theta) / (abs(theta) + math.sqrt(theta * theta + 1.0))
+                c = 1.0 / math.sqrt(t * t + 1.0)
+                s = t * c
+                for k in range(6):
+                    akp = A[k, p]
+                    akq = A[k, q]
+                    A[k, p] = c * akp - s * akq
+                    A[k, q] = s * akp + c * akq
+                for k in range(6):
+                    apk = A[p, k]
+                    aqk = A[q, k]
+                    A[p, k] = c * apk - s * aqk
+                    A[q, k] = s * apk + c * aqk
+                for k in range(6):
+                    vkp = V[k, p]
+                    vkq = V[k, q]
+                    V[k, p] = c * vkp - s * vkq
+                    V[k, q] = s * vkp + c * vkq
+
+
+@njit(**HELPER)
+def first_mode(D, o, M, J, A, V, out):
+    """The lowest mode of ``Kq v = ω² M v``: returns f₁ (Hz; inf without inertia) and puts the
+    mode's unit TCP translation ``(J v)[:3]`` (base frame, largest component positive; NaN if
+    the mode does not move the TCP) into ``out[:3]``; the stiffness is the block ``D[o:]``'s.
+    ``A``, ``V`` ``(6, 6)`` are scratch.
+
+    As the reference: the symmetric ``A = Kq^-½ M Kq^-½``, whose largest eigenvalue ``μ`` is
+    ``1 / ω₁²``, eigenvector ``u`` and ``v = Kq^-½ u``."""
+    for r in range(6):
+        for c in range(6):
+            A[r, c] = M[r, c] / math.sqrt(D[o + D_KQ + r] * D[o + D_KQ + c])
+    jacobi_eigen6(A, V)
+    best = 0
+    for k in range(1, 6):
+        if A[k, k] > A[best, best]:
+            best = k
+    mu = A[best, best]
+    for r in range(3):
+        acc = 0.0
+        for k in range(6):
+            acc += J[r, k] * V[k, best] / math.sqrt(D[o + D_KQ + k])
+        out[r] = acc
+    norm = math.sqrt(out[0] * out[0] + out[1] * out[1] + out[2] * out[2])
+    big = 0
+    for r in range(1, 3):
+        if abs(out[r]) > abs(out[big]):
+            big = r
+    sign = -1.0 if out[big] < 0.0 else 1.0
+    for r in range(3):
+        out[r] = sign * out[r] / norm if norm > 0.0 else np.nan
+    if not mu > 0.0:
+        return np.inf
+    return 1.0 / (2.0 * math.pi * math.sqrt(mu))
+
+
+@njit(**STRIPE)
+def modes_stripe(P, D, q, M_out, f_out, d_out, first, step):
+    """``M_out (n, 6, 6)`` kg·m², ``f_out (n,)`` f₁ in Hz and ``d_out (n, 3)`` the lowest mode's
+    TCP direction of the poses ``q (n, 6)``; only blocks ``first, first + step, …`` of
+    :data:`~.layout.BLOCK` poses (one stripe)."""
+    n = q.shape[0]
+    nblocks = (n + BLOCK - 1) // BLOCK
+    P = P.copy()
+    D = D.copy()
+    F = np.empty((8, 4, 4))
+    cs = np.empty((1, 12))
+    ql = np.empty((1, 6))
+    J = np.empty((6, 6))
+    M = np.empty((6, 6))
+    A = np.empty((6, 6))
+    V = np.empty((6, 6))
+    acc = np.empty((6, 6))
+    t = np.empty(3)
+    for blk in range(first, nblocks, step):
+        for i in range(blk * BLOCK, min(n, (blk + 1) * BLOCK)):
+            for j in range(6):
+                ql[0, j] = q[i, j]
+            joint_trig(P, ql, 0, cs)
+            chain_frames(P, cs, 0, F)
+            jacobian_from_frames(F, J)
+            mass_matrix_from_frames(F, D, 0, acc, M)
+            f_out[i] = first_mode(D, 0, M, J, A, V, t)
+            for r in range(6):
+                for c in range(6):
+                    M_out[i, r, c] = M[r, c]
+            for r in range(3):
+                d_out[i, r] = t[r]
