@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import os
 import tempfile
 
@@ -10,6 +11,7 @@ import pytest
 from hypothesis import settings
 from hypothesis.configuration import set_hypothesis_home_dir
 
+from stiffmap.model.inertia import LinkInertias
 from stiffmap.model.robot import Robot, presets
 
 # Hypothesis draws the same examples in every run (derandomize), keeps no database and puts
@@ -49,6 +51,19 @@ def bent() -> Robot:
         controller_offset=np.zeros(6),
         home=np.array([0.0, 1.0, 0.0, 0.0, 1.0, 0.0]),
     )
+
+
+def with_link_inertias(robot: Robot) -> Robot:
+    """``robot`` with made-up link inertias (kg; centres mm in DH frames 1-6; kg·m²), for the
+    dynamic indices' tests: heavy inner links, a light wrist, centres off the frame origins."""
+    inertia = LinkInertias(
+        np.array([120.0, 90.0, 60.0, 20.0, 10.0, 3.0]),
+        np.array([[0, 0, -80], [-400, 0, 60], [-50, 30, 0], [0, 120, 0], [0, 0, 20], [0, 0, 40]]),
+        np.array([np.diag(d) for d in ([4, 4, 3], [2, 9, 9], [1, 2, 2], [.3, .3, .2],
+                                       [.1, .1, .1], [.01, .01, .02])]),
+        source="made up for the tests",
+    )  # fmt: skip
+    return dataclasses.replace(robot, inertia=inertia)
 
 
 def random_configurations(robot: Robot, n: int, seed: int = 0, margin: float = 0.05) -> np.ndarray:

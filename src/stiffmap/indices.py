@@ -5,7 +5,9 @@ Every index is evaluated in the base frame, in mm–N–rad units, from the comp
 ``C = J Kq⁻¹ Jᵀ`` or the stiffness ``K = J⁻ᵀ Kq J⁻¹`` at a solved pose (with the load's
 geometric stiffness ``K_g`` when asked: ``Kq − K_g`` in place of ``Kq``). The NumPy formula of
 each is in :mod:`stiffmap.reference.stiffness` (:func:`~stiffmap.reference.stiffness.index_values`),
-the compiled one in :mod:`stiffmap.engine.indices`; ``code`` ties the two.
+the compiled one in :mod:`stiffmap.engine.indices`; ``code`` ties the two. The dynamic
+indices (``needs_inertia``) come from the natural modes of rigid links on the joint springs
+(:mod:`stiffmap.reference.dynamics`, :mod:`stiffmap.engine.kernels.dynamics`).
 """
 
 from __future__ import annotations
@@ -15,7 +17,7 @@ from dataclasses import dataclass
 __all__ = ["INDICES", "STUDY_INDICES", "IndexSpec"]
 
 #: Kernel codes of the indices the compiled engine evaluates.
-PAPER, DISPLACEMENT, MIN_STIFFNESS, DEFLECTION = 0, 1, 2, 3
+PAPER, DISPLACEMENT, MIN_STIFFNESS, DEFLECTION, FIRST_FREQUENCY = 0, 1, 2, 3, 4
 
 
 @dataclass(frozen=True)
@@ -36,6 +38,11 @@ class IndexSpec:
         True when a larger value means a stiffer pose.
     needs_load
         True when it needs a tool load (a wrench at the TCP).
+    needs_inertia
+        True when it needs the links' inertias (a dynamic index, from the natural modes of
+        :func:`stiffmap.reference.dynamics.natural_modes`).
+    default_aggregate
+        How a study folds it along a path unless ``[evaluation] aggregate`` says otherwise.
     code
         The engine's code for it (:data:`PAPER` …), ``None`` for an index only the reference
         evaluates.
@@ -48,6 +55,8 @@ class IndexSpec:
     larger_is_better: bool
     needs_load: bool = False
     code: int | None = None
+    needs_inertia: bool = False
+    default_aggregate: str = "sum"
 
 
 INDICES: dict[str, IndexSpec] = {
@@ -92,6 +101,17 @@ INDICES: dict[str, IndexSpec] = {
             "1 / (zᵀ C_tt z): the translational stiffness along the base z axis (the weight)",
             "N/mm",
             larger_is_better=True,
+        ),
+        IndexSpec(
+            "first_frequency",
+            "lowest natural frequency",
+            "f₁ = ω₁ / 2π with ω₁² the smallest eigenvalue of Kq v = ω² M(q) v (rigid links on "
+            "joint springs, undamped, linearised at the pose); over a path its minimum",
+            "Hz",
+            larger_is_better=True,
+            code=FIRST_FREQUENCY,
+            needs_inertia=True,
+            default_aggregate="min",
         ),
     )
 }

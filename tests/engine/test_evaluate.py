@@ -9,7 +9,7 @@ from test_kernels import awkward_poses
 from stiffmap import engine
 from stiffmap.engine import evaluate as ev
 from stiffmap.errors import InputError
-from stiffmap.indices import STUDY_INDICES
+from stiffmap.indices import INDICES, STUDY_INDICES
 from stiffmap.model.robot import Robot, presets
 from stiffmap.paths.placement import TOOL_DOWN, place_points, tcp_poses
 from stiffmap.reference import pipeline, stiffness
@@ -17,7 +17,7 @@ from stiffmap.reference.kinematics import fk, jacobian
 from stiffmap.reference.loads import ToolLoad
 from stiffmap.status import Status
 
-from conftest import random_configurations
+from conftest import random_configurations, with_link_inertias
 
 PRESETS = presets()
 LOAD = ToolLoad(
@@ -88,6 +88,8 @@ def shoulder_elbow(k: int) -> str:
 @pytest.mark.parametrize("index", STUDY_INDICES)
 def test_evaluate_poses_equals_the_reference(name: str, index: str) -> None:
     robot = Robot.preset(name)
+    if INDICES[index].needs_inertia:
+        robot = with_link_inertias(robot)
     T = np.concatenate([awkward_poses(robot, 300, seed=21), near_singular_poses(robot)[0]])
     for branch in ("front-up", None, "back-down-flip"):
         for geometric in (False, True):
@@ -202,6 +204,8 @@ def assert_same_placements(got: ev.PlacementResult, want: ev.PlacementResult) ->
 
 @pytest.mark.parametrize("index", STUDY_INDICES)
 def test_placements_equal_the_reference(nachi: Robot, index: str) -> None:
+    if INDICES[index].needs_inertia:
+        nachi = with_link_inertias(nachi)
     pts = zigzag_points()
     c, s = np.cos(-0.15), np.sin(-0.15)  # tool tilted outwards about base x
     tilted = TOOL_DOWN @ np.array([[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]])

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+import scipy.linalg
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.spatial.transform import Rotation
@@ -13,8 +14,11 @@ from stiffmap.errors import InputError
 from stiffmap.indices import INDICES
 from stiffmap.model.robot import Robot, presets
 from stiffmap.reference import stiffness as sm
+from stiffmap.reference.dynamics import mass_matrix, natural_modes
 from stiffmap.reference.loads import ToolLoad
 from stiffmap.status import Status
+
+from conftest import with_link_inertias
 
 PRESETS = presets()
 EYE6 = np.eye(6)
@@ -396,17 +400,26 @@ def test_indices_table() -> None:
     C = sm.compliance(J, kq)
     stiff = sm.cartesian_stiffness(J, kq)
     wrench = np.array([10.0, -20.0, -500.0, 1e3, 0.0, -2e3])
+    heavy = with_link_inertias(robot)  # for the dynamic indices
+    modes = natural_modes(heavy, q)
+    M = mass_matrix(heavy, q)
+    Kq_si = np.diag(kq) * 1e-3  # N·m/rad
+    f1 = [np.sqrt(scipy.linalg.eigh(Kq_si, m, eigvals_only=True)[0]) / (2 * np.pi) for m in M]
     expected = {
         "paper": (sm.paper_index(stiff.K), True),
         "displacement": (sm.displacement_index(C), False),
         "min_stiffness": (sm.min_translational_stiffness(C), True),
         "directional_z": (sm.directional_stiffness(C, [0, 0, 1]), True),
         "deflection": (np.linalg.norm((C @ wrench)[..., :3], axis=-1), False),
+        "first_frequency": (np.array(f1), True),
     }
     assert set(INDICES) == set(expected)
     for name, spec in INDICES.items():
         values, larger = expected[name]
-        out = sm.index_values(name, stiff, C, wrench if spec.needs_load else None)
+        out = sm.index_values(
+            name, stiff, C, wrench if spec.needs_load else None,
+            modes=modes if spec.needs_inertia else None,
+        )  # fmt: skip
         assert out.shape == (4,)
         np.testing.assert_allclose(out, values, rtol=1e-12)
         assert spec.larger_is_better is larger
@@ -415,6 +428,8 @@ def test_indices_table() -> None:
     assert np.isfinite(sm.index_values("displacement", stiff, C)[2])
     with pytest.raises(InputError, match="needs a load's wrench"):
         sm.index_values("deflection", stiff, C)
+    with pytest.raises(InputError, match="'first_frequency' index needs the poses' natural"):
+        sm.index_values("first_frequency", stiff, C)
 
 
 # ---------------------------------------------------------------------------- loaded robot

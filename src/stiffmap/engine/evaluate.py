@@ -47,6 +47,7 @@ from stiffmap.engine.kernels.drivers import (
     pairs_stripe,
     placements_stripe,
 )
+from stiffmap.engine.kernels.dynamics import pack_inertia
 from stiffmap.engine.kernels.layout import (
     AGG_MAX,
     AGG_MEAN,
@@ -125,12 +126,15 @@ def kernel_options(
     aggregate: str = "sum",
     rotation: NDArray[np.float64] | None = None,
     near_singular_cond: float = stiffness.NEAR_SINGULAR_COND,
+    robot: Robot | None = None,
 ) -> NDArray[np.float64]:
     """The packed options of a kernel call: the index's code and direction, the load, the
     condition-number rule of :func:`stiffmap.reference.stiffness.cartesian_stiffness` with the
-    near-singular threshold ``near_singular_cond``."""
+    near-singular threshold ``near_singular_cond``; for a dynamic index, ``robot``'s inertia
+    block after them (:func:`~stiffmap.engine.kernels.dynamics.pack_inertia`; a robot without
+    link inertias is refused in one line)."""
     spec = INDICES[index]
-    return pack_options(
+    opts = pack_options(
         spec.code,
         load=load,
         inv_length=1.0 / stiffness.DEFAULT_LENGTH_MM,
@@ -140,6 +144,9 @@ def kernel_options(
         larger_is_better=spec.larger_is_better,
         rotation=rotation,
     )
+    if not spec.needs_inertia:
+        return opts
+    return np.concatenate([opts, pack_inertia(require_robot(robot), load, index=index)])
 
 
 def _values_at_joints(
@@ -213,11 +220,11 @@ def evaluate_poses(
     n = flat.shape[0]
     if not robot.closed_form:
         res = ik(robot, flat, branch=branch)
-        opts = kernel_options(index, load, near_singular_cond=near_singular_cond)
+        opts = kernel_options(index, load, near_singular_cond=near_singular_cond, robot=robot)
         values, status = _values_at_joints(robot, opts, geometric, res.q, res.status)
         return values.reshape(batch), status.reshape(batch)
     mask, need, fast = branch_selection(robot, branch)
-    opts = kernel_options(index, load, near_singular_cond=near_singular_cond)
+    opts = kernel_options(index, load, near_singular_cond=near_singular_cond, robot=robot)
     sw = switches(robot, geometric=geometric, fast=fast)
     P = packed(robot)
     values = np.empty(n)
@@ -333,7 +340,9 @@ def evaluate_placements(
     pts, pos, ang, rot = check_placement_inputs(points, positions, angles, rotation, aggregate)
     near = near_singular_cond
     if not robot.closed_form:
-        opts = kernel_options(index, load, aggregate=aggregate, near_singular_cond=near)
+        opts = kernel_options(
+            index, load, aggregate=aggregate, near_singular_cond=near, robot=robot
+        )
         return _placements_general(
             robot, pts, pos, ang, rot, opts, geometric, branch, aggregate, per_point
         )
@@ -350,7 +359,9 @@ def evaluate_placements(
         np.empty((pairs if per_point else 1, cols), dtype=np.int8),  # point_status
     )
     mask, need, fast = branch_selection(robot, branch)
-    opts = kernel_options(index, load, aggregate=aggregate, rotation=rot, near_singular_cond=near)
+    opts = kernel_options(
+        index, load, aggregate=aggregate, rotation=rot, near_singular_cond=near, robot=robot
+    )
     sw = switches(robot, geometric=geometric, fast=fast)
     angles_cs = np.ascontiguousarray(np.stack([np.cos(ang), np.sin(ang)], axis=-1))
     path = (kernel_array(pts), kernel_array(pos), angles_cs, mask, need)
@@ -456,7 +467,9 @@ def evaluate_pairs(
         np.empty((n_pairs, cols), dtype=np.int8),
     )
     mask, need, fast = branch_selection(robot, branch)
-    opts = kernel_options(index, load, aggregate=aggregate, near_singular_cond=near_singular_cond)
+    opts = kernel_options(
+        index, load, aggregate=aggregate, near_singular_cond=near_singular_cond, robot=robot
+    )
     sw = switches(robot, geometric=geometric, fast=fast)
     angles_cs = np.ascontiguousarray(np.stack([np.cos(ang), np.sin(ang)], axis=-1))
     flat = kernel_array(np.ascontiguousarray(rots.reshape(n_pairs, 9)))

@@ -20,6 +20,7 @@ from stiffmap.errors import InputError
 from stiffmap.indices import INDICES, STUDY_INDICES
 from stiffmap.paths.placement import TOOL_DOWN, place_points, tcp_poses
 from stiffmap.reference import stiffness
+from stiffmap.reference.dynamics import natural_modes
 from stiffmap.reference.ik import ik, ik_path
 from stiffmap.reference.kinematics import fk, jacobian
 from stiffmap.reference.loads import ToolLoad
@@ -108,7 +109,9 @@ def values_at_joints(
     Kg = stiffness.geometric_stiffness(robot, qu, load) if geometric else None
     stiff = stiffness.cartesian_stiffness(J, kq, Kg, near_cond=near_singular_cond)
     wrench = load.wrench(fk(robot, qu)) if load is not None else None
-    v = stiffness.index_values(index, stiff, stiffness.compliance(J, kq, Kg), wrench)
+    modes = natural_modes(robot, qu, load) if INDICES[index].needs_inertia else None
+    C = stiffness.compliance(J, kq, Kg)
+    v = stiffness.index_values(index, stiff, C, wrench, modes=modes)
     status = ik_status.astype(np.int8)
     status[usable] = np.maximum(status[usable], stiff.status)
     values = np.full(q.shape[:-1], np.nan)

@@ -53,6 +53,7 @@ if TYPE_CHECKING:
     from numpy.typing import ArrayLike, NDArray
 
     from stiffmap.model.robot import Robot
+    from stiffmap.reference.dynamics import NaturalModes
 
 __all__ = [
     "DEFAULT_LENGTH_MM",
@@ -546,11 +547,15 @@ def index_values(
     stiffness: CartesianStiffness,
     C: ArrayLike,
     wrench: ArrayLike | None = None,
+    *,
+    modes: NaturalModes | None = None,
 ) -> NDArray[np.float64]:
     """The catalogue's index ``index`` (:data:`stiffmap.indices.INDICES`) at each pose, from
     its :func:`cartesian_stiffness` result and compliance ``C (..., 6, 6)``; ``wrench (..., 6)``
-    (N, N·mm, base frame) for indices that need a load. Returns ``(...)`` in the index's unit;
-    the paper index is NaN where ``K`` is singular, the others are computed from ``C``.
+    (N, N·mm, base frame) for indices that need a load; ``modes`` (the poses'
+    :func:`stiffmap.reference.dynamics.natural_modes`) for those that need inertias. Returns
+    ``(...)`` in the index's unit; the paper index is NaN where ``K`` is singular, the static
+    others are computed from ``C``.
     """
     if index not in INDICES:
         raise InputError(
@@ -558,6 +563,14 @@ def index_values(
         )
     if INDICES[index].needs_load and wrench is None:
         raise InputError("argument", "wrench", f"the {index!r} index needs a load's wrench")
+    if INDICES[index].needs_inertia and modes is None:
+        raise InputError(
+            "argument", "modes", f"the {index!r} index needs the poses' natural modes "
+            "(reference.dynamics.natural_modes of a robot with link inertias)"
+        )  # fmt: skip
+    if index == "first_frequency":
+        assert modes is not None
+        return modes.first_hz
     if index == "paper":
         return paper_index(stiffness.K)
     if index == "displacement":

@@ -15,7 +15,7 @@ import numpy as np
 
 from stiffmap.engine.evaluate import AGGREGATES
 from stiffmap.errors import InputError
-from stiffmap.indices import STUDY_INDICES
+from stiffmap.indices import INDICES, STUDY_INDICES
 from stiffmap.limits import MAX_EVALUATIONS
 from stiffmap.model.robot import Robot
 from stiffmap.model.ros import xacro_environment
@@ -77,8 +77,15 @@ def parse_study(text: str, *, source: str, base: Path | None) -> Study:
          "near_singular_cond"}
     )  # fmt: skip
     index = ev.string("index", "paper", choices=STUDY_INDICES)
-    aggregate = ev.string("aggregate", "sum", choices=AGGREGATES)
+    aggregate = ev.string("aggregate", INDICES[index].default_aggregate, choices=AGGREGATES)
     secondary = ev.string("secondary_index", "displacement", choices=[*STUDY_INDICES, "none"])
+    for key, name in (("index", index), ("secondary_index", secondary)):
+        without = [c.robot.name for c in choices if c.robot.inertia is None]
+        if name != "none" and INDICES[name].needs_inertia and without:
+            raise ev.error(
+                key, f"the {name!r} index needs link inertias, which robot {without[0]!r} has "
+                "not (URDF <inertial>, or mass_kg, com and inertia in every [[joint]])"
+            )  # fmt: skip
     scheduler = ev.string("scheduler") if ev.has("scheduler") else None
     max_evaluations = ev.integer("max_evaluations", MAX_EVALUATIONS, minimum=1)
     near_singular_cond = ev.number("near_singular_cond", NEAR_SINGULAR_COND)

@@ -2,7 +2,9 @@
 poses or of solved joints, and over placements of a path (poses built in the kernel).
 
 Each ``*_stripe`` runs blocks ``first, first + step, …`` of :data:`~.layout.BLOCK` items
-serially; ``engine.launch`` runs several stripes on threads (they release the GIL).
+serially; ``engine.launch`` runs several stripes on threads (they release the GIL). A dynamic
+index (``indices.FIRST_FREQUENCY``) rides in the same pass: its inertia block follows the
+packed options (``kernels.dynamics.pack_inertia``), so the stripes' signatures do not change.
 """
 
 from __future__ import annotations

@@ -9,9 +9,11 @@ import math
 import numpy as np
 from numba import njit
 
+from stiffmap.engine.kernels.dynamics import first_mode, mass_matrix_from_frames
 from stiffmap.engine.kernels.kinematics import jacobian_from_frames
 from stiffmap.engine.kernels.layout import (
     DISPLACEMENT,
+    FIRST_FREQUENCY,
     HELPER,
     MIN_STIFFNESS,
     NEAR_SINGULAR,
@@ -19,6 +21,7 @@ from stiffmap.engine.kernels.layout import (
     O_LOAD,
     O_MAX_COND,
     O_NEAR_COND,
+    O_SIZE,
     OK,
     OVERFLOW,
     P_ISQKQ,
@@ -215,8 +218,10 @@ def value_at(P, opts, F, W, status, kind, lu, geometric):
 
     Indices: PAPER ``Σ kᵢᵢ + Σ_{i≠j} |kᵢⱼ|`` of ``K`` (mixed units); DISPLACEMENT
     ``σ_max(C_tt)`` mm/N; MIN_STIFFNESS ``1 / λ_max(sym C_tt)`` N/mm; DEFLECTION
-    ``|(C F)_translation|`` mm. With ``geometric`` ON the load's ``K_g`` enters as
-    ``K = J⁻ᵀ (Kq − K_g) J⁻¹`` and ``C = J (Kq − K_g)⁻¹ Jᵀ``.
+    ``|(C F)_translation|`` mm; FIRST_FREQUENCY f₁ (Hz) of ``Kq v = ω² M(q) v`` with the
+    inertia block appended to ``opts`` at ``O_SIZE`` (``Kq`` only: ``geometric`` does not
+    enter; ``Jinv``, ``A``, ``M``, ``X`` and ``b`` serve as its scratch). With ``geometric`` ON
+    the load's ``K_g`` enters as ``K = J⁻ᵀ (Kq − K_g) J⁻¹`` and ``C = J (Kq − K_g)⁻¹ Jᵀ``.
     """
     J, Jinv, A, _, X, piv, b = W
     jacobian_from_frames(F, J)
@@ -230,7 +235,10 @@ def value_at(P, opts, F, W, status, kind, lu, geometric):
         status = NEAR_SINGULAR
     if kind == PAPER and status == SINGULAR:
         return status, np.nan
-    if geometric is not None:
+    if kind == FIRST_FREQUENCY:
+        mass_matrix_from_frames(F, opts, O_SIZE, Jinv, W[3])
+        v = first_mode(opts, O_SIZE, W[3], J, A, X, b)
+    elif geometric is not None:
         v = loaded_value(P, opts, F, kind, W)
     elif kind == PAPER:
         v = paper_value(P, Jinv)
