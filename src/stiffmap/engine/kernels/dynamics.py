@@ -170,16 +170,21 @@ def jacobi_eigen6(A, V):
                 t = math.copysign(1.0, theta) / (abs(theta) + math.sqrt(theta * theta + 1.0))
                 c = 1.0 / math.sqrt(t * t + 1.0)
                 s = t * c
+                # A ← Rᵀ A R on the symmetric matrix: the pivot pair in closed form, rows
+                # and columns p and q once for both triangles.
+                A[p, p] -= t * apq
+                A[q, q] += t * apq
+                A[p, q] = 0.0
+                A[q, p] = 0.0
                 for k in range(6):
+                    if k == p or k == q:
+                        continue
                     akp = A[k, p]
                     akq = A[k, q]
                     A[k, p] = c * akp - s * akq
+                    A[p, k] = A[k, p]
                     A[k, q] = s * akp + c * akq
-                for k in range(6):
-                    apk = A[p, k]
-                    aqk = A[q, k]
-                    A[p, k] = c * apk - s * aqk
-                    A[q, k] = s * apk + c * aqk
+                    A[q, k] = A[k, q]
                 for k in range(6):
                     vkp = V[k, p]
                     vkq = V[k, q]
