@@ -33,7 +33,7 @@ READERS: dict[str, Callable[[Path], Any]] = {
     "points": stiffmap.read_points_csv,
 }
 HEADER = "expected a header naming the columns x,y,z (and optionally i,j,k)"
-ROBOT_KEYS = "a, alpha, continuous, d, home, lower, offset, sign, stiffness, theta_offset, upper"
+ROBOT_KEYS = "a, alpha, com, continuous, d, home, inertia, lower, mass_kg, offset, sign, stiffness, theta_offset, upper"
 GCODES = (
     "G0 G1 G2 G3 G4 G10 G11 G17 G18 G19 G20 G21 G28 G29 G29.1 G40 G43 G44 G49 G54 G61 G61.1 G64 G73 "
     "G74 G80 G81 G82 G83 G84 G85 G86 G89 G90 G90.1 G91 G91.1 G92 G92.1 G92.2 G92.3 G93 G94 G95 G96 G97 G98 G99"
