@@ -69,7 +69,8 @@ class UrdfChain:
     inertias
         The six moving links' inertias in the chain frames ``F_1 … F_6``, folded from the
         links' ``<inertial>`` (:func:`~stiffmap.model.inertia.chain_link_inertias`); ``None``
-        when a moving link has none, and then ``inertia_problem`` says why.
+        when the file gives none (``inertia_problem`` empty) or leaves a moving link
+        massless or gives an unphysical one (``inertia_problem`` says which).
     """
 
     chain: KinematicChain
@@ -169,9 +170,8 @@ _NUMBERS = {
 
 def _check_numbers(root: Any, source: str) -> None:
     """Every ``<origin xyz rpy>``, ``<axis xyz>``, ``<limit>``, ``<mass>`` and ``<inertia>``
-    value of the URDF tree
-    ``root``: exactly as many finite plain decimals as the attribute takes (3 for a vector),
-    else an InputError naming the element and its joint or link."""
+    value of the URDF tree ``root``: exactly as many finite plain decimals as the attribute
+    takes (3 for a vector), else an InputError naming the element and its joint or link."""
     for element in root.iter(*_NUMBERS):
         for attribute, count in _NUMBERS[element.tag].items():
             text = element.get(attribute)
