@@ -51,6 +51,7 @@ from stiffmap.errors import InputError
 from stiffmap.limits import range_problem
 from stiffmap.model.chain import KinematicChain
 from stiffmap.model.dh import standard_from_modified
+from stiffmap.model.inertia import INERTIA_KEYS, LinkInertias, inertia_fields, inertia_from_joints
 from stiffmap.model.near_ideal import IdealArm, near_ideal
 from stiffmap.model.offset_wrist import OffsetWristGeometry, offset_wrist_geometry
 from stiffmap.model.opw import OPWGeometry, opw_geometry
@@ -158,6 +159,9 @@ class Robot:
         ``(6, 2)`` lower and upper controller values ``u`` in radians. Without a coupling it is
         the image of :attr:`joint_limits` (a given value is replaced by it); with one, ``None``
         means that image, and a given box must have its image in :attr:`joint_limits`.
+    inertia
+        The six links' masses, centres and inertias in DH frames 1–6
+        (:class:`~stiffmap.model.inertia.LinkInertias`), ``None`` when not given.
     ideal
         The ideal arm (:class:`stiffmap.model.near_ideal.IdealArm`) when the rows are near, but
         not exactly, of a closed-form family: :attr:`opw` or :attr:`offset_wrist` are then the
@@ -184,6 +188,7 @@ class Robot:
     visuals: tuple[LinkVisual, ...] = ()
     controller_matrix: NDArray[np.float64] | None = None
     controller_limits: NDArray[np.float64] | None = None
+    inertia: LinkInertias | None = None
     opw: OPWGeometry | None = field(init=False, repr=False)
     offset_wrist: OffsetWristGeometry | None = field(init=False, repr=False)
     ideal: IdealArm | None = field(init=False, repr=False)
@@ -354,6 +359,7 @@ class Robot:
             stiffness_source=top.string("stiffness_source", ""),
             controller_matrix=M,
             controller_limits=None if M is None else ctrl_limits,
+            inertia=inertia_from_joints(top.tables("joint"), length),
         )
 
     def to_file(self, path: str | Path) -> None:
@@ -396,6 +402,7 @@ class Robot:
                     "offset": float(deg(self.controller_offset[i])),
                     "home": float(ctrl_home[i]),
                 }
+                | inertia_fields(self.inertia, i)
             )
         doc: dict[str, Any] = {
             "name": self.name,
@@ -557,7 +564,7 @@ def _joint_columns(
         raise top.error("joint", f"expected {N_JOINTS} [[joint]] tables, got {len(joints)}")
     cols: dict[str, list[float]] = {k: [] for k in _JOINT_KEYS}
     for j in joints:
-        j.reject_unknown(_JOINT_KEYS)
+        j.reject_unknown(_JOINT_KEYS | INERTIA_KEYS)
         for name in ("d", "a"):
             value = _scaled(j, name, j.number(name, required=True), length)
             cols[name].append(_ranged(j, name, "length", value))
