@@ -5,7 +5,7 @@ Every index is evaluated in the base frame, in mm–N–rad units, from the comp
 ``C = J Kq⁻¹ Jᵀ`` or the stiffness ``K = J⁻ᵀ Kq J⁻¹`` at a solved pose (with the load's
 geometric stiffness ``K_g`` when asked: ``Kq − K_g`` in place of ``Kq``). The NumPy formula of
 each is in :mod:`stiffmap.reference.stiffness` (:func:`~stiffmap.reference.stiffness.index_values`),
-the compiled one in :mod:`stiffmap.engine.indices`; ``code`` ties the two.
+the compiled one in :mod:`stiffmap.engine.kernels.indices`; ``code`` ties the two.
 """
 
 from __future__ import annotations
@@ -37,8 +37,8 @@ class IndexSpec:
     needs_load
         True when it needs a tool load (a wrench at the TCP).
     code
-        The engine's code for it (:data:`PAPER` …), ``None`` for an index only the reference
-        evaluates.
+        The engine's code for it (``PAPER`` …, this module's kernel codes), ``None`` for an
+        index only the reference evaluates.
     """
 
     name: str
@@ -95,6 +95,9 @@ INDICES: dict[str, IndexSpec] = {
         ),
     )
 }
+"""The stiffness indices by name (``"paper"``, ``"displacement"`` …): each one's
+:class:`IndexSpec`, the one table that the parser, the reference, the engine and the report
+read."""
 
 #: The indices a study (and the engine) can evaluate: those with a kernel code.
 STUDY_INDICES: tuple[str, ...] = tuple(n for n, s in INDICES.items() if s.code is not None)

@@ -528,6 +528,8 @@ def robot_from_urdf(
         Folders searched for the ROS packages that a xacro file's ``$(find pkg)`` and
         ``package://pkg/`` includes name (see :func:`stiffmap.model.ros.find_packages`).
 
+    Notes
+    -----
     The URDF joint values are the controller's: ``controller_sign`` is −1 where the DH
     joint turns against the URDF axis, ``controller_offset`` is 0, and the limits and home
     are the URDF's. A side file's ``[controller]`` table (:func:`read_controller_coupling`)

@@ -1,4 +1,4 @@
-"""Read the feed moves of a G-code file as a :class:`~stiffmap.paths.Toolpath`.
+"""Read the feed moves of a G-code file as a :class:`~stiffmap.paths.toolpath.Toolpath`.
 
 Two dialects are understood: printer G-code (Marlin, RepRapFirmware, Klipper, as written by
 PrusaSlicer, SuperSlicer, OrcaSlicer, Cura, Slic3r, ...) and RS-274 CAM output (Fanuc, Haas,
@@ -253,7 +253,7 @@ def read_gcode(
     continuous run; any other move ends it, and its end point is kept in ``Toolpath.travel``.
     A run that does not move is dropped. Turning points come from the feed runs only: each
     run's first and last point and its corners sharper than ``threshold_deg`` (see
-    :func:`stiffmap.paths.turning_points`).
+    :func:`stiffmap.paths.toolpath.turning_points`).
 
     Parameters
     ----------

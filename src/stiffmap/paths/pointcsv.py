@@ -47,7 +47,7 @@ def read_points_csv(
     path : str or PathLike
         CSV file with a header ``x,y,z`` or ``x,y,z,i,j,k`` (any order).
     threshold_deg : float
-        Turning threshold in degrees (see :func:`stiffmap.paths.turning_points`).
+        Turning threshold in degrees (see :func:`stiffmap.paths.toolpath.turning_points`).
 
     Returns
     -------

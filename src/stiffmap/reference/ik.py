@@ -64,10 +64,11 @@ __all__ = [
     "wrap_angle",
 ]
 
-#: The eight closed-form branches, in the order of :func:`ik_all`'s solution axis.
 BRANCHES = tuple(
     f"{s}-{e}-{w}" for s in ("front", "back") for e in ("up", "down") for w in ("noflip", "flip")
 )
+"""The eight closed-form branches (``"front-up-noflip"`` …), in the order of :func:`ik_all`'s
+solution axis."""
 _WORDS = ({"front": 0, "back": 1}, {"up": 0, "down": 1}, {"noflip": 0, "flip": 1})
 
 #: Geometric singularity tolerances (see :func:`ik_all`).

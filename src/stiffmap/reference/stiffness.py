@@ -309,7 +309,7 @@ def cartesian_stiffness(
         ``J`` (or ``Kg``) is not finite, and there ``K`` is NaN; ``Status.NEAR_SINGULAR`` where
         ``near_cond < cond <= max_cond``, with ``K``; ``Status.OK`` elsewhere. A
         non-finite ``J`` usually comes from an unsolved pose, whose own, more severe status wins
-        under :func:`stiffmap.status.worst`.
+        as the larger :class:`~stiffmap.status.Status` code.
     """
     J = _as_stack(J, (6, 6), "J")
     kq = _as_kq(kq)
