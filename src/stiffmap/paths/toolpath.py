@@ -355,6 +355,17 @@ def zigzag(
     -------
     Toolpath
         One run of ``2 * passes * layers`` points, all of them turning points.
+
+    Examples
+    --------
+    A 100 x 20 mm part of two 1 mm layers, 10 mm tracks without overlap: passes at y = 0, 10
+    and 20 mm, so 2 * 3 * 2 turning points, centred on the footprint:
+
+    >>> path = zigzag(100.0, 20.0, 2.0, 1.0, 10.0, 0.0)
+    >>> len(path.turning_index)
+    12
+    >>> path.points[0].tolist(), path.points[-1].tolist()
+    ([-50.0, -10.0, 0.0], [-50.0, -10.0, 1.0])
     """
     length = check_number("length", length, source)
     width = check_number("width", width, source)

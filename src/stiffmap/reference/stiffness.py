@@ -198,6 +198,15 @@ def compliance(J: ArrayLike, kq: ArrayLike, Kg: ArrayLike | None = None) -> NDAr
     -------
     ``(..., 6, 6)`` compliance, symmetric without ``Kg``: ``C_tt`` mm/N, ``C_tr`` 1/N (mm per
     N·mm), ``C_rt`` rad/N, ``C_rr`` rad/(N·mm). NaN where ``J`` or ``Kg`` is not finite.
+
+    Examples
+    --------
+    Where ``J`` is the identity, the compliance is the joint compliance ``Kq⁻¹``:
+
+    >>> import numpy as np
+    >>> kq = np.array([4.0, 5.0, 8.0, 10.0, 20.0, 25.0])
+    >>> bool(np.allclose(compliance(np.eye(6), kq), np.diag(1.0 / kq)))
+    True
     """
     J = _as_stack(J, (6, 6), "J")
     kq = _as_kq(kq)
@@ -310,6 +319,24 @@ def cartesian_stiffness(
         ``near_cond < cond <= max_cond``, with ``K``; ``Status.OK`` elsewhere. A
         non-finite ``J`` usually comes from an unsolved pose, whose own, more severe status wins
         as the larger :class:`~stiffmap.status.Status` code.
+
+    Examples
+    --------
+    The stiffness of the Nachi SC300F-02 at a regular pose is the inverse of its compliance
+    (:func:`compliance`), and symmetric:
+
+    >>> import numpy as np
+    >>> from stiffmap.model.robot import Robot
+    >>> from stiffmap.reference.kinematics import jacobian
+    >>> from stiffmap.status import Status
+    >>> robot = Robot.preset("nachi-sc300f-02")
+    >>> J = jacobian(robot, [0.0, 0.3, -0.2, 0.0, 0.8, 0.0])
+    >>> kq = robot.joint_stiffness
+    >>> K, cond, status = cartesian_stiffness(J, kq)
+    >>> bool(np.allclose(K @ compliance(J, kq), np.eye(6))), bool(np.allclose(K, K.T))
+    (True, True)
+    >>> Status(int(status)).label
+    'ok'
     """
     J = _as_stack(J, (6, 6), "J")
     kq = _as_kq(kq)
@@ -421,6 +448,16 @@ def paper_index(K: ArrayLike) -> NDArray[np.float64]:
     Returns
     -------
     ``(...)`` ``E``; NaN where ``K`` is NaN (singular poses).
+
+    Examples
+    --------
+    The diagonal 1 … 6 (21) and two off-diagonal entries of −1 (2):
+
+    >>> import numpy as np
+    >>> K = np.diag([1.0, 2.0, 3.0, 4.0, 5.0, 6.0])
+    >>> K[0, 1] = K[1, 0] = -1.0
+    >>> float(paper_index(K))
+    23.0
     """
     K = _as_stack(K, (6, 6), "K")
     diag = np.diagonal(K, axis1=-2, axis2=-1)
