@@ -10,6 +10,7 @@ site_dir: site
 strict: true
 theme:
   name: material
+  font: false  # the system fonts: the site works offline
   features:
     - navigation.sections
     - content.code.copy
@@ -43,6 +44,7 @@ plugins:
             show_signature_annotations: true
             separate_signature: true
             show_if_no_docstring: true
+            show_attribute_values: false  # INDICES's value is a page of code; its docstring tells
 validation:
   omitted_files: warn
   absolute_links: warn

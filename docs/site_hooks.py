@@ -33,13 +33,13 @@ API_PAGE = "docs/api/index.md"
 def on_files(files: Files, config: MkDocsConfig) -> Files:
     """The site's files at their repository paths (``docs/`` prefixed), README.md and
     ``benchmarks/README.md`` added."""
-    placed = [
-        File.generated(config, f"docs/{f.src_uri}", abs_src_path=f.abs_src_path)
-        for f in files
-        if f.abs_src_path is not None and not f.src_uri.endswith(SKIP)
-    ]
-    placed += [File.generated(config, p, abs_src_path=str(ROOT / p)) for p in EXTRA]
-    placed += [f for f in files if f.abs_src_path is None]  # the theme's and plugins' own
+    docs = Path(config.docs_dir).resolve()
+    placed = [File.generated(config, p, abs_src_path=str(ROOT / p)) for p in EXTRA]
+    for f in files:
+        if f.abs_src_path is None or not Path(f.abs_src_path).resolve().is_relative_to(docs):
+            placed.append(f)  # the theme's and the plugins' own files, where they were
+        elif not f.src_uri.endswith(SKIP):
+            placed.append(File.generated(config, f"docs/{f.src_uri}", abs_src_path=f.abs_src_path))
     return Files(placed)
 
 

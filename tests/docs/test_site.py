@@ -85,6 +85,16 @@ def test_every_public_name_is_in_the_inventory(site: Path) -> None:
 
 
 @pytest.mark.timeout(300)
+def test_the_pages_find_their_styles_and_scripts(site: Path) -> None:
+    for page in (site / "index.html", site / "docs/api/index.html"):
+        text = page.read_text(encoding="utf-8")
+        found = re.findall(r'<(?:link rel="stylesheet" href|script src)="([^"]+)"', text)
+        local = [u for u in found if "://" not in u]
+        assert any("stylesheets/main" in u for u in local), page
+        assert [u for u in local if not (page.parent / u).is_file()] == [], page
+
+
+@pytest.mark.timeout(300)
 def test_each_public_callable_shows_its_own_docstring(site: Path) -> None:
     page = (site / "docs/api/index.html").read_text(encoding="utf-8")
     checked = 0
