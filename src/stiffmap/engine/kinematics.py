@@ -44,8 +44,9 @@ def fk(robot: Robot, q: ArrayLike, *, frames: bool = False) -> NDArray[np.float6
 
     Returns
     -------
-    ``(..., 4, 4)`` TCP pose ``T_world_tcp`` (mm); with ``frames=True`` ``(..., 8, 4, 4)``: the
-    base (identity), frames 1–6 of the DH chain, then the TCP.
+    ndarray
+        ``(..., 4, 4)`` TCP pose ``T_world_tcp`` (mm); with ``frames=True`` ``(..., 8, 4, 4)``: the
+        base (identity), frames 1–6 of the DH chain, then the TCP.
     """
     require_robot(robot)
     q = as_q(q)
@@ -77,8 +78,9 @@ def jacobian(robot: Robot, q: ArrayLike, frame: Frame = "base") -> NDArray[np.fl
 
     Returns
     -------
-    ``(..., 6, 6)``, rows ``(vx, vy, vz, ωx, ωy, ωz)``: translational rows mm/rad, rotational
-    rows rad/rad.
+    ndarray
+        ``(..., 6, 6)``, rows ``(vx, vy, vz, ωx, ωy, ωz)``: translational rows mm/rad, rotational
+        rows rad/rad.
     """
     require_robot(robot)
     if frame not in ("base", "tool"):

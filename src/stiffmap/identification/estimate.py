@@ -153,6 +153,13 @@ def identify(
     Identification
         Stiffness N·mm/rad with standard errors, 95 % intervals, identifiability, residuals.
 
+    Raises
+    ------
+    InputError
+        No displacements, or fewer observations than loaded joints.
+
+    Notes
+    -----
     Repeated tests count once: a row copied ``k`` times weighs ``1/k``, and the degrees of
     freedom are those of the distinct (pose, wrench) tests, ``n_distinct · m − p`` (``m``
     measured axes, ``p`` loaded joints), not ``n_rows · m − p``. Without sigma columns, the
@@ -164,11 +171,6 @@ def identify(
     t (the normal quantile for the file's sigma with no degree of freedom). A joint whose
     estimate rests on one distinct (pose, load direction) pair alone (a load and its negative
     or multiple are one direction) is not identifiable: nothing else checks it.
-
-    Raises
-    ------
-    InputError
-        No displacements, or fewer observations than loaded joints.
     """
     require_robot(robot)
     src = measurements.source

@@ -217,9 +217,10 @@ class KinematicChain:
 
         Returns
         -------
-        ``(..., 4, 4)`` TCP pose; with ``frames=True`` ``(..., 8, 4, 4)``: the world
-        (identity), the six joint frames ``F_1 … F_6`` (joint ``i`` turns about its own frame's
-        axis ``axes[i − 1]``, through its origin), the TCP.
+        ndarray
+            ``(..., 4, 4)`` TCP pose; with ``frames=True`` ``(..., 8, 4, 4)``: the world
+            (identity), the six joint frames ``F_1 … F_6`` (joint ``i`` turns about its own frame's
+            axis ``axes[i − 1]``, through its origin), the TCP.
         """
         q = real_array(q, "q")
         if q.shape[-1:] != (6,):

@@ -155,8 +155,9 @@ class ToolLoad:
 
         Returns
         -------
-        ``(..., 6)`` ``(fx, fy, fz)`` in N and ``(mx, my, mz)`` in N·mm, base frame, the wrench
-        applied to the robot at the TCP (``τ = Jᵀ F``). NaN where a pose is not finite.
+        ndarray
+            ``(..., 6)`` ``(fx, fy, fz)`` in N and ``(mx, my, mz)`` in N·mm, base frame, the wrench
+            applied to the robot at the TCP (``τ = Jᵀ F``). NaN where a pose is not finite.
         """
         r = self.cog_lever(T_tcp)
         w = self.gravity_force

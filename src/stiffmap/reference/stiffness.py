@@ -196,8 +196,9 @@ def compliance(J: ArrayLike, kq: ArrayLike, Kg: ArrayLike | None = None) -> NDAr
 
     Returns
     -------
-    ``(..., 6, 6)`` compliance, symmetric without ``Kg``: ``C_tt`` mm/N, ``C_tr`` 1/N (mm per
-    N·mm), ``C_rt`` rad/N, ``C_rr`` rad/(N·mm). NaN where ``J`` or ``Kg`` is not finite.
+    ndarray
+        ``(..., 6, 6)`` compliance, symmetric without ``Kg``: ``C_tt`` mm/N, ``C_tr`` 1/N (mm per
+        N·mm), ``C_rt`` rad/N, ``C_rr`` rad/(N·mm). NaN where ``J`` or ``Kg`` is not finite.
 
     Examples
     --------
@@ -409,8 +410,9 @@ def to_si(K: ArrayLike) -> NDArray[np.float64]:
 
     Returns
     -------
-    ``(..., 6, 6)``: ``K_tt`` × 1000 (N/m), coupling blocks unchanged (N), ``K_rr`` ÷ 1000
-    (N·m/rad).
+    ndarray
+        ``(..., 6, 6)``: ``K_tt`` × 1000 (N/m), coupling blocks unchanged (N), ``K_rr`` ÷ 1000
+        (N·m/rad).
     """
     return _as_stack(K, (6, 6), "K") * _TO_SI_K
 
@@ -523,8 +525,9 @@ def directional_stiffness(C: ArrayLike, u: ArrayLike) -> NDArray[np.float64]:
 
     Returns
     -------
-    ``(...)`` N/mm; ``inf`` where the arm is rigid along ``u`` (``uᵀ C_tt u = 0``, possible at
-    a singular pose). Larger is stiffer.
+    ndarray
+        ``(...)`` N/mm; ``inf`` where the arm is rigid along ``u`` (``uᵀ C_tt u = 0``, possible at
+        a singular pose). Larger is stiffer.
     """
     Ctt = translational_block(C)
     u = _as_stack(u, (3,), "u")
