@@ -56,6 +56,7 @@ nav:
       - Robots: docs/robots.md
       - G-code paths: docs/gcode.md
       - Identification: docs/identify.md
+      - Dynamics: docs/dynamics.md
       - Cluster: docs/cluster.md
       - Reliability: docs/reliability.md
       - Architecture: docs/architecture.md
