@@ -6,10 +6,10 @@ feed moves — and prints the median CPU time of several reads of each. Then the
 ``tests/data/gcode`` (each copied end to end to at least 100,000 lines, so that a read takes
 long enough to time; ``laser-engrave.nc`` has 100,000 lines already) with their lines per
 second, and how many of their lines the baseline read the general way (``--corpus`` only
-these). With ``--baseline REF`` the reader of that git revision
-(``src/stiffmap/paths/gcode.py``, or ``src/stiffmap/readers/gcode.py`` before the package had
-layers) is timed on the same files in the same run, alternating with the current one, and
-the ratio is printed.
+these). With ``--baseline REF`` the reader of that git revision (the package
+``src/stiffmap/paths/gcode/``, the single file ``src/stiffmap/paths/gcode.py`` before it was
+split, or ``src/stiffmap/readers/gcode.py`` before the package had layers) is timed on the
+same files in the same run, alternating with the current one, and the ratio is printed.
 
     .venv/bin/python benchmarks/bench_gcode.py [--repeat 7] [--baseline 8bfc65c] [--corpus]
 """
@@ -17,7 +17,8 @@ the ratio is printed.
 from __future__ import annotations
 
 import argparse
-import importlib.util
+import importlib
+import re
 import statistics
 import subprocess
 import sys
@@ -61,8 +62,11 @@ def feed_file(path: Path, n_lines: int) -> None:
     path.write_text("".join(f"G1 X{x:.3f} Y{y:.3f} Z{z:.3f}\n" for x, y, z in xyz))
 
 
+PACKAGE = "src/stiffmap/paths/gcode"
 LAYERED = "src/stiffmap/paths/gcode.py"
 FLAT = "src/stiffmap/readers/gcode.py"
+OWN_NAME = re.compile(r"\bstiffmap\.paths\.gcode\b")
+"""The package's name in its own modules' imports (not ``gcode_flavors``, ``gcode_rewrite``)."""
 FLAT_IMPORTS = {
     "from stiffmap._validate import": "from stiffmap.validate import",
     "from stiffmap.paths import (": "from stiffmap.paths.toolpath import (",
@@ -82,12 +86,13 @@ def corpus_file(source: Path, path: Path) -> int:
 
 
 def general_lines(module: object, path: Path) -> int:
-    """Lines of ``path`` that the reader ``module`` reads the general way (not its common-line
-    expression), or -1 if the module has no such expression."""
+    """Lines of ``path`` that the reader ``module`` does not read by its common-line expression
+    (the expression's last group, the line's text, is set), or -1 if it has no such expression."""
     line = getattr(module, "_LINE", None)
     if line is None:
         return -1
-    return sum(1 for m in line.finditer(path.read_bytes()) if m.group(6) is not None)
+    last = line.groups
+    return sum(1 for m in line.finditer(path.read_bytes()) if m.group(last) is not None)
 
 
 def time_reads(readers: dict[str, Callable], path: Path, repeat: int) -> dict[str, float]:
@@ -103,26 +108,37 @@ def time_reads(readers: dict[str, Callable], path: Path, repeat: int) -> dict[st
 
 
 def baseline_module(ref: str) -> object:
-    """The reader module at git revision ``ref``."""
-    for where in (LAYERED, FLAT):
-        shown = subprocess.run(
-            ["git", "-C", str(ROOT), "show", f"{ref}:{where}"], capture_output=True, text=True
-        )
-        if shown.returncode == 0:
-            break
-    else:
-        sys.exit(f"bench_gcode.py: no G-code reader at {ref} ({LAYERED} or {FLAT})")
-    text = shown.stdout
-    if where == FLAT:
-        for old, new in FLAT_IMPORTS.items():
-            text = text.replace(old, new)
+    """The reader module (or package) at git revision ``ref``, imported as ``gcode_baseline``."""
     folder = Path(tempfile.mkdtemp())
-    (folder / "gcode_baseline.py").write_text(text)
-    spec = importlib.util.spec_from_file_location("gcode_baseline", folder / "gcode_baseline.py")
-    module = importlib.util.module_from_spec(spec)
-    sys.modules["gcode_baseline"] = module  # dataclasses look their module up there
-    spec.loader.exec_module(module)
-    return module
+    listed = git("ls-tree", "--name-only", f"{ref}:{PACKAGE}")
+    if listed is not None:  # the package: its modules, importing each other by the new name
+        (folder / "gcode_baseline").mkdir()
+        for name in listed.split():
+            if name.endswith(".py"):
+                text = OWN_NAME.sub("gcode_baseline", git("show", f"{ref}:{PACKAGE}/{name}") or "")
+                (folder / "gcode_baseline" / name).write_text(text)
+    else:
+        for where in (LAYERED, FLAT):
+            text = git("show", f"{ref}:{where}")
+            if text is not None:
+                break
+        else:
+            sys.exit(f"bench_gcode.py: no G-code reader at {ref} ({PACKAGE}, {LAYERED} or {FLAT})")
+        if where == FLAT:
+            for old, new in FLAT_IMPORTS.items():
+                text = text.replace(old, new)
+        (folder / "gcode_baseline.py").write_text(text)
+    sys.path.insert(0, str(folder))
+    try:
+        return importlib.import_module("gcode_baseline")
+    finally:
+        sys.path.remove(str(folder))
+
+
+def git(*args: str) -> str | None:
+    """The output of ``git args`` in the repository, or None if it fails."""
+    done = subprocess.run(["git", "-C", str(ROOT), *args], capture_output=True, text=True)
+    return done.stdout if done.returncode == 0 else None
 
 
 def main() -> int:
