@@ -31,7 +31,7 @@ class ArcMoves(Machine):
     """The machine with its arc moves (:class:`~.reader.Reader` adds the canned cycles)."""
 
     def plain_arc(self, raw: bytes, found: re.Match[bytes]) -> None:
-        """A line that :data:`PLAIN_ARC` matched, read as :meth:`g_line` reads it."""
+        """A line that :data:`PLAIN_ARC` matched, read as :meth:`.reader.Reader.g_line` reads it."""
         digit, *numbers = found.groups()
         xw, yw, zw, ew, iw, jw, kw, rw = (None if n is None else float(n) for n in numbers)
         if digit is not None:
