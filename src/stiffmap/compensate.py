@@ -142,8 +142,9 @@ def _deflection(
     load: ToolLoad | None,
     extra: NDArray,
     geometric: bool,
-) -> tuple[NDArray, NDArray]:
-    """``δ = C(q) w`` ``(N, 6)`` and the condition number of the scaled Jacobian ``(N,)``."""
+) -> tuple[NDArray, NDArray, NDArray]:
+    """``δ = C(q) w`` ``(N, 6)``, the condition number of the scaled Jacobian ``(N,)`` and the
+    Jacobian ``(N, 6, 6)``."""
     J = jacobian(robot, q)
     Kg = None
     if geometric:
@@ -151,7 +152,7 @@ def _deflection(
         if load is not None:
             Kg = Kg + geometric_stiffness(robot, q, load)
     C = compliance(J, robot.joint_stiffness, Kg)
-    return np.einsum("nij,nj->ni", C, wrench), condition_number(J, DEFAULT_LENGTH_MM)
+    return np.einsum("nij,nj->ni", C, wrench), condition_number(J, DEFAULT_LENGTH_MM), J
 
 
 def equilibrium(
@@ -251,15 +252,17 @@ def compensate(
     q_c = np.full((n, 6), np.nan)
     d0 = np.full((n, 6), np.nan)
     q_l[usable] = nominal_ik.q[usable]
-    d, cond = _deflection(robot, q_l[usable], wrench[usable], load, extra[usable], geometric)
+    d, cond, J = _deflection(robot, q_l[usable], wrench[usable], load, extra[usable], geometric)
     d0[usable] = d
-    J = jacobian(robot, q_l[usable])
     q_c[usable] = q_l[usable] - np.einsum("nji,nj->ni", J, wrench[usable]) / robot.joint_stiffness
     outside = ~robot.within_limits(q_c[usable])
     status[usable[outside]] = Status.JOINT_LIMIT
     q_eq, converged, iterations = equilibrium(robot, q_c[usable], wrench[usable], max_iter=max_iter)
     status[usable[~converged & ~outside]] = Status.NOT_CONVERGED
-    _, cond_c = _deflection(robot, q_c[usable], wrench[usable], load, extra[usable], geometric)
+    d_c = np.full((n, 6), np.nan)  # the first-order prediction at the commanded joints
+    d_c[usable], cond_c, _ = _deflection(
+        robot, q_c[usable], wrench[usable], load, extra[usable], geometric
+    )
     sing = ~(cond <= SINGULAR_COND) | ~(cond_c <= SINGULAR_COND)
     status[usable[sing & (status[usable] == Status.OK)]] = Status.SINGULAR
 
@@ -274,8 +277,7 @@ def compensate(
         eq = np.full((n, 6), np.nan)
         eq[usable] = q_eq
         residual[ok] = pose_error(T_nom[ok], fk(robot, eq[ok]))
-        d_cmd, _ = _deflection(robot, q_c[ok], wrench[ok], load, extra[ok], geometric)
-        linear[ok] = pose_error(T_nom[ok], _displace(T_cmd[ok], d_cmd))
+        linear[ok] = pose_error(T_nom[ok], _displace(T_cmd[ok], d_c[ok]))
     return Compensation(
         nominal=T_nom,
         commanded=T_cmd,
